@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.22)
+project(galvaplan VERSION 0.1.0 LANGUAGES CXX)
+
+# galvaplan: electric-field schedules steering a Paramecium cell (Ogawa et al. 2006).
+# Layout and conventions: see docs/ and the README.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GALVAPLAN_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(GALVAPLAN_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(GALVAPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Warnings for galvaplan's own targets only (third-party headers are included as SYSTEM).
+add_library(galvaplan_warnings INTERFACE)
+target_compile_options(galvaplan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(GALVAPLAN_WERROR)
+  target_compile_options(galvaplan_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.2 REQUIRED)
+
+add_subdirectory(model)
+add_subdirectory(cli)
+
+# Umbrella target: everything a user's program links against.
+add_library(galvaplan INTERFACE)
+add_library(galvaplan::galvaplan ALIAS galvaplan)
+target_link_libraries(galvaplan INTERFACE galvaplan::model)
+
+if(GALVAPLAN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(GALVAPLAN_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

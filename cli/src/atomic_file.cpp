@@ -1,0 +1,45 @@
+#include "atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "cli_common.hpp"
+
+namespace galvaplan::cli {
+
+AtomicFile::AtomicFile(std::string path)
+    : path_(std::move(path)), temp_path_(path_ + ".tmp." + std::to_string(::getpid())) {
+  if (path_.empty()) throw UsageError("output path is empty");
+  if (std::filesystem::is_directory(path_)) {
+    throw UsageError("output path '" + path_ + "' is a directory; expected a file name");
+  }
+  out_.open(temp_path_, std::ios::out | std::ios::trunc);
+  if (!out_) {
+    throw UsageError("cannot write output file '" + path_ +
+                     "' (does its directory exist and is it writable?)");
+  }
+}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) {
+    out_.close();
+    std::error_code ignored;
+    std::filesystem::remove(temp_path_, ignored);
+  }
+}
+
+void AtomicFile::Commit() {
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  out_.close();
+  if (!ok || std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
+    std::error_code ignored;
+    std::filesystem::remove(temp_path_, ignored);
+    throw std::runtime_error("failed to write output file '" + path_ + "'");
+  }
+  committed_ = true;
+}
+
+}  // namespace galvaplan::cli

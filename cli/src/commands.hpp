@@ -1,0 +1,18 @@
+// Subcommands of `galvaplan`. Each Add* registers its flags on `parent` and returns the function
+// that runs it after parsing; the function returns an ExitStatus and throws UsageError on bad
+// input.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace galvaplan::cli {
+
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+Command AddProfileCommand(CLI::App& parent);
+
+}  // namespace galvaplan::cli

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs the Debian packages galvaplan needs to build, test, benchmark and plot.
+# Idempotent: prints nothing and exits 0 when everything is present. Works as root or as a
+# user with sudo. Usage: scripts/install-deps.sh [--print]   (--print lists the packages)
+set -euo pipefail
+
+packages=(
+  # toolchain (a bare Debian 12 has no compiler or cmake)
+  g++ make cmake pkg-config
+  # libraries used by the build
+  libeigen3-dev        # linear algebra, fixed-size states and Jacobians
+  libcli11-dev         # command-line parsing
+  nlohmann-json3-dev   # JSON output
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # plots (the plotting scripts run with Debian's python3)
+  python3 python3-matplotlib
+)
+
+if [[ "${1:-}" == "--print" ]]; then
+  printf '%s\n' "${packages[@]}"
+  exit 0
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+[[ ${#missing[@]} -eq 0 ]] && exit 0
+
+if [[ $(id -u) -eq 0 ]]; then
+  sudo_cmd=()
+elif command -v sudo >/dev/null 2>&1; then
+  sudo_cmd=(sudo)
+else
+  echo "install-deps.sh: missing packages (${missing[*]}) and not root, and sudo is not available." >&2
+  echo "install-deps.sh: as root run: apt-get install --no-install-recommends ${missing[*]}" >&2
+  exit 1
+fi
+
+echo "install-deps.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

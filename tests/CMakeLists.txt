@@ -1,0 +1,20 @@
+include(GoogleTest)
+
+# One GoogleTest executable per unit of the model, plus end-to-end tests of the command.
+function(galvaplan_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE galvaplan::model GTest::gtest GTest::gtest_main
+                                        galvaplan_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+galvaplan_add_test(cell_parameters_test cell_parameters_test.cpp)
+galvaplan_add_test(ludloff_test ludloff_test.cpp)
+galvaplan_add_test(dynamics_test dynamics_test.cpp)
+galvaplan_add_test(analysis_test analysis_test.cpp)
+
+galvaplan_add_test(cli_test cli_test.cpp)
+add_dependencies(cli_test galvaplan_cli)
+target_compile_definitions(cli_test PRIVATE
+  GALVAPLAN_CLI_PATH="$<TARGET_FILE:galvaplan_cli>")
