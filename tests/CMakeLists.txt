@@ -11,8 +11,15 @@ endfunction()
 
 galvaplan_add_test(cell_parameters_test cell_parameters_test.cpp)
 galvaplan_add_test(ludloff_test ludloff_test.cpp)
-galvaplan_add_test(dynamics_test dynamics_test.cpp)
+galvaplan_add_test(dynamics_test dynamics_test.cpp allocation_counter.cpp)
 galvaplan_add_test(analysis_test analysis_test.cpp)
+
+galvaplan_add_test(field_schedule_test field_schedule_test.cpp)
+galvaplan_add_test(integrators_test integrators_test.cpp allocation_counter.cpp)
+galvaplan_add_test(stochastic_test stochastic_test.cpp)
+galvaplan_add_test(experiments_test experiments_test.cpp)
+find_package(Boost 1.71 REQUIRED)  # Boost.Odeint (header-only): the independent reference
+target_link_libraries(integrators_test PRIVATE Boost::headers)
 
 galvaplan_add_test(cli_test cli_test.cpp)
 add_dependencies(cli_test galvaplan_cli)

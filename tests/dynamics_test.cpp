@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cstdlib>
@@ -11,20 +13,6 @@
 #include <random>
 
 #include "test_support.hpp"
-
-// Count every heap allocation in this test binary, to show evaluation never allocates.
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace galvaplan::model {
 namespace {
@@ -195,7 +183,7 @@ TEST(Dynamics, EvaluationDoesNotAllocate) {
   OverdampedDynamics::State f3;
   FullDynamics::State f6;
   double sink = 0.0;
-  const long before = g_allocations.load();
+  const long before = galvaplan::testing::AllocationCount();
   for (int i = 0; i < 1000; ++i) {
     const FieldVector e(500.0 * std::cos(0.01 * i), 500.0 * std::sin(0.01 * i));
     sink += over.Derivative(x, e)[2] + full.Derivative(q, e)[5];
@@ -203,7 +191,7 @@ TEST(Dynamics, EvaluationDoesNotAllocate) {
     full.Linearize(q, e, &f6, &A6, &B6);
     sink += A3(0, 2) + B6(5, 1) + f3[0] + f6[0] + B3(0, 0) + A6(2, 4);
   }
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(galvaplan::testing::AllocationCount(), before);
   EXPECT_TRUE(std::isfinite(sink));
 }
 

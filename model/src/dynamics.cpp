@@ -26,9 +26,9 @@ OverdampedDynamics::OverdampedDynamics(const CellParameters& params)
       inv_drag_(1.0 / drag_),
       inv_rotational_drag_(1.0 / rotational_drag_) {}
 
-OverdampedDynamics::State OverdampedDynamics::Derivative(const State& x,
-                                                         const FieldVector& field) const {
-  const double c = std::cos(x[kHeading]), s = std::sin(x[kHeading]);
+OverdampedDynamics::State OverdampedDynamics::Rates(double heading,
+                                                    const FieldVector& field) const {
+  const double c = std::cos(heading), s = std::sin(heading);
   const RelativeField rel = RelativeTo(c, s, field.x(), field.y());
   const CiliaryForces f = forces_.Evaluate(rel.cos_angle, rel.sin_angle, rel.magnitude);
   const double speed = f.propulsion * inv_drag_;

@@ -41,7 +41,12 @@ class OverdampedDynamics {
   explicit OverdampedDynamics(const CellParameters& params);
 
   /// ẋ = f(x, E).
-  [[nodiscard]] State Derivative(const State& x, const FieldVector& field) const;
+  [[nodiscard]] State Derivative(const State& x, const FieldVector& field) const {
+    return Rates(x[kHeading], field);
+  }
+  /// (Ẋ, Ẏ, φ̇) of a cell whose axis points at `heading` (the right-hand side, which does not
+  /// depend on X, Y). Simulations with a swaying axis (Sec. 3.5) call it with the swayed angle.
+  [[nodiscard]] State Rates(double heading, const FieldVector& field) const;
   /// ẋ, ∂f/∂x and ∂f/∂E at (x, E). Any output pointer may be null.
   void Linearize(const State& x, const FieldVector& field, State* derivative, StateJacobian* dfdx,
                  FieldJacobian* dfde) const;

@@ -1,0 +1,125 @@
+// Sway, noise and the Monte-Carlo runner: reproducible by seed, independent of threads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "galvaplan/model/monte_carlo.hpp"
+#include "galvaplan/model/sway.hpp"
+
+namespace galvaplan::model {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+TEST(SwayPath, SpiralAngleIsThePapersArctan) {
+  SwayParameters p;
+  p.noise_magnitude = 0.0;
+  const SwayPath sway(p, 10.0, 1);
+  // φ̄(t) = arctan(−ω V_Ȳ/V_X̄ sin(ω t / V_X̄)); ω = 2, V = 1: amplitude atan(2) = 63.43°.
+  for (double t : {0.0, 0.3, 0.785398, 2.0, 7.1}) {
+    EXPECT_NEAR(sway.SpiralAngle(t), std::atan(-2.0 * std::sin(2.0 * t)), 1e-15);
+  }
+  EXPECT_NEAR(sway.SpiralAngle(3 * std::numbers::pi / 4), std::atan(2.0), 1e-12);
+  EXPECT_EQ(sway.Noise(5.0), 0.0);
+}
+
+TEST(SwayPath, NoiseIsABrownianPathWithTheGivenMagnitude) {
+  SwayParameters p;
+  p.noise_magnitude = 0.3;  // large, for statistics; the paper's 8e-9 scales the same path
+  p.noise_interval = 1e-3;
+  const double duration = 200.0;
+  const SwayPath sway(p, duration, 42);
+  // Increments over Δ are N(0, σ²Δ): the sample variance of 2e5 of them is within 1 % (its
+  // relative standard error is √(2/n) = 0.3 %), the mean within 4 standard errors.
+  const int n = 200000;
+  double sum = 0.0, sum2 = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double d = sway.Noise((k + 1) * 1e-3) - sway.Noise(k * 1e-3);
+    sum += d;
+    sum2 += d * d;
+  }
+  const double var = sum2 / n - (sum / n) * (sum / n);
+  EXPECT_NEAR(var / (0.09 * 1e-3), 1.0, 0.01);
+  EXPECT_NEAR(sum / n, 0.0, 4.0 * std::sqrt(0.09 * 1e-3 / n));
+  // Same seed, same path; other seed, other path.
+  EXPECT_EQ(SwayPath(p, duration, 42).Noise(123.4567), sway.Noise(123.4567));
+  EXPECT_NE(SwayPath(p, duration, 43).Noise(123.4567), sway.Noise(123.4567));
+}
+
+TEST(SwayParameters, RejectsInvalidValues) {
+  SwayParameters p;
+  p.noise_interval = 0.0;
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+  p = {};
+  p.amplitude_x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+}
+
+MonteCarloOptions Figure8Options(int threads, std::uint64_t seed) {
+  MonteCarloOptions o;
+  o.cells = 10;
+  o.seed = seed;
+  o.threads = threads;
+  return o;
+}
+
+TEST(MonteCarlo, IdenticalBySeedWhateverTheThreadCount) {
+  const CellParameters base;
+  SimulationOptions so;
+  so.duration = 4.0;
+  so.output_interval = 0.05;
+  const FieldSchedule field = FieldSchedule::Constant(FieldVector(500, 0));
+  const auto start = FullDynamics::AtRest(0, 0, std::numbers::pi);
+  MonteCarloOptions o = Figure8Options(1, 7);
+  o.shape.length_sd = 5e-6;
+  o.shape.width_sd = 1e-6;
+  o.sway_parameters.noise_magnitude = 1e-3;  // visible differences between cells
+  const auto one = RunMonteCarlo(base, start, field, so, o);
+  o.threads = 2;
+  const auto two = RunMonteCarlo(base, start, field, so, o);
+  o.threads = 3;
+  const auto three = RunMonteCarlo(base, start, field, so, o);
+  ASSERT_EQ(one.size(), 10u);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].result.states, two[i].result.states) << i;  // bit for bit
+    EXPECT_EQ(one[i].result.states, three[i].result.states) << i;
+    EXPECT_EQ(one[i].parameters.half_length, two[i].parameters.half_length);
+    EXPECT_TRUE(one[i].parameters.IsValid());
+  }
+  EXPECT_NE(one[0].result.final_state, one[1].result.final_state);  // cells differ
+  o.seed = 8;
+  const auto other = RunMonteCarlo(base, start, field, so, o);
+  EXPECT_NE(other[0].result.final_state, one[0].result.final_state);  // seeds differ
+}
+
+TEST(MonteCarlo, EveryCellOfFigure8CompletesTheUTurn) {
+  // Sec. 3.5: from 180° (zero torque), the spiral and the noise make all ten cells turn.
+  SimulationOptions so;
+  so.duration = 15.0;
+  so.events.push_back(SimulationEvent::HeadingCrossing(15 * kDeg, true));
+  const auto cells =
+      RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, std::numbers::pi),
+                    FieldSchedule::Constant(FieldVector(500, 0)), so, Figure8Options(0, 2006));
+  for (const CellOutcome& c : cells)
+    EXPECT_TRUE(c.result.stopped_by_event);
+  // Without the sway the cell stays at the equilibrium φ = π.
+  MonteCarloOptions still = Figure8Options(0, 2006);
+  still.sway = false;
+  still.cells = 1;
+  const auto stuck = RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, std::numbers::pi),
+                                   FieldSchedule::Constant(FieldVector(500, 0)), so, still);
+  EXPECT_FALSE(stuck[0].result.stopped_by_event);
+}
+
+TEST(MonteCarlo, RejectsInvalidOptions) {
+  MonteCarloOptions o;
+  o.cells = 0;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o = {};
+  o.shape.length_sd = -1.0;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace galvaplan::model
