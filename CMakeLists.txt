@@ -19,6 +19,11 @@ option(GALVAPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 # Warnings for galvaplan's own targets only (third-party headers are included as SYSTEM).
 add_library(galvaplan_warnings INTERFACE)
 target_compile_options(galvaplan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+# GCC 12 reports false -Wrestrict positives inside std::string's operator+ at -O2 (GCC bug
+# 105329); they are not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(galvaplan_warnings INTERFACE -Wno-restrict)
+endif()
 if(GALVAPLAN_WERROR)
   target_compile_options(galvaplan_warnings INTERFACE -Werror)
 endif()

@@ -16,6 +16,20 @@ void RequireFinite(const char* flag, double value) {
   }
 }
 
+void CheckFieldMagnitude(const char* flag, double v_per_cm, bool allow_lethal) {
+  constexpr double kLethal = 6.0, kAbsurd = 1000.0;
+  std::ostringstream os;
+  os << flag << " " << v_per_cm;
+  if (v_per_cm > kAbsurd) {
+    throw UsageError(os.str() + " V/cm is absurd: expected at most 6 V/cm (cells die above it)");
+  }
+  if (v_per_cm > kLethal && !allow_lethal) {
+    throw UsageError(os.str() +
+                     " V/cm is above 6 V/cm, where cells die (Sec. 3.6); pass "
+                     "--allow-lethal-field to compute it anyway");
+  }
+}
+
 void CellOptions::AddTo(CLI::App& app) {
   app.add_option("--length-um", length_um, "cell length 2L [um] (Table 1: 100)")
       ->capture_default_str();

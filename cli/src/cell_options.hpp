@@ -21,4 +21,8 @@ struct CellOptions {
 /// Throws UsageError "<flag> must be a finite number, got <value>" for NaN/inf.
 void RequireFinite(const char* flag, double value);
 
+/// Field magnitudes: above 6 V/cm (lethal, Sec. 3.6) only with `allow_lethal`; above
+/// 1000 V/cm never. Throws UsageError naming `flag`.
+void CheckFieldMagnitude(const char* flag, double v_per_cm, bool allow_lethal);
+
 }  // namespace galvaplan::cli

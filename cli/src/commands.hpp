@@ -14,5 +14,7 @@ struct Command {
 };
 
 Command AddProfileCommand(CLI::App& parent);
+Command AddUTurnCommand(CLI::App& parent);
+Command AddReproduceCommand(CLI::App& parent);
 
 }  // namespace galvaplan::cli

@@ -15,9 +15,6 @@
 namespace galvaplan::cli {
 namespace {
 
-constexpr double kLethalFieldVPerCm = 6.0;  // cells die above ~6 V/cm (Sec. 3.6)
-constexpr double kAbsurdFieldVPerCm = 1000.0;
-
 struct ProfileOptions {
   double field_v_per_cm = 0.0;
   std::string out;
@@ -33,15 +30,7 @@ int RunProfile(const ProfileOptions& o) {
     throw UsageError("--field-V-per-cm must be >= 0 (the field magnitude), got " +
                      std::to_string(o.field_v_per_cm));
   }
-  if (o.field_v_per_cm > kAbsurdFieldVPerCm) {
-    throw UsageError("--field-V-per-cm " + std::to_string(o.field_v_per_cm) +
-                     " is absurd: expected at most 6 V/cm (cells die above it)");
-  }
-  if (o.field_v_per_cm > kLethalFieldVPerCm && !o.allow_lethal_field) {
-    throw UsageError("--field-V-per-cm " + std::to_string(o.field_v_per_cm) +
-                     " is above 6 V/cm, where cells die (Sec. 3.6); pass --allow-lethal-field "
-                     "to compute it anyway");
-  }
+  CheckFieldMagnitude("--field-V-per-cm", o.field_v_per_cm, o.allow_lethal_field);
   if (!(o.step_deg > 0.0 && o.step_deg <= 90.0)) {
     throw UsageError("--step-deg must be in (0, 90], got " + std::to_string(o.step_deg));
   }

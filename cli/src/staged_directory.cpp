@@ -1,0 +1,60 @@
+#include "staged_directory.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include "cli_common.hpp"
+
+namespace galvaplan::cli {
+
+namespace fs = std::filesystem;
+
+StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
+  if (dir_.empty()) throw UsageError("output directory is empty");
+  std::error_code ec;
+  if (fs::exists(dir_, ec)) {
+    if (!fs::is_directory(dir_, ec)) {
+      throw UsageError("output directory '" + dir_ + "' exists and is not a directory");
+    }
+  } else {
+    if (!fs::create_directories(dir_, ec) || ec) {
+      throw UsageError("cannot create output directory '" + dir_ + "': " + ec.message());
+    }
+    created_ = true;
+  }
+  if (::access(dir_.c_str(), W_OK) != 0) {
+    throw UsageError("output directory '" + dir_ + "' is not writable");
+  }
+}
+
+StagedDirectory::~StagedDirectory() {
+  if (committed_) return;
+  std::error_code ec;
+  for (const auto& [temp, target] : staged_)
+    fs::remove(temp, ec);
+  if (created_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+}
+
+std::string StagedDirectory::Stage(const std::string& name) {
+  const std::string temp = dir_ + "/." + name + ".tmp." + std::to_string(::getpid());
+  staged_.emplace_back(temp, Target(name));
+  return temp;
+}
+
+void StagedDirectory::Commit() {
+  std::error_code ec;
+  for (const auto& [temp, target] : staged_) {
+    if (!fs::exists(temp, ec)) throw std::runtime_error("output '" + target + "' was not produced");
+  }
+  for (const auto& [temp, target] : staged_) {
+    if (std::rename(temp.c_str(), target.c_str()) != 0) {
+      throw std::runtime_error("cannot write '" + target + "'");
+    }
+  }
+  committed_ = true;
+}
+
+}  // namespace galvaplan::cli
