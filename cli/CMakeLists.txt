@@ -5,6 +5,7 @@ add_executable(galvaplan_cli
   src/plotting.cpp
   src/profile_command.cpp
   src/reproduce_command.cpp
+  src/simulate_command.cpp
   src/staged_directory.cpp
   src/uturn_command.cpp
 )

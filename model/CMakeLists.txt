@@ -9,6 +9,8 @@ add_library(galvaplan_model
   src/ludloff_forces.cpp
   src/ludloff_geometry.cpp
   src/monte_carlo.cpp
+  src/scenario.cpp
+  src/scenario_reader.cpp
   src/simulation.cpp
   src/sway.cpp
 )
@@ -17,6 +19,7 @@ target_include_directories(galvaplan_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 find_package(Threads REQUIRED)
-target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads galvaplan_warnings)
+find_package(yaml-cpp REQUIRED)
+target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads yaml-cpp galvaplan_warnings)
 target_compile_features(galvaplan_model PUBLIC cxx_std_20)
 set_target_properties(galvaplan_model PROPERTIES OUTPUT_NAME galvaplan_model)

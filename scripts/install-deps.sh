@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev        # linear algebra, fixed-size states and Jacobians
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output
+  libyaml-cpp-dev      # scenario files
   # tests and benchmarks (Boost.Odeint is the independent reference and the baseline)
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   # plots (the plotting scripts run with Debian's python3)

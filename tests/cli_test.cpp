@@ -112,9 +112,129 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlags{"WidthAboveLength", "profile --field-V-per-cm 5 --width-um 200 --out {out}",
                  "--width-um"},
         BadFlags{"MissingDirectory", "profile --field-V-per-cm 5 --out {out}/missing/p.csv",
-                 "cannot write"}),
+                 "cannot write"},
+        BadFlags{"UTurnZeroField", "uturn --field-V-per-cm 0 --from-deg 165 --to-deg 15", "> 0"},
+        BadFlags{"UTurnMissingFrom", "uturn --field-V-per-cm 5 --to-deg 15", "--from-deg"},
+        BadFlags{"UTurnNaN", "uturn --field-V-per-cm 5 --from-deg nan --to-deg 15", "finite"},
+        BadFlags{"UTurnBadShape",
+                 "uturn --field-V-per-cm 5 --from-deg 165 --to-deg 15 --width-um 5",
+                 "--boundary-offset-um"},
+        BadFlags{"SimulateMissingScenario",
+                 "simulate /nonexistent.yaml --schedule /nonexistent.csv --out {out}",
+                 "/nonexistent.yaml: cannot open"},
+        BadFlags{"SimulateBadModel", "simulate x.yaml --schedule y.csv --out {out} --model euler",
+                 "--model"}),
     [](const ::testing::TestParamInfo<BadFlags>& param_info) {
       return std::string(param_info.param.name);
     });
+
+TEST_F(CliTest, UTurnPrintsTheTimeAsJson) {
+  const Result r = RunCli("uturn --field-V-per-cm 5 --from-deg 165 --to-deg 15");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string key = "{\"uturn_time_s\":";
+  ASSERT_EQ(r.output.substr(0, key.size()), key) << r.output;
+  const double t = std::stod(r.output.substr(key.size()));
+  EXPECT_NEAR(t, 1.5, 0.1);  // design.md §5: U-turn ≈ 1.5 s at 5 V/cm
+}
+
+TEST_F(CliTest, UTurnThatNeverCompletesExitsOne) {
+  const Result r = RunCli("uturn --field-V-per-cm 5 --from-deg 180 --to-deg 15 --max-time-s 3");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("did not reach"), std::string::npos);
+}
+
+const std::string kExamples = std::string(GALVAPLAN_SOURCE_DIR) + "/examples";
+
+TEST_F(CliTest, SimulateWritesTheTrajectory) {
+  const Result r = RunCli("simulate " + kExamples + "/scenarios/straight.yaml --schedule " +
+                          kExamples + "/schedules/straight.csv --out " + Out("t.csv"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(Out("t.csv"));
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header.substr(0, 23), "t_s,X_um,Y_um,phi_deg,E");
+  int rows = 0;
+  for (std::string line; std::getline(in, line);)
+    ++rows;
+  EXPECT_EQ(rows, 201);  // 2 s at 100 Hz, both ends
+}
+
+struct BadSchedule {
+  const char* name;
+  const char* csv;
+  const char* expected;
+};
+
+class CliBadSchedule : public CliTest, public ::testing::WithParamInterface<BadSchedule> {};
+
+TEST_P(CliBadSchedule, SimulateExitsTwoNamingTheLine) {
+  const fs::path input =
+      fs::temp_directory_path() / ("galvaplan_bad_" + std::to_string(::getpid()) + ".csv");
+  {
+    std::ofstream f(input);
+    f << GetParam().csv;
+  }
+  const Result r = RunCli("simulate " + kExamples + "/scenarios/straight.yaml --schedule " +
+                          input.string() + " --out " + Out("t.csv"));
+  fs::remove(input);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(input.string() + GetParam().expected), std::string::npos) << r.output;
+  EXPECT_TRUE(DirectoryIsEmpty());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Simulate, CliBadSchedule,
+    ::testing::Values(BadSchedule{"Unsorted", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1,0\n2,1,0\n1,1,0\n",
+                                  ":4: time 1 s"},
+                      BadSchedule{"NaN", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1,0\n1,nan,0\n",
+                                  ":3: column Ex_V_per_cm"},
+                      BadSchedule{"MissingColumn", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1\n",
+                                  ":2: expected 3 columns"}),
+    [](const ::testing::TestParamInfo<BadSchedule>& param_info) {
+      return std::string(param_info.param.name);
+    });
+
+TEST_F(CliTest, SimulateRejectsABadScenarioNamingTheLine) {
+  const fs::path input =
+      dir_.parent_path() / ("galvaplan_bad_" + std::to_string(::getpid()) + ".yaml");
+  {
+    std::ofstream f(input);
+    f << "start: {x_um: 0, y_um: 0, heading_deg: 0}\nwaypoints:\n  - {x_um: 1, y_um: 2, radius: "
+         "3}\n";
+  }
+  const Result r = RunCli("simulate " + input.string() + " --schedule " + kExamples +
+                          "/schedules/straight.csv --out " + Out("t.csv"));
+  fs::remove(input);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find(":3: waypoints[0].radius: unknown key"), std::string::npos) << r.output;
+  EXPECT_TRUE(DirectoryIsEmpty());
+}
+
+TEST_F(CliTest, ReproduceWritesDataAndPlotForEveryFigure) {
+  for (const char* figure : {"5", "6", "7", "8", "9a", "9b", "10a", "10b", "12"}) {
+    const Result r = RunCli(std::string("reproduce --figure ") + figure + " --out " + Out("figs"));
+    ASSERT_EQ(r.status, 0) << figure << ": " << r.output;
+    const std::string base = Out("figs") + "/fig" + figure;
+    EXPECT_GT(fs::file_size(base + ".csv"), 100u) << figure;
+    std::ifstream png(base + ".png", std::ios::binary);
+    char magic[8] = {};
+    png.read(magic, 8);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << figure;
+  }
+  // Only the outputs: no temporaries left beside them.
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(Out("figs"))) {
+    EXPECT_NE(entry.path().filename().string()[0], '.') << entry.path();
+    ++files;
+  }
+  EXPECT_EQ(files, 18);
+}
+
+TEST_F(CliTest, ReproduceUnknownFigureExitsTwoAndWritesNothing) {
+  const Result r = RunCli("reproduce --figure 11 --out " + Out("figs"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--figure '11'"), std::string::npos) << r.output;
+  EXPECT_TRUE(DirectoryIsEmpty());
+}
 
 }  // namespace

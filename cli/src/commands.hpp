@@ -16,5 +16,6 @@ struct Command {
 Command AddProfileCommand(CLI::App& parent);
 Command AddUTurnCommand(CLI::App& parent);
 Command AddReproduceCommand(CLI::App& parent);
+Command AddSimulateCommand(CLI::App& parent);
 
 }  // namespace galvaplan::cli

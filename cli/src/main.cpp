@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
       "Ogawa et al. 2006)"};
   app.require_subcommand(1);
   std::vector<Command> commands = {AddProfileCommand(app), AddUTurnCommand(app),
-                                   AddReproduceCommand(app)};
+                                   AddReproduceCommand(app), AddSimulateCommand(app)};
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string name = argv[1];

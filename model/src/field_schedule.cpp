@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -198,6 +199,10 @@ FieldSchedule FieldSchedule::ParseCsv(const std::string& text, const std::string
 }
 
 FieldSchedule FieldSchedule::ReadCsv(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ScheduleError(path + ": is a directory; expected a schedule file (CSV)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScheduleError(path + ": cannot open the schedule file");
   std::ostringstream buffer;

@@ -1,0 +1,86 @@
+// A planning scenario: the cell, where it starts, the field it may be given, the chamber and
+// obstacles, and the waypoints to visit in order (design.md §3). SI inside; the YAML file is in
+// µm, V/cm and degrees (scenario_reader.hpp reads it).
+//
+// Validation (Scenario::Validate) is the same for a scenario built in code and one read from a
+// file: every problem names its key in the file's terms (e.g. "waypoints[1].radius_um") and
+// says what was expected; the reader adds the file name and line.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "galvaplan/model/cell_parameters.hpp"
+#include "galvaplan/model/simulation.hpp"
+
+namespace galvaplan::model {
+
+/// A scenario (or scenario file) that breaks the rules. what() is the full message,
+/// e.g. "s.yaml:12: waypoints[0].radius_um: expected a positive number, got -3".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct FieldBounds {
+  double max_magnitude = 500.0;  ///< E_max [V/m] (5 V/cm)
+  double min_magnitude = 50.0;   ///< E_min [V/m] while steering (0.5 V/cm); > 0
+  /// Bound on |dE/dt| of the applied field vector [V/m/s] (25 V/cm/s); empty = unlimited
+  /// (jumps allowed, the paper's step fields).
+  std::optional<double> max_rate = 2500.0;
+  /// Fields above 6 V/cm kill cells (Sec. 3.6); allowed only when this is set.
+  bool allow_lethal_field = false;
+};
+
+struct Chamber {
+  double x_min = 0.0, x_max = 0.0, y_min = 0.0, y_max = 0.0;  ///< [m]
+  [[nodiscard]] bool Contains(const Eigen::Vector2d& p) const {
+    return p.x() >= x_min && p.x() <= x_max && p.y() >= y_min && p.y() <= y_max;
+  }
+};
+
+/// A disc the cell's centre must stay out of.
+struct Obstacle {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  ///< [m]
+  double radius = 0.0;                               ///< [m]
+};
+
+/// Reached when the centre is within `radius`, and, if `heading` is set, the heading is within
+/// `heading_tolerance` of it.
+struct Waypoint {
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< [m]
+  double radius = 25e-6;                               ///< [m]
+  std::optional<double> heading;                       ///< [rad]
+  double heading_tolerance = 0.349065850398866;        ///< [rad] (20°)
+};
+
+enum class Objective { kMinTime, kMinEnergy };
+
+/// "min_time" / "min_energy".
+const char* ObjectiveName(Objective objective);
+
+struct Scenario {
+  CellParameters cell;  ///< Table 1 unless given
+  Pose start;           ///< position [m] and heading [rad]
+  FieldBounds field;
+  std::optional<Chamber> chamber;
+  std::vector<Obstacle> obstacles;
+  std::vector<Waypoint> waypoints;  ///< visited in order; at least one
+  Objective objective = Objective::kMinTime;
+  std::optional<double> max_duration;  ///< bound on the schedule's length [s]
+
+  /// One problem: the key in the file's terms and what is wrong with it.
+  struct Problem {
+    std::string key;
+    std::string message;
+  };
+  /// Every problem found (empty when valid).
+  [[nodiscard]] std::vector<Problem> Problems() const;
+  /// Throws ScenarioError with the first problem ("key: message").
+  void Validate() const;
+};
+
+}  // namespace galvaplan::model

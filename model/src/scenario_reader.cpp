@@ -1,0 +1,277 @@
+#include "galvaplan/model/scenario_reader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "galvaplan/model/units.hpp"
+
+namespace galvaplan::model {
+namespace {
+
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const YAML::Node& at, const std::string& key,
+                         const std::string& msg) const {
+    Fail(at.Mark().is_null() ? -1 : at.Mark().line + 1, key, msg);
+  }
+  [[noreturn]] void Fail(int line, const std::string& key, const std::string& msg) const {
+    std::string where = source_ + (line > 0 ? ":" + std::to_string(line) : "") + ": ";
+    throw ScenarioError(where + (key.empty() ? "" : key + ": ") + msg);
+  }
+
+  void Remember(const std::string& key, const YAML::Node& node) {
+    if (!node.Mark().is_null()) lines_[key] = node.Mark().line + 1;
+  }
+  int LineOf(std::string key) const {
+    // The key itself, else its nearest recorded parent ("waypoints[2].radius_um" → "waypoints[2]").
+    while (!key.empty()) {
+      if (auto it = lines_.find(key); it != lines_.end()) return it->second;
+      const auto cut = key.find_last_of(".[");
+      key = cut == std::string::npos ? "" : key.substr(0, cut);
+    }
+    return -1;
+  }
+
+  // Checks that `node` is a map whose keys are all in `allowed`.
+  void RequireMap(const YAML::Node& node, const std::string& key,
+                  const std::vector<std::string>& allowed) {
+    if (!node.IsMap()) Fail(node, key, "expected a mapping (key: value pairs)");
+    Remember(key, node);
+    std::set<std::string> seen;
+    for (const auto& item : node) {
+      if (!item.first.IsScalar()) Fail(item.first, key, "keys must be plain names");
+      const std::string name = item.first.as<std::string>();
+      const std::string full = key.empty() ? name : key + "." + name;
+      if (!seen.insert(name).second) Fail(item.first, full, "duplicate key");
+      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+        std::string best;
+        std::size_t best_d = 4;  // suggest keys within three edits
+        for (const std::string& a : allowed) {
+          const std::size_t d = EditDistance(name, a);
+          if (d < best_d) best_d = d, best = a;
+        }
+        std::string expected;
+        for (const std::string& a : allowed)
+          expected += (expected.empty() ? "" : ", ") + a;
+        Fail(item.first, full,
+             "unknown key" + (best.empty() ? "" : " (did you mean '" + best + "'?)") +
+                 "; expected one of: " + expected);
+      }
+      Remember(full, item.second);
+    }
+  }
+
+  double Number(const YAML::Node& parent, const std::string& parent_key, const std::string& name,
+                std::optional<double> fallback) {
+    const std::string key = parent_key.empty() ? name : parent_key + "." + name;
+    const YAML::Node node = parent[name];
+    if (!node) {
+      if (!fallback) Fail(parent, key, "missing required key");
+      return *fallback;
+    }
+    if (!node.IsScalar()) Fail(node, key, "expected a number");
+    double v = 0.0;
+    try {
+      v = node.as<double>();
+    } catch (const YAML::Exception&) {
+      Fail(node, key, "expected a number, got '" + node.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) Fail(node, key, "expected a finite number, got '" + node.Scalar() + "'");
+    return v;
+  }
+
+  bool Bool(const YAML::Node& parent, const std::string& parent_key, const std::string& name,
+            bool fallback) {
+    const std::string key = parent_key + "." + name;
+    const YAML::Node node = parent[name];
+    if (!node) return fallback;
+    try {
+      if (node.IsScalar()) return node.as<bool>();
+    } catch (const YAML::Exception&) {
+    }
+    Fail(node, key, "expected true or false");
+  }
+
+  Scenario Parse(const std::string& text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      Fail(e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+    }
+    if (!root || root.IsNull()) Fail(1, "", "empty scenario; expected a mapping with waypoints");
+    RequireMap(root, "",
+               {"cell", "start", "field", "chamber", "obstacles", "waypoints", "objective",
+                "max_duration_s"});
+    Scenario s;
+    constexpr double um = units::kMetresPerMicrometre;
+    constexpr double deg = units::kRadiansPerDegree;
+    constexpr double vcm = units::kVoltsPerMetrePerVoltPerCentimetre;
+
+    if (const YAML::Node cell = root["cell"]) {
+      RequireMap(cell, "cell",
+                 {"length_um", "width_um", "boundary_offset_um", "viscosity_Pa_s",
+                  "density_kg_per_m3", "beta_m_per_V", "f0n_N_per_m", "delta"});
+      const CellParameters d;
+      s.cell.half_length = 0.5 * um * Number(cell, "cell", "length_um", 2 * d.half_length / um);
+      s.cell.half_width = 0.5 * um * Number(cell, "cell", "width_um", 2 * d.half_width / um);
+      s.cell.boundary_offset =
+          um * Number(cell, "cell", "boundary_offset_um", d.boundary_offset / um);
+      s.cell.viscosity = Number(cell, "cell", "viscosity_Pa_s", d.viscosity);
+      s.cell.density = Number(cell, "cell", "density_kg_per_m3", d.density);
+      s.cell.beta = Number(cell, "cell", "beta_m_per_V", d.beta);
+      s.cell.f0n = Number(cell, "cell", "f0n_N_per_m", d.f0n);
+      s.cell.delta = Number(cell, "cell", "delta", d.delta);
+    }
+
+    const YAML::Node start = root["start"];
+    if (!start) Fail(1, "start", "missing required key (start: {x_um, y_um, heading_deg})");
+    RequireMap(start, "start", {"x_um", "y_um", "heading_deg"});
+    s.start.x = um * Number(start, "start", "x_um", std::nullopt);
+    s.start.y = um * Number(start, "start", "y_um", std::nullopt);
+    s.start.heading = deg * Number(start, "start", "heading_deg", std::nullopt);
+
+    if (const YAML::Node field = root["field"]) {
+      RequireMap(field, "field",
+                 {"max_V_per_cm", "min_V_per_cm", "max_rate_V_per_cm_per_s", "allow_lethal_field"});
+      const FieldBounds d;
+      s.field.max_magnitude = vcm * Number(field, "field", "max_V_per_cm", d.max_magnitude / vcm);
+      s.field.min_magnitude = vcm * Number(field, "field", "min_V_per_cm", d.min_magnitude / vcm);
+      s.field.allow_lethal_field = Bool(field, "field", "allow_lethal_field", false);
+      if (const YAML::Node rate = field["max_rate_V_per_cm_per_s"]) {
+        if (rate.IsScalar() && rate.Scalar() == "unlimited") {
+          s.field.max_rate.reset();
+        } else {
+          try {
+            s.field.max_rate =
+                vcm * Number(field, "field", "max_rate_V_per_cm_per_s", std::nullopt);
+          } catch (const ScenarioError&) {
+            Fail(rate, "field.max_rate_V_per_cm_per_s",
+                 "expected a positive number (V/cm/s) or 'unlimited', got '" +
+                     (rate.IsScalar() ? rate.Scalar() : std::string("a collection")) + "'");
+          }
+        }
+      }
+    }
+
+    if (const YAML::Node chamber = root["chamber"]) {
+      RequireMap(chamber, "chamber", {"x_min_um", "x_max_um", "y_min_um", "y_max_um"});
+      Chamber c;
+      c.x_min = um * Number(chamber, "chamber", "x_min_um", std::nullopt);
+      c.x_max = um * Number(chamber, "chamber", "x_max_um", std::nullopt);
+      c.y_min = um * Number(chamber, "chamber", "y_min_um", std::nullopt);
+      c.y_max = um * Number(chamber, "chamber", "y_max_um", std::nullopt);
+      s.chamber = c;
+    }
+
+    if (const YAML::Node obstacles = root["obstacles"]) {
+      if (!obstacles.IsSequence() && !obstacles.IsNull()) {
+        Fail(obstacles, "obstacles", "expected a list of {x_um, y_um, radius_um}");
+      }
+      Remember("obstacles", obstacles);
+      for (std::size_t i = 0; obstacles.IsSequence() && i < obstacles.size(); ++i) {
+        const std::string key = "obstacles[" + std::to_string(i) + "]";
+        const YAML::Node o = obstacles[i];
+        RequireMap(o, key, {"x_um", "y_um", "radius_um"});
+        Obstacle ob;
+        ob.centre = {um * Number(o, key, "x_um", std::nullopt),
+                     um * Number(o, key, "y_um", std::nullopt)};
+        ob.radius = um * Number(o, key, "radius_um", std::nullopt);
+        s.obstacles.push_back(ob);
+      }
+    }
+
+    const YAML::Node waypoints = root["waypoints"];
+    if (!waypoints) Fail(1, "waypoints", "missing required key (a list of waypoints)");
+    if (!waypoints.IsSequence()) Fail(waypoints, "waypoints", "expected a list of waypoints");
+    Remember("waypoints", waypoints);
+    for (std::size_t i = 0; i < waypoints.size(); ++i) {
+      const std::string key = "waypoints[" + std::to_string(i) + "]";
+      const YAML::Node w = waypoints[i];
+      RequireMap(w, key, {"x_um", "y_um", "radius_um", "heading_deg", "heading_tol_deg"});
+      Waypoint wp;
+      wp.position = {um * Number(w, key, "x_um", std::nullopt),
+                     um * Number(w, key, "y_um", std::nullopt)};
+      wp.radius = um * Number(w, key, "radius_um", wp.radius / um);
+      if (w["heading_deg"]) wp.heading = deg * Number(w, key, "heading_deg", std::nullopt);
+      if (w["heading_tol_deg"] && !w["heading_deg"]) {
+        Fail(w["heading_tol_deg"], key + ".heading_tol_deg", "given without heading_deg");
+      }
+      wp.heading_tolerance = deg * Number(w, key, "heading_tol_deg", wp.heading_tolerance / deg);
+      s.waypoints.push_back(wp);
+    }
+
+    if (const YAML::Node objective = root["objective"]) {
+      const std::string v = objective.IsScalar() ? objective.Scalar() : "";
+      if (v == "min_time") {
+        s.objective = Objective::kMinTime;
+      } else if (v == "min_energy") {
+        s.objective = Objective::kMinEnergy;
+      } else {
+        Fail(objective, "objective", "expected min_time or min_energy, got '" + v + "'");
+      }
+    }
+    if (root["max_duration_s"]) s.max_duration = Number(root, "", "max_duration_s", std::nullopt);
+
+    const auto problems = s.Problems();
+    if (!problems.empty())
+      Fail(LineOf(problems.front().key), problems.front().key, problems.front().message);
+    return s;
+  }
+
+ private:
+  std::string source_;
+  std::map<std::string, int> lines_;
+};
+
+}  // namespace
+
+Scenario ParseScenario(const std::string& yaml, const std::string& source) {
+  try {
+    return Reader(source).Parse(yaml);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(source + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) +
+                        ": " + e.msg);
+  }
+}
+
+Scenario ReadScenarioFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ScenarioError(path + ": is a directory; expected a scenario file (YAML)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  if (text.size() > 16 * 1024 * 1024) throw ScenarioError(path + ": larger than 16 MiB");
+  return ParseScenario(text, path);
+}
+
+}  // namespace galvaplan::model
