@@ -5,3 +5,6 @@ function(galvaplan_add_benchmark name)
 endfunction()
 
 galvaplan_add_benchmark(dynamics_bench dynamics_bench.cpp)
+galvaplan_add_benchmark(simulation_bench simulation_bench.cpp)
+find_package(Boost 1.71 REQUIRED)
+target_link_libraries(simulation_bench PRIVATE Boost::headers)
