@@ -2,12 +2,15 @@ add_executable(galvaplan_cli
   src/main.cpp
   src/atomic_file.cpp
   src/cell_options.cpp
+  src/outputs.cpp
+  src/plan_command.cpp
   src/plotting.cpp
   src/profile_command.cpp
   src/reproduce_command.cpp
   src/simulate_command.cpp
   src/staged_directory.cpp
   src/uturn_command.cpp
+  src/verify_command.cpp
 )
 target_compile_definitions(galvaplan_cli PRIVATE
   GALVAPLAN_SOURCE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
@@ -15,4 +18,5 @@ set_target_properties(galvaplan_cli PROPERTIES OUTPUT_NAME galvaplan)
 target_link_libraries(galvaplan_cli PRIVATE galvaplan::model CLI11::CLI11 nlohmann_json::nlohmann_json
                                             galvaplan_warnings)
 install(TARGETS galvaplan_cli RUNTIME DESTINATION bin)
-install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_figure.py DESTINATION share/galvaplan)
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_figure.py ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py
+        DESTINATION share/galvaplan)

@@ -13,6 +13,7 @@ add_library(galvaplan_model
   src/scenario_reader.cpp
   src/simulation.cpp
   src/sway.cpp
+  src/verification.cpp
 )
 add_library(galvaplan::model ALIAS galvaplan_model)
 target_include_directories(galvaplan_model PUBLIC

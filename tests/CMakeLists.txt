@@ -19,11 +19,14 @@ galvaplan_add_test(integrators_test integrators_test.cpp allocation_counter.cpp)
 galvaplan_add_test(stochastic_test stochastic_test.cpp)
 galvaplan_add_test(experiments_test experiments_test.cpp)
 galvaplan_add_test(scenario_test scenario_test.cpp)
+galvaplan_add_test(verification_test verification_test.cpp)
 find_package(Boost 1.71 REQUIRED)  # Boost.Odeint (header-only): the independent reference
 target_link_libraries(integrators_test PRIVATE Boost::headers)
 
-galvaplan_add_test(cli_test cli_test.cpp)
-add_dependencies(cli_test galvaplan_cli)
-target_compile_definitions(cli_test PRIVATE
-  GALVAPLAN_CLI_PATH="$<TARGET_FILE:galvaplan_cli>"
-  GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+foreach(cli_suite cli_test cli_scenario_test)
+  galvaplan_add_test(${cli_suite} ${cli_suite}.cpp)
+  add_dependencies(${cli_suite} galvaplan_cli)
+  target_compile_definitions(${cli_suite} PRIVATE
+    GALVAPLAN_CLI_PATH="$<TARGET_FILE:galvaplan_cli>"
+    GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

@@ -17,5 +17,7 @@ Command AddProfileCommand(CLI::App& parent);
 Command AddUTurnCommand(CLI::App& parent);
 Command AddReproduceCommand(CLI::App& parent);
 Command AddSimulateCommand(CLI::App& parent);
+Command AddVerifyCommand(CLI::App& parent);
+Command AddPlanCommand(CLI::App& parent);
 
 }  // namespace galvaplan::cli

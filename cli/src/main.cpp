@@ -15,8 +15,9 @@ int main(int argc, char** argv) {
       "galvaplan: electric-field schedules that steer a Paramecium cell (model of "
       "Ogawa et al. 2006)"};
   app.require_subcommand(1);
-  std::vector<Command> commands = {AddProfileCommand(app), AddUTurnCommand(app),
-                                   AddReproduceCommand(app), AddSimulateCommand(app)};
+  std::vector<Command> commands = {AddProfileCommand(app),   AddUTurnCommand(app),
+                                   AddReproduceCommand(app), AddSimulateCommand(app),
+                                   AddVerifyCommand(app),    AddPlanCommand(app)};
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string name = argv[1];

@@ -11,6 +11,7 @@
 #include "galvaplan/model/integrators.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/model/units.hpp"
+#include "outputs.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -27,23 +28,6 @@ struct SimulateFlags {
   double duration_s = 0.0;
   double rate_hz = 100.0;
 };
-
-template <typename State>
-void WriteTrajectory(std::ostream& out, const SimulationResult<State>& r,
-                     const FieldSchedule& schedule) {
-  out << "t_s,X_um,Y_um,phi_deg,Ex_V_per_cm,Ey_V_per_cm\n";
-  char line[200];
-  std::size_t hint = 0;
-  for (std::size_t i = 0; i < r.times.size(); ++i) {
-    const Pose p = PoseOf(r.states[i]);
-    const FieldVector e = schedule.FieldAt(r.times[i], &hint);
-    std::snprintf(line, sizeof line, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n", r.times[i],
-                  units::ToMicrometres(p.x), units::ToMicrometres(p.y), units::ToDegrees(p.heading),
-                  units::ToVoltsPerCentimetre(e.x()) + 0.0,
-                  units::ToVoltsPerCentimetre(e.y()) + 0.0);
-    out << line;
-  }
-}
 
 int RunSimulate(const SimulateFlags& o) {
   if (o.model != "full" && o.model != "overdamped") {
@@ -82,17 +66,17 @@ int RunSimulate(const SimulateFlags& o) {
   AtomicFile file(o.out);
   if (o.model == "full") {
     const ExponentialIntegrator sim{FullDynamics(scenario.cell)};
-    WriteTrajectory(file.stream(),
-                    sim.Simulate(FullDynamics::AtRest(scenario.start.x, scenario.start.y,
-                                                      scenario.start.heading),
-                                 schedule, so, sway.get()),
-                    schedule);
+    WriteTrajectoryCsv(file.stream(),
+                       sim.Simulate(FullDynamics::AtRest(scenario.start.x, scenario.start.y,
+                                                         scenario.start.heading),
+                                    schedule, so, sway.get()),
+                       schedule);
   } else {
     const AdaptiveIntegrator sim{OverdampedDynamics(scenario.cell)};
-    WriteTrajectory(file.stream(),
-                    sim.Simulate({scenario.start.x, scenario.start.y, scenario.start.heading},
-                                 schedule, so, sway.get()),
-                    schedule);
+    WriteTrajectoryCsv(file.stream(),
+                       sim.Simulate({scenario.start.x, scenario.start.y, scenario.start.heading},
+                                    schedule, so, sway.get()),
+                       schedule);
   }
   file.Commit();
   std::cout << "wrote " << o.out << " (" << o.model << " model, " << so.duration << " s)\n";

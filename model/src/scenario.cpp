@@ -79,13 +79,15 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
       c.Range("cell.width_um", 2 * cell.half_width, um, 0, kMaxCellSize, false, "a width in um");
   const bool offset_ok = c.Range("cell.boundary_offset_um", cell.boundary_offset, um, 0,
                                  kMaxCellSize, false, "an offset in um");
-  if (offset_ok && width_ok && !(cell.boundary_offset < cell.half_width)) {
+  // Compared with a relative margin: 12.5 µm against 25 µm / 2 is equal in the file's terms even
+  // when the conversions to metres round differently.
+  if (offset_ok && width_ok && !(cell.boundary_offset < cell.half_width * (1 - 1e-12))) {
     c.Add("cell.boundary_offset_um",
           "the boundary offset l = " + Num(cell.boundary_offset / um) +
               " um must be smaller than half the width (R = " + Num(cell.half_width / um) +
               " um): the model needs 0 < l < R < L");
   }
-  if (width_ok && length_ok && !(cell.half_width < cell.half_length)) {
+  if (width_ok && length_ok && !(cell.half_width < cell.half_length * (1 - 1e-12))) {
     c.Add("cell.width_um",
           "the width " + Num(2 * cell.half_width / um) + " um must be smaller than the length " +
               Num(2 * cell.half_length / um) + " um (the cell is an ellipse R < L)");

@@ -1,0 +1,39 @@
+// The output files shared by `plan` and `verify --report` (design.md §4): schedule.csv,
+// trajectory.csv (the full-model simulation), summary.json and plot.png, written together.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/verification.hpp"
+
+namespace galvaplan::cli {
+
+/// What produced the schedule.
+struct PlanInfo {
+  std::string method;  ///< "collocation", "ompl", "ompl+collocation", "given"
+  std::string status;  ///< "success", "failed", ...
+  double solve_time_s = 0.0;
+  int iterations = 0;
+};
+
+/// Trajectory CSV: t_s,X_um,Y_um,phi_deg,Ex_V_per_cm,Ey_V_per_cm.
+template <typename State>
+void WriteTrajectoryCsv(std::ostream& out, const model::SimulationResult<State>& r,
+                        const model::FieldSchedule& schedule);
+
+/// summary.json (design.md §4, plus the field-rate keys and the scenario's geometry for plots).
+nlohmann::json SummaryJson(const model::Scenario& scenario, const model::FieldSchedule& schedule,
+                           const model::VerificationReport& report, const PlanInfo& info);
+
+/// Writes the four files into `dir` atomically (all or none). Throws UsageError for a bad
+/// directory, std::runtime_error if writing or plotting fails.
+void WritePlanOutputs(const std::string& dir, const model::Scenario& scenario,
+                      const model::FieldSchedule& schedule, const model::VerificationReport& report,
+                      const PlanInfo& info);
+
+}  // namespace galvaplan::cli

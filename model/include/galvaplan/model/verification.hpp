@@ -1,0 +1,94 @@
+// Verification of a field schedule against a scenario by forward simulation of the full model.
+//
+// The schedule is simulated with the full 6-state model (Eq. 10) from the scenario's start, at
+// rest, for the schedule's length (or max_duration_s when the schedule is a single row). Then:
+//
+//  - Waypoints, in order: waypoint k is reached at the first time after waypoint k−1 was reached
+//    at which the centre is within its radius (and the heading within its window, when given).
+//    Reported: reached, the time, the closest approach and the miss (closest approach minus the
+//    radius, 0 when reached).
+//  - The path: sampled every `sample_interval` (1 ms) from integrator steps of at most that
+//    length; consecutive samples are joined by chords. Between 1 ms samples a cell moves
+//    ≤ 1.7 µm and turns ≤ 3 rad/s × 1 ms, so the chord is within κd²/8 ≈ 3 nm of the path:
+//    obstacles are checked against every chord (segment–disc distance), the chamber at every
+//    sample (a convex box contains a chord whose ends it contains).
+//  - The schedule itself, exactly on its piecewise-linear rows: |E| ≤ E_max everywhere;
+//    E_min ≤ |E| wherever the field is on (|E| > 0; a field exactly off is the regular state);
+//    the rate |ΔE|/Δt between rows ≤ max_rate (a jump violates any finite limit); the length
+//    ≤ max_duration_s.
+//  - Optionally, a Monte-Carlo run under the sway and noise of Sec. 3.5: the fraction of cells
+//    that reach every waypoint in order (reported; it does not decide `passed`).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/sway.hpp"
+
+namespace galvaplan::model {
+
+struct VerificationOptions {
+  double sample_interval = 1.0e-3;  ///< [s] path samples (and the largest integrator step)
+  int monte_carlo_cells = 0;        ///< 0: no Monte-Carlo run
+  std::uint64_t seed = 1;           ///< seed of the Monte-Carlo run
+  int threads = 0;                  ///< Monte-Carlo worker threads; 0 = all cores
+  SwayParameters sway;              ///< sway and noise of the Monte-Carlo cells
+  void Validate() const;            ///< throws std::invalid_argument naming the option
+};
+
+struct WaypointResult {
+  std::size_t index = 0;
+  bool reached = false;
+  double time = 0.0;     ///< when reached [s]
+  double closest = 0.0;  ///< closest approach of the centre while it was the next waypoint [m]
+  double miss = 0.0;     ///< max(0, closest − radius) [m]; 0 when reached
+  double heading = 0.0;  ///< heading when reached (or at the closest approach) [rad]
+};
+
+struct Violation {
+  enum class Kind { kFieldAboveMax, kFieldBelowMin, kRate, kDuration, kChamber, kObstacle };
+  Kind kind;
+  double time = 0.0;    ///< where it occurs first [s]
+  double value = 0.0;   ///< the offending value (SI; +inf for a jump's rate)
+  double limit = 0.0;   ///< the bound it breaks (SI)
+  std::string message;  ///< one line, in file units, saying what and how to fix or lift it
+};
+
+struct VerificationReport {
+  bool passed = false;  ///< every waypoint reached in order and no violation
+  std::vector<WaypointResult> waypoints;
+  std::vector<Violation> violations;
+  double duration = 0.0;           ///< simulated time [s]
+  double max_field = 0.0;          ///< largest |E| of the schedule [V/m]
+  double peak_rate = 0.0;          ///< largest |ΔE|/Δt between rows [V/m/s]; +inf for a jump
+  double peak_rate_time = 0.0;     ///< where it occurs [s]
+  std::optional<double> max_rate;  ///< the scenario's limit [V/m/s]; empty = unlimited
+  double max_miss = 0.0;           ///< largest miss over the waypoints [m]
+  SimulationResult<FullDynamics::State> trajectory;  ///< the samples
+  std::optional<double> monte_carlo_success;         ///< fraction of noisy cells reaching all
+  int monte_carlo_cells = 0;
+
+  /// One line: "verification passed: 5/5 waypoints, no violations" or what failed.
+  [[nodiscard]] std::string BriefReport() const;
+  /// Per-waypoint lines and every violation, in file units.
+  [[nodiscard]] std::string FullReport() const;
+};
+
+/// Throws ScenarioError if the scenario is invalid, std::invalid_argument on bad options.
+VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,
+                                  const VerificationOptions& options = {});
+
+/// Largest |ΔE|/Δt between consecutive rows [V/m/s] (+inf at a jump) and where it occurs (the
+/// start of the pair). 0 for a schedule of one row.
+struct RatePeak {
+  double rate = 0.0;
+  double time = 0.0;
+};
+RatePeak PeakRate(const FieldSchedule& schedule);
+
+}  // namespace galvaplan::model

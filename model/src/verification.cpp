@@ -1,0 +1,340 @@
+#include "galvaplan/model/verification.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "galvaplan/model/monte_carlo.hpp"
+#include "galvaplan/model/units.hpp"
+
+namespace galvaplan::model {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string Fmt(double v, int precision = 4) {
+  std::ostringstream os;
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+std::string Um(double m) {
+  return Fmt(units::ToMicrometres(m)) + " um";
+}
+std::string Vcm(double v_per_m) {
+  return Fmt(units::ToVoltsPerCentimetre(v_per_m)) + " V/cm";
+}
+
+Pose Lerp(const Pose& a, const Pose& b, double s) {
+  return {a.x + s * (b.x - a.x), a.y + s * (b.y - a.y), a.heading + s * (b.heading - a.heading)};
+}
+
+// Smallest s in [0, 1] with |a + s(b − a) − c| ≤ r, or −1.
+double FirstInside(const Pose& a, const Pose& b, const Eigen::Vector2d& c, double r) {
+  const double dx = b.x - a.x, dy = b.y - a.y, fx = a.x - c.x(), fy = a.y - c.y();
+  const double A = dx * dx + dy * dy, B = 2 * (fx * dx + fy * dy), C = fx * fx + fy * fy - r * r;
+  if (C <= 0.0) return 0.0;
+  if (A == 0.0) return -1.0;
+  const double disc = B * B - 4 * A * C;
+  if (disc < 0.0) return -1.0;
+  const double s = (-B - std::sqrt(disc)) / (2 * A);
+  return s >= 0.0 && s <= 1.0 ? s : -1.0;
+}
+
+// Distance from c to the segment a–b and the parameter of the closest point.
+double SegmentDistance(const Pose& a, const Pose& b, const Eigen::Vector2d& c, double* at) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double len2 = dx * dx + dy * dy;
+  double s = len2 > 0.0 ? ((c.x() - a.x) * dx + (c.y() - a.y) * dy) / len2 : 0.0;
+  s = std::clamp(s, 0.0, 1.0);
+  if (at) *at = s;
+  return std::hypot(a.x + s * dx - c.x(), a.y + s * dy - c.y());
+}
+
+bool HeadingOk(const Waypoint& w, double heading) {
+  if (!w.heading) return true;
+  const double d = std::remainder(heading - *w.heading, 2.0 * std::numbers::pi);
+  return std::abs(d) <= w.heading_tolerance;
+}
+
+// The in-order waypoint logic on a sampled path.
+std::vector<WaypointResult> CheckWaypoints(const Scenario& s, const std::vector<double>& times,
+                                           const std::vector<Pose>& poses) {
+  std::vector<WaypointResult> out(s.waypoints.size());
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k].index = k;
+    out[k].closest = kInf;
+  }
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < poses.size() && next < out.size(); ++i) {
+    const Pose& b = poses[i];
+    const double tb = times[i];
+    Pose a = i > 0 ? poses[i - 1] : poses[i];
+    double ta = i > 0 ? times[i - 1] : times[i];
+    // The chord a–b may reach several waypoints in turn; each one after the previous.
+    while (next < out.size()) {
+      const Waypoint& w = s.waypoints[next];
+      WaypointResult& r = out[next];
+      double at = 0.0;
+      const double d = SegmentDistance(a, b, w.position, &at);
+      if (d < r.closest) {
+        r.closest = d;
+        r.heading = Lerp(a, b, at).heading;
+      }
+      const double s_in = FirstInside(a, b, w.position, w.radius);
+      if (s_in < 0.0) break;
+      // Inside from s_in on (the chord is short); the first point with the heading in its window.
+      double found = -1.0;
+      for (int k = 0; k <= 32 && found < 0.0; ++k) {
+        const double sk = s_in + (1.0 - s_in) * k / 32.0;
+        const Pose p = Lerp(a, b, sk);
+        if (std::hypot(p.x - w.position.x(), p.y - w.position.y()) <= w.radius * (1 + 1e-12) &&
+            HeadingOk(w, p.heading)) {
+          found = sk;
+        }
+      }
+      if (found < 0.0) break;
+      const Pose p = Lerp(a, b, found);
+      r.reached = true;
+      r.time = ta + found * (tb - ta);
+      r.heading = p.heading;
+      r.miss = 0.0;
+      r.closest = std::min(r.closest, std::hypot(p.x - w.position.x(), p.y - w.position.y()));
+      ++next;
+      a = p;  // the rest of the chord
+      ta = r.time;
+    }
+  }
+  for (WaypointResult& r : out) {
+    if (!r.reached && std::isfinite(r.closest)) {
+      r.miss = std::max(0.0, r.closest - s.waypoints[r.index].radius);
+    }
+    if (!std::isfinite(r.closest)) r.closest = 0.0;
+  }
+  return out;
+}
+
+std::vector<Pose> Poses(const SimulationResult<FullDynamics::State>& r) {
+  std::vector<Pose> poses;
+  poses.reserve(r.states.size());
+  for (const auto& q : r.states)
+    poses.push_back(PoseOf(q));
+  return poses;
+}
+
+void CheckSchedule(const Scenario& s, const FieldSchedule& schedule, VerificationReport& rep) {
+  const auto& rows = schedule.rows();
+  const double e_max = s.field.max_magnitude, e_min = s.field.min_magnitude;
+  bool above_reported = false, below_reported = false;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const double m = rows[i].field.norm();
+    rep.max_field = std::max(rep.max_field, m);
+    if (m > e_max * (1 + 1e-12) && !above_reported) {
+      above_reported = true;
+      rep.violations.push_back({Violation::Kind::kFieldAboveMax, rows[i].time, m, e_max,
+                                "|E| = " + Vcm(m) + " at t = " + Fmt(rows[i].time) +
+                                    " s is above field.max_V_per_cm = " + Vcm(e_max)});
+    }
+  }
+  // E_min while the field is on: at every row and the minimum over each linear segment.
+  for (std::size_t i = 0; i < rows.size() && !below_reported; ++i) {
+    const FieldVector a = rows[i].field;
+    double lowest = a.norm(), when = rows[i].time;
+    bool on = lowest > 0.0;
+    if (i + 1 < rows.size() && rows[i + 1].time > rows[i].time) {
+      const FieldVector d = rows[i + 1].field - a;
+      const double sd =
+          d.squaredNorm() > 0.0 ? std::clamp(-a.dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+      const double m = (a + sd * d).norm();
+      on = on || rows[i + 1].field.norm() > 0.0;
+      if (m < lowest) {
+        lowest = m;
+        when = rows[i].time + sd * (rows[i + 1].time - rows[i].time);
+      }
+    }
+    if (on && lowest < e_min * (1 - 1e-12)) {
+      below_reported = true;
+      rep.violations.push_back(
+          {Violation::Kind::kFieldBelowMin, when, lowest, e_min,
+           "|E| = " + Vcm(lowest) + " at t = " + Fmt(when) + " s is below field.min_V_per_cm = " +
+               Vcm(e_min) + " while the field is on (only exactly 0, the field off, is allowed)"});
+    }
+  }
+  const RatePeak peak = PeakRate(schedule);
+  rep.peak_rate = peak.rate;
+  rep.peak_rate_time = peak.time;
+  rep.max_rate = s.field.max_rate;
+  if (s.field.max_rate && peak.rate > *s.field.max_rate * (1 + 1e-9)) {
+    const std::string what = std::isinf(peak.rate)
+                                 ? "a jump (two rows at t = " + Fmt(peak.time) + " s)"
+                                 : "|dE/dt| = " + Fmt(units::ToVoltsPerCentimetre(peak.rate)) +
+                                       " V/cm/s after t = " + Fmt(peak.time) + " s";
+    rep.violations.push_back(
+        {Violation::Kind::kRate, peak.time, peak.rate, *s.field.max_rate,
+         "field rate: " + what + " exceeds field.max_rate_V_per_cm_per_s = " +
+             Fmt(units::ToVoltsPerCentimetre(*s.field.max_rate)) +
+             " V/cm/s; set it to 'unlimited' (or higher) in the scenario to allow it"});
+  }
+  if (s.max_duration && schedule.Duration() > *s.max_duration * (1 + 1e-12)) {
+    rep.violations.push_back({Violation::Kind::kDuration, *s.max_duration, schedule.Duration(),
+                              *s.max_duration,
+                              "the schedule lasts " + Fmt(schedule.Duration()) +
+                                  " s, longer than max_duration_s = " + Fmt(*s.max_duration)});
+  }
+}
+
+void CheckPath(const Scenario& s, const std::vector<double>& times, const std::vector<Pose>& poses,
+               VerificationReport& rep) {
+  if (s.chamber) {
+    const Chamber& c = *s.chamber;
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      const Pose& p = poses[i];
+      const double out = std::max({c.x_min - p.x, p.x - c.x_max, c.y_min - p.y, p.y - c.y_max});
+      if (out > 0.0) {
+        rep.violations.push_back({Violation::Kind::kChamber, times[i], out, 0.0,
+                                  "the cell leaves the chamber at t = " + Fmt(times[i]) + " s (" +
+                                      Um(out) + " outside, at (" + Um(p.x) + ", " + Um(p.y) +
+                                      "))"});
+        break;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < s.obstacles.size(); ++k) {
+    const Obstacle& o = s.obstacles[k];
+    double deepest = 0.0, first = -1.0;
+    for (std::size_t i = 1; i < poses.size(); ++i) {
+      double at = 0.0;
+      const double d = SegmentDistance(poses[i - 1], poses[i], o.centre, &at);
+      if (d < o.radius) {
+        if (first < 0.0) {
+          const double s_in =
+              std::max(0.0, FirstInside(poses[i - 1], poses[i], o.centre, o.radius));
+          first = times[i - 1] + s_in * (times[i] - times[i - 1]);
+        }
+        deepest = std::max(deepest, o.radius - d);
+      }
+    }
+    if (first >= 0.0) {
+      rep.violations.push_back({Violation::Kind::kObstacle, first, deepest, o.radius,
+                                "the cell enters obstacles[" + std::to_string(k) + "] at t = " +
+                                    Fmt(first) + " s (up to " + Um(deepest) + " deep)"});
+    }
+  }
+}
+
+}  // namespace
+
+void VerificationOptions::Validate() const {
+  if (!std::isfinite(sample_interval) || sample_interval <= 0.0 || sample_interval > 0.01) {
+    throw std::invalid_argument("verification sample_interval must be in (0, 0.01] s");
+  }
+  if (monte_carlo_cells < 0 || monte_carlo_cells > 1'000'000) {
+    throw std::invalid_argument("verification monte_carlo_cells must be in [0, 1e6]");
+  }
+  sway.Validate();
+}
+
+RatePeak PeakRate(const FieldSchedule& schedule) {
+  RatePeak peak;
+  const auto& rows = schedule.rows();
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double dt = rows[i].time - rows[i - 1].time;
+    const double de = (rows[i].field - rows[i - 1].field).norm();
+    const double rate = dt > 0.0 ? de / dt : (de > 0.0 ? kInf : 0.0);
+    if (rate > peak.rate) peak = {rate, rows[i - 1].time};
+  }
+  return peak;
+}
+
+VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,
+                                  const VerificationOptions& options) {
+  scenario.Validate();
+  options.Validate();
+  VerificationReport rep;
+  rep.duration =
+      schedule.Duration() > 0.0 ? schedule.Duration() : scenario.max_duration.value_or(0.0);
+  if (!(rep.duration > 0.0)) {
+    throw std::invalid_argument(
+        "the schedule has a single row and the scenario no max_duration_s: nothing to simulate");
+  }
+  CheckSchedule(scenario, schedule, rep);
+
+  const ExponentialIntegrator sim(FullDynamics(scenario.cell), {options.sample_interval});
+  SimulationOptions so;
+  so.duration = rep.duration;
+  so.output_interval = options.sample_interval;
+  const FullDynamics::State start =
+      FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
+  rep.trajectory = sim.Simulate(start, schedule, so);
+  const std::vector<Pose> poses = Poses(rep.trajectory);
+  rep.waypoints = CheckWaypoints(scenario, rep.trajectory.times, poses);
+  for (const WaypointResult& w : rep.waypoints)
+    rep.max_miss = std::max(rep.max_miss, w.miss);
+  CheckPath(scenario, rep.trajectory.times, poses, rep);
+
+  if (options.monte_carlo_cells > 0) {
+    MonteCarloOptions mc;
+    mc.cells = options.monte_carlo_cells;
+    mc.seed = options.seed;
+    mc.threads = options.threads;
+    mc.sway_parameters = options.sway;
+    const auto cells =
+        RunMonteCarlo(scenario.cell, start, schedule, so, mc, {options.sample_interval});
+    int success = 0;
+    for (const CellOutcome& c : cells) {
+      const auto w = CheckWaypoints(scenario, c.result.times, Poses(c.result));
+      success += std::all_of(w.begin(), w.end(), [](const WaypointResult& x) { return x.reached; });
+    }
+    rep.monte_carlo_cells = mc.cells;
+    rep.monte_carlo_success = static_cast<double>(success) / mc.cells;
+  }
+  const bool all_reached = std::all_of(rep.waypoints.begin(), rep.waypoints.end(),
+                                       [](const WaypointResult& w) { return w.reached; });
+  rep.passed = all_reached && rep.violations.empty();
+  return rep;
+}
+
+std::string VerificationReport::BriefReport() const {
+  const auto reached = std::count_if(waypoints.begin(), waypoints.end(),
+                                     [](const WaypointResult& w) { return w.reached; });
+  std::string s =
+      std::string("verification ") + (passed ? "passed" : "FAILED") + ": " +
+      std::to_string(reached) + "/" + std::to_string(waypoints.size()) +
+      " waypoints reached in order, " +
+      (violations.empty() ? "no violations" : std::to_string(violations.size()) + " violation(s)") +
+      " (full model, " + Fmt(duration) + " s)";
+  if (monte_carlo_success) {
+    s += "; Monte Carlo: " + Fmt(100.0 * *monte_carlo_success) + " % of " +
+         std::to_string(monte_carlo_cells) + " noisy cells reach every waypoint";
+  }
+  return s;
+}
+
+std::string VerificationReport::FullReport() const {
+  std::ostringstream os;
+  os << BriefReport() << "\n";
+  for (const WaypointResult& w : waypoints) {
+    os << "  waypoint " << w.index << ": ";
+    if (w.reached) {
+      os << "reached at t = " << Fmt(w.time, 6) << " s, heading "
+         << Fmt(units::ToDegrees(w.heading)) << " deg\n";
+    } else {
+      os << "NOT reached; closest approach " << Um(w.closest) << " (missed by " << Um(w.miss)
+         << ")\n";
+    }
+  }
+  os << "  largest |E| " << Vcm(max_field) << "; peak rate "
+     << (std::isinf(peak_rate) ? std::string("a jump")
+                               : Fmt(units::ToVoltsPerCentimetre(peak_rate)) + " V/cm/s")
+     << " at t = " << Fmt(peak_rate_time) << " s (limit "
+     << (max_rate ? Fmt(units::ToVoltsPerCentimetre(*max_rate)) + " V/cm/s"
+                  : std::string("unlimited"))
+     << ")\n";
+  for (const Violation& v : violations)
+    os << "  violation: " << v.message << "\n";
+  return os.str();
+}
+
+}  // namespace galvaplan::model

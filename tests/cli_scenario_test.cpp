@@ -1,0 +1,185 @@
+// End-to-end: bad scenario files through every command that reads one (exit 2, the message
+// names the file, line and key, nothing is written), and verify's exit statuses and reports.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status = -1;
+  std::string output;
+};
+
+Result RunCli(const std::string& args) {
+  const std::string command = std::string(GALVAPLAN_CLI_PATH) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe))
+    r.output += buffer.data();
+  const int raw = pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+const std::string kExamples = std::string(GALVAPLAN_SOURCE_DIR) + "/examples";
+
+class CliScenario : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() /
+            ("galvaplan_cli_scenario_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    for (char& c : name_ = root_.filename().string())
+      c = c == '/' ? '_' : c;
+    fs::remove_all(root_);
+    fs::create_directories(root_ / "out");
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = root_ / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  bool OutputEmpty() const { return fs::is_empty(root_ / "out"); }
+  std::string Out(const std::string& name) const { return (root_ / "out" / name).string(); }
+  fs::path root_;
+  std::string name_;
+};
+
+struct BadScenario {
+  const char* name;
+  const char* yaml;
+  const char* expected;  // after "<file>:"
+};
+
+class CliBadScenario : public CliScenario, public ::testing::WithParamInterface<BadScenario> {};
+
+TEST_P(CliBadScenario, EveryCommandExitsTwoNamesTheLineAndKeyAndWritesNothing) {
+  const std::string file = Write("bad.yaml", GetParam().yaml);
+  const std::string schedule = kExamples + "/schedules/straight.csv";
+  for (const std::string& command :
+       {"simulate " + file + " --schedule " + schedule + " --out " + Out("t.csv"),
+        "verify " + file + " --schedule " + schedule + " --report " + Out("report"),
+        "plan " + file + " --out " + Out("plan")}) {
+    const Result r = RunCli(command);
+    EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(file + ":" + GetParam().expected), std::string::npos) << command << "\n"
+                                                                                  << r.output;
+    EXPECT_TRUE(OutputEmpty()) << command;
+  }
+}
+
+#define START "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
+#define WAYPOINT "waypoints:\n  - {x_um: 1000, y_um: 0, radius_um: 25}\n"
+#define CHAMBER "chamber: {x_min_um: -2000, x_max_um: 2000, y_min_um: -2000, y_max_um: 2000}\n"
+
+INSTANTIATE_TEST_SUITE_P(
+    Inputs, CliBadScenario,
+    ::testing::Values(
+        BadScenario{"SyntaxError", START "waypoints:\n  - {x_um: 1, y_um: 2\n",
+                    "4: YAML syntax error"},
+        BadScenario{"UnknownKeyTypo", START WAYPOINT "feild: {max_V_per_cm: 5}\n",
+                    "4: feild: unknown key (did you mean 'field'?)"},
+        BadScenario{"WrongType", START "waypoints:\n  - {x_um: far, y_um: 0}\n",
+                    "3: waypoints[0].x_um: expected a number, got 'far'"},
+        BadScenario{"MissingRequiredKey", "start: {x_um: 0, y_um: 0}\n" WAYPOINT,
+                    "1: start.heading_deg: missing required key"},
+        BadScenario{"NonFinite", START WAYPOINT "field: {max_V_per_cm: .nan}\n",
+                    "4: field.max_V_per_cm: expected a finite number"},
+        BadScenario{"AbsurdNumber",
+                    START "waypoints:\n  - {x_um: 1000, y_um: 0, radius_um: 1e12}\n",
+                    "3: waypoints[0].radius_um: expected a radius in um <="},
+        BadScenario{"OffsetNotBelowHalfWidth", "cell: {boundary_offset_um: 12.5}\n" START WAYPOINT,
+                    "1: cell.boundary_offset_um:"},
+        BadScenario{"WidthNotBelowLength", "cell: {length_um: 20}\n" START WAYPOINT,
+                    "1: cell.width_um:"},
+        BadScenario{"MinAboveMax", START WAYPOINT "field: {max_V_per_cm: 1, min_V_per_cm: 2}\n",
+                    "4: field.min_V_per_cm: E_min = 2 V/cm is above E_max = 1 V/cm"},
+        BadScenario{"LethalWithoutOverride", START WAYPOINT "field: {max_V_per_cm: 6.5}\n",
+                    "4: field.max_V_per_cm: E_max = 6.5 V/cm is above 6 V/cm"},
+        BadScenario{"StartOutsideChamber",
+                    "start: {x_um: 0, y_um: 2500, heading_deg: 0}\n" WAYPOINT CHAMBER,
+                    "1: start: the start (0, 2500) um is outside the chamber"},
+        BadScenario{"WaypointOutsideChamber",
+                    START "waypoints:\n  - {x_um: 3000, y_um: 0, radius_um: 25}\n" CHAMBER,
+                    "3: waypoints[0]: the waypoint (3000, 0) um is outside the chamber"},
+        BadScenario{"StartInsideObstacle",
+                    START WAYPOINT "obstacles:\n  - {x_um: 0, y_um: 20, radius_um: 30}\n",
+                    "1: start: the start is inside obstacles[0]"},
+        BadScenario{"WaypointInsideObstacle",
+                    START WAYPOINT "obstacles:\n  - {x_um: 1000, y_um: 20, radius_um: 30}\n",
+                    "3: waypoints[0]: the waypoint's centre is inside obstacles[0]"},
+        BadScenario{"NoWaypoints", START "waypoints: []\n",
+                    "2: waypoints: expected at least one waypoint"},
+        BadScenario{"BadRateValue", START WAYPOINT "field: {max_rate_V_per_cm_per_s: -5}\n",
+                    "4: field.max_rate_V_per_cm_per_s: expected a rate"}),
+    [](const ::testing::TestParamInfo<BadScenario>& param_info) {
+      return std::string(param_info.param.name);
+    });
+
+TEST_F(CliScenario, VerifyPassesTheHandWrittenStraightSchedule) {
+  const Result r = RunCli("verify " + kExamples + "/scenarios/straight.yaml --schedule " +
+                          kExamples + "/schedules/straight.csv");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("verification passed: 1/1 waypoints"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("waypoint 0: reached at t = 1.21"), std::string::npos) << r.output;
+}
+
+TEST_F(CliScenario, VerifyFailsTheWrongScheduleWithTheRightReport) {
+  const Result r = RunCli("verify " + kExamples + "/scenarios/straight.yaml --schedule " +
+                          kExamples + "/schedules/straight_wrong.csv --report " + Out("rep"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("verification FAILED: 0/1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("waypoint 0: NOT reached; closest approach"), std::string::npos);
+  for (const char* f : {"schedule.csv", "trajectory.csv", "summary.json", "plot.png"}) {
+    EXPECT_TRUE(fs::exists(Out("rep") + "/" + f)) << f;
+  }
+  std::ifstream summary(Out("rep") + "/summary.json");
+  const std::string text((std::istreambuf_iterator<char>(summary)),
+                         std::istreambuf_iterator<char>());
+  for (const char* key : {"\"status\"", "\"method\"", "\"objective\"", "\"duration_s\"",
+                          "\"solve_time_s\"", "\"iterations\"", "\"max_field_V_per_cm\"",
+                          "\"waypoints\"", "\"miss_um\"", "\"verification\"", "\"max_miss_um\"",
+                          "\"max_rate_V_per_cm_per_s\"", "\"peak_rate_V_per_cm_per_s\""}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+}
+
+TEST_F(CliScenario, VerifyReportsARateViolationAndHowToLiftIt) {
+  const std::string step =
+      Write("step.csv", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,5,0\n0.5,5,0\n0.5,4,0\n2.5,4,0\n");
+  const Result strict =
+      RunCli("verify " + kExamples + "/scenarios/straight.yaml --schedule " + step);
+  EXPECT_EQ(strict.status, 1) << strict.output;
+  EXPECT_NE(strict.output.find("a jump (two rows at t = 0.5 s)"), std::string::npos)
+      << strict.output;
+  EXPECT_NE(strict.output.find("set it to 'unlimited'"), std::string::npos);
+  const std::string unlimited =
+      Write("unlimited.yaml", START WAYPOINT "field: {max_rate_V_per_cm_per_s: unlimited}\n");
+  const Result lax = RunCli("verify " + unlimited + " --schedule " + step);
+  EXPECT_EQ(lax.status, 0) << lax.output;
+}
+
+TEST_F(CliScenario, PlanWithoutAPlannerExitsOneAndWritesNothing) {
+  const Result r = RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --out " + Out("plan"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("no planner available"), std::string::npos);
+  EXPECT_FALSE(fs::exists(Out("plan")));
+  const Result bad =
+      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method rrt --out " + Out("plan"));
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.output.find("--method"), std::string::npos);
+}
+
+}  // namespace
