@@ -15,6 +15,18 @@ endif()
 option(GALVAPLAN_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(GALVAPLAN_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GALVAPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(GALVAPLAN_FUZZ "Build the libFuzzer targets (clang; make fuzz)" OFF)
+set(GALVAPLAN_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (make sanitize)")
+
+if(GALVAPLAN_SANITIZE)
+  add_compile_options(-fsanitize=${GALVAPLAN_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${GALVAPLAN_SANITIZE})
+endif()
+if(GALVAPLAN_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings for galvaplan's own targets only (third-party headers are included as SYSTEM).
 add_library(galvaplan_warnings INTERFACE)
@@ -44,6 +56,10 @@ if(GALVAPLAN_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(GALVAPLAN_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(GALVAPLAN_BUILD_BENCHMARKS)

@@ -14,6 +14,8 @@ packages=(
   libyaml-cpp-dev      # scenario files
   # tests and benchmarks (Boost.Odeint is the independent reference and the baseline)
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
+  # make fuzz: libFuzzer comes with clang's runtime
+  clang libclang-rt-14-dev
   # plots (the plotting scripts run with Debian's python3)
   python3 python3-matplotlib
 )

@@ -20,6 +20,7 @@ galvaplan_add_test(stochastic_test stochastic_test.cpp)
 galvaplan_add_test(experiments_test experiments_test.cpp)
 galvaplan_add_test(scenario_test scenario_test.cpp)
 galvaplan_add_test(verification_test verification_test.cpp)
+galvaplan_add_test(chattering_test chattering_test.cpp)
 find_package(Boost 1.71 REQUIRED)  # Boost.Odeint (header-only): the independent reference
 target_link_libraries(integrators_test PRIVATE Boost::headers)
 
