@@ -46,6 +46,7 @@ find_package(nlohmann_json 3.2 REQUIRED)
 
 add_subdirectory(model)
 add_subdirectory(cli)
+add_subdirectory(examples)
 
 # Umbrella target: everything a user's program links against.
 add_library(galvaplan INTERFACE)
