@@ -45,13 +45,14 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.2 REQUIRED)
 
 add_subdirectory(model)
+add_subdirectory(optimal_control)
 add_subdirectory(cli)
 add_subdirectory(examples)
 
 # Umbrella target: everything a user's program links against.
 add_library(galvaplan INTERFACE)
 add_library(galvaplan::galvaplan ALIAS galvaplan)
-target_link_libraries(galvaplan INTERFACE galvaplan::model)
+target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control)
 
 if(GALVAPLAN_BUILD_TESTS)
   enable_testing()

@@ -29,12 +29,12 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# The main job (for now): the torque/propulsion/potential profile of Figs. 5-6 at 5 V/cm.
+# The main job: plan the 5-waypoint zigzag (minimum time, Ipopt collocation), verify it on the
+# full model, and show the brief report and where the schedule and the plot are.
 demo: build
-	@mkdir -p $(DEMO_DIR)
-	$(GALVAPLAN) profile --field-V-per-cm 5 --out $(DEMO_DIR)/profile.csv
-	@echo "First rows (phi_deg, torque_Nm, propulsion_N, potential_J):"
-	@awk -F, 'NR == 1 || $$1 == -90 || $$1 == 0 || $$1 == 90 || $$1 == 180' $(DEMO_DIR)/profile.csv
+	@rm -rf $(DEMO_DIR)
+	$(GALVAPLAN) plan examples/scenarios/zigzag5.yaml --method collocation --out $(DEMO_DIR)
+	$(GALVAPLAN) verify examples/scenarios/zigzag5.yaml --schedule $(DEMO_DIR)/schedule.csv
 
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)

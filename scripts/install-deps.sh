@@ -12,6 +12,7 @@ packages=(
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output
   libyaml-cpp-dev      # scenario files
+  coinor-libipopt-dev liblapack-dev libblas-dev  # Ipopt (its pkg-config links -llapack -lblas)
   # tests and benchmarks (Boost.Odeint is the independent reference and the baseline)
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   # make fuzz: libFuzzer comes with clang's runtime

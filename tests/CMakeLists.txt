@@ -24,6 +24,11 @@ galvaplan_add_test(chattering_test chattering_test.cpp)
 find_package(Boost 1.71 REQUIRED)  # Boost.Odeint (header-only): the independent reference
 target_link_libraries(integrators_test PRIVATE Boost::headers)
 
+galvaplan_add_test(collocation_test collocation_test.cpp)
+target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
+target_include_directories(collocation_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)
+target_compile_definitions(collocation_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 foreach(cli_suite cli_test cli_scenario_test)
   galvaplan_add_test(${cli_suite} ${cli_suite}.cpp)
   add_dependencies(${cli_suite} galvaplan_cli)

@@ -171,8 +171,30 @@ TEST_F(CliScenario, VerifyReportsARateViolationAndHowToLiftIt) {
   EXPECT_EQ(lax.status, 0) << lax.output;
 }
 
+TEST_F(CliScenario, PlanByCollocationWritesVerifiedOutputs) {
+  const Result r = RunCli("plan " + kExamples +
+                          "/scenarios/zigzag5.yaml --method collocation --out " + Out("plan"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"schedule.csv", "trajectory.csv", "summary.json", "plot.png"}) {
+    EXPECT_TRUE(fs::exists(Out("plan") + "/" + f)) << f;
+  }
+  // The written schedule passes verify on its own.
+  const Result v = RunCli("verify " + kExamples + "/scenarios/zigzag5.yaml --schedule " +
+                          Out("plan") + "/schedule.csv");
+  EXPECT_EQ(v.status, 0) << v.output;
+}
+
+TEST_F(CliScenario, PlanFailureExitsOneAndWritesNothing) {
+  const std::string far =
+      Write("far.yaml", START "waypoints:\n  - {x_um: 5000, y_um: 0}\nmax_duration_s: 1\n");
+  const Result r = RunCli("plan " + far + " --out " + Out("plan"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_FALSE(fs::exists(Out("plan")));
+}
+
 TEST_F(CliScenario, PlanWithoutAPlannerExitsOneAndWritesNothing) {
-  const Result r = RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --out " + Out("plan"));
+  const Result r =
+      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method ompl --out " + Out("plan"));
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("no planner available"), std::string::npos);
   EXPECT_FALSE(fs::exists(Out("plan")));

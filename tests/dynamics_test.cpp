@@ -197,3 +197,61 @@ TEST(Dynamics, EvaluationDoesNotAllocate) {
 
 }  // namespace
 }  // namespace galvaplan::model
+
+#include <unsupported/Eigen/AutoDiff>
+
+namespace galvaplan::model {
+namespace {
+
+TEST(OverdampedDynamics, TemplatedRatesMatchTheAnalyticJacobian) {
+  // RatesT differentiated by forward-mode AD must equal Linearize's hand-derived Jacobians.
+  using Ad = Eigen::AutoDiffScalar<Eigen::Vector3d>;
+  const OverdampedDynamics dyn{CellParameters{}};
+  for (const Sample& s : RandomSamples(CellParameters{}, 200, 5)) {
+    const auto r =
+        dyn.RatesT<Ad>(Ad(s.heading, 3, 0), Ad(s.field.x(), 3, 1), Ad(s.field.y(), 3, 2));
+    OverdampedDynamics::StateJacobian A;
+    OverdampedDynamics::FieldJacobian B;
+    OverdampedDynamics::State f;
+    dyn.Linearize({s.x, s.y, s.heading}, s.field, &f, &A, &B);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(r[i].value(), f[i], 1e-14 * (std::abs(f[i]) + 1e-3));
+      const double scale = std::abs(A(i, 2)) + B.row(i).cwiseAbs().maxCoeff() * 500.0 + 1e-9;
+      EXPECT_NEAR(r[i].derivatives()[0], A(i, 2), 1e-10 * scale);
+      EXPECT_NEAR(r[i].derivatives()[1], B(i, 0), 1e-10 * scale / 500.0);
+      EXPECT_NEAR(r[i].derivatives()[2], B(i, 1), 1e-10 * scale / 500.0);
+    }
+  }
+}
+
+TEST(LudloffForces, KinkSmoothingIsLocalSmoothAndSmall) {
+  const CellParameters p;
+  const double width = 0.01;  // band |L²c² − l²| < 0.01 l²
+  const LudloffForces exact(p), smooth(p, width);
+  const double kink = exact.KinkAngle();
+  double worst = 0.0;
+  for (int i = -2000; i <= 2000; ++i) {
+    const double phi = kink + 1e-5 * i;  // ±0.02 rad around the kink
+    const double dF = smooth.Propulsion(phi, 500.0) - exact.Propulsion(phi, 500.0);
+    const double z = std::pow(p.half_length * std::cos(phi), 2) - std::pow(p.boundary_offset, 2);
+    if (std::abs(z) >= width * std::pow(p.boundary_offset, 2)) {
+      EXPECT_EQ(dF, 0.0) << phi;
+    }
+    worst = std::max(worst, std::abs(dF));
+    EXPECT_EQ(smooth.Torque(phi, 500.0), exact.Torque(phi, 500.0));
+  }
+  // The band is 2.6e-4 rad wide around the kink; F's slopes there are ~4e-10 N/rad, so the
+  // blend moves F by at most ~1e-13 N (1e-3 of F).
+  EXPECT_LT(worst, 1e-3 * exact.Propulsion(kink, 500.0));
+  EXPECT_GT(worst, 0.0);
+  // And it is differentiable: the derivative is continuous across the kink.
+  const auto left =
+      smooth.EvaluateWithDerivatives(std::cos(kink - 1e-7), std::sin(kink - 1e-7), 500.0);
+  const auto right =
+      smooth.EvaluateWithDerivatives(std::cos(kink + 1e-7), std::sin(kink + 1e-7), 500.0);
+  EXPECT_NEAR(left.dpropulsion_dangle, right.dpropulsion_dangle,
+              1e-3 * std::abs(left.dpropulsion_dangle) + 1e-15);
+}
+
+}  // namespace
+}  // namespace galvaplan::model

@@ -19,8 +19,8 @@ Eigen::RowVector2d FieldGradient(const FieldVector& e, double magnitude, double 
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-OverdampedDynamics::OverdampedDynamics(const CellParameters& params)
-    : forces_(params),
+OverdampedDynamics::OverdampedDynamics(const CellParameters& params, double kink_smoothing)
+    : forces_(params, kink_smoothing),
       drag_(params.TranslationalDrag()),
       rotational_drag_(params.RotationalDrag()),
       inv_drag_(1.0 / drag_),

@@ -1,11 +1,18 @@
 #include "galvaplan/model/ludloff_forces.hpp"
 
+#include <Eigen/Core>
 #include <cmath>
+#include <stdexcept>
+#include <unsupported/Eigen/AutoDiff>
 
 namespace galvaplan::model {
 
-LudloffForces::LudloffForces(const CellParameters& params) : params_(params) {
+LudloffForces::LudloffForces(const CellParameters& params, double kink_smoothing)
+    : params_(params) {
   params_.Validate();
+  if (!std::isfinite(kink_smoothing) || kink_smoothing < 0.0 || kink_smoothing > 0.5) {
+    throw std::invalid_argument("LudloffForces: kink_smoothing must be in [0, 0.5]");
+  }
   const double L = params_.half_length, R = params_.half_width, l = params_.boundary_offset;
   f0n_ = params_.f0n;
   beta_ = params_.beta;
@@ -19,6 +26,7 @@ LudloffForces::LudloffForces(const CellParameters& params) : params_(params) {
   two_l_ = 2.0 * L;
   two_rl_ = 2.0 * R * L;
   regular_propulsion_ = 2.0 * f0n_ * l;
+  kink_band_ = kink_smoothing * l2_;
 }
 
 double LudloffForces::KinkAngle() const {
@@ -30,6 +38,20 @@ CiliaryForceDerivatives LudloffForces::EvaluateWithDerivatives(double cos_angle,
   CiliaryForceDerivatives d;
   if (!(field_magnitude > 0.0)) {
     d.propulsion = regular_propulsion_;
+    return d;
+  }
+  if (kink_band_ > 0.0) {
+    // The smoothed blend: differentiate the closed form itself (forward mode in φ and |E|).
+    using Ad = Eigen::AutoDiffScalar<Eigen::Vector2d>;
+    const double phi = std::atan2(sin_angle, cos_angle);
+    const Ad angle(phi, 2, 0), magnitude(field_magnitude, 2, 1);
+    const auto f = EvaluateT<Ad>(cos(angle), sin(angle), magnitude);
+    d.torque = f.torque.value();
+    d.dtorque_dangle = f.torque.derivatives()[0];
+    d.dtorque_dmagnitude = f.torque.derivatives()[1];
+    d.propulsion = f.propulsion.value();
+    d.dpropulsion_dangle = f.propulsion.derivatives()[0];
+    d.dpropulsion_dmagnitude = f.propulsion.derivatives()[1];
     return d;
   }
   const double scale = 1.0 + beta_ * field_magnitude;

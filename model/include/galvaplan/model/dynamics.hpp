@@ -37,8 +37,9 @@ class OverdampedDynamics {
   using StateJacobian = Eigen::Matrix<double, 3, 3>;
   using FieldJacobian = Eigen::Matrix<double, 3, 2>;
 
-  /// Throws std::invalid_argument when `params` is invalid.
-  explicit OverdampedDynamics(const CellParameters& params);
+  /// Throws std::invalid_argument when `params` is invalid. `kink_smoothing`: see
+  /// LudloffForces (0, the default, is the exact model).
+  explicit OverdampedDynamics(const CellParameters& params, double kink_smoothing = 0.0);
 
   /// ẋ = f(x, E).
   [[nodiscard]] State Derivative(const State& x, const FieldVector& field) const {
@@ -50,6 +51,24 @@ class OverdampedDynamics {
   /// ẋ, ∂f/∂x and ∂f/∂E at (x, E). Any output pointer may be null.
   void Linearize(const State& x, const FieldVector& field, State* derivative, StateJacobian* dfdx,
                  FieldJacobian* dfde) const;
+
+  /// Rates for any scalar type T (automatic differentiation): the same closed form as Rates.
+  template <typename T>
+  [[nodiscard]] Eigen::Matrix<T, 3, 1> RatesT(const T& heading, const T& ex, const T& ey) const {
+    using std::cos;
+    using std::sin;
+    using std::sqrt;
+    const T c = cos(heading), s = sin(heading);
+    const T magnitude = sqrt(ex * ex + ey * ey);
+    T rel_c = c, rel_s = T(0.0 * s);
+    if (magnitude > 0.0) {
+      rel_c = (ex * c + ey * s) / magnitude;
+      rel_s = (ex * s - ey * c) / magnitude;
+    }
+    const auto f = forces_.template EvaluateT<T>(rel_c, rel_s, magnitude);
+    const T speed = f.propulsion * inv_drag_;
+    return {speed * c, speed * s, f.torque * inv_rotational_drag_};
+  }
 
   [[nodiscard]] const LudloffForces& forces() const { return forces_; }
   [[nodiscard]] const CellParameters& parameters() const { return forces_.parameters(); }

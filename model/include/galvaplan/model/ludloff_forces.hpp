@@ -29,6 +29,7 @@
 #pragma once
 
 #include <cmath>
+#include <utility>
 
 #include "galvaplan/model/cell_parameters.hpp"
 
@@ -55,26 +56,50 @@ struct CiliaryForceDerivatives {
 /// shape's constants); evaluation is allocation-free and thread-safe.
 class LudloffForces {
  public:
-  /// Throws std::invalid_argument when `params` is invalid.
-  explicit LudloffForces(const CellParameters& params);
+  /// Throws std::invalid_argument when `params` is invalid. `kink_smoothing` ≥ 0 (default 0:
+  /// the exact model) blends the two branches of F over |L²cos²φ − l²| < kink_smoothing · l²
+  /// with a C² smoothstep, for gradient-based optimizers; docs/optimal_control.md bounds its
+  /// effect. EvaluateWithDerivatives then differentiates the blend too.
+  explicit LudloffForces(const CellParameters& params, double kink_smoothing = 0.0);
 
   /// Forces at relative angle φ given as (cos φ, sin φ), which must lie on the unit circle, and
   /// field magnitude |E| ≥ 0 [V/m].
   [[nodiscard]] CiliaryForces Evaluate(double cos_angle, double sin_angle,
                                        double field_magnitude) const {
-    if (!(field_magnitude > 0.0)) return {0.0, regular_propulsion_};
-    const double nf = f0n_ * (1.0 + beta_ * field_magnitude);
-    const double c = cos_angle, s = sin_angle;
-    const double cc = c * c;
-    const double delta = r2_ + a_ * cc;
-    const double g = delta - l2_;
-    const double h = delta * delta - al2_ * cc;
-    CiliaryForces out;
-    out.torque = -torque_coefficient_ * nf * s * std::sqrt(g / h);
-    if (big_l2_ * cc > l2_) {
-      out.propulsion = 2.0 * nf * l_big_l2_ * std::abs(c) / delta;
+    const auto f = EvaluateT<double>(cos_angle, sin_angle, field_magnitude);
+    return {f.torque, f.propulsion};
+  }
+
+  /// The same closed form for any scalar type T with the arithmetic, sqrt and abs of double
+  /// (e.g. Eigen::AutoDiffScalar, for exact derivatives of any order). The one place the
+  /// formulas above are written. With kink smoothing (see below) F blends its two branches.
+  template <typename T>
+  struct ForcesT {
+    T torque;
+    T propulsion;
+  };
+  template <typename T>
+  [[nodiscard]] ForcesT<T> EvaluateT(const T& c, const T& s, const T& field_magnitude) const {
+    using std::sqrt;
+    // |x| by its sign (Eigen's abs does not compile for nested AutoDiff scalars).
+    const auto abs = [](const T& x) { return x < 0.0 ? T(-x) : T(x); };
+    if (!(field_magnitude > 0.0)) return {T(0.0 * c), T(0.0 * c + regular_propulsion_)};
+    const T nf = f0n_ * (1.0 + beta_ * field_magnitude);
+    const T cc = c * c;
+    const T delta = r2_ + a_ * cc;
+    const T g = delta - l2_;
+    const T h = delta * delta - al2_ * cc;
+    ForcesT<T> out{-torque_coefficient_ * nf * s * sqrt(g / h), T(0.0 * c)};
+    const T z = big_l2_ * cc - l2_;  // > 0: the |L cos θ| > l branch of Eq. 6
+    const auto outer = [&] { return T(2.0 * nf * l_big_l2_ * abs(c) / delta); };
+    const auto inner = [&] { return T(nf * (two_l_ - two_rl_ * abs(s) * sqrt(g) / delta)); };
+    if (kink_band_ > 0.0 && abs(z) < kink_band_) {
+      // C² quintic smoothstep σ from the inner (z = −band) to the outer (z = +band) branch.
+      const T t = 0.5 * (z / kink_band_ + 1.0);
+      const T sigma = t * t * t * (t * (6.0 * t - 15.0) + 10.0);
+      out.propulsion = sigma * outer() + (1.0 - sigma) * inner();
     } else {
-      out.propulsion = nf * (two_l_ - two_rl_ * std::abs(s) * std::sqrt(g) / delta);
+      out.propulsion = z > 0.0 ? outer() : inner();
     }
     return out;
   }
@@ -107,6 +132,7 @@ class LudloffForces {
   double l_big_l2_;            // l L²
   double two_l_, two_rl_;      // 2L, 2RL
   double regular_propulsion_;  // 2 f0n l
+  double kink_band_ = 0.0;     // kink_smoothing · l² [m²]
 };
 
 }  // namespace galvaplan::model

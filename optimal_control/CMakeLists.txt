@@ -1,0 +1,16 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+add_library(galvaplan_optimal_control
+  src/collocation.cpp
+  src/initial_guess.cpp
+  src/ipopt_problem.cpp
+  src/transcription.cpp
+)
+add_library(galvaplan::optimal_control ALIAS galvaplan_optimal_control)
+target_include_directories(galvaplan_optimal_control PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+# Ipopt stays private: no Ipopt type appears in a public header.
+target_link_libraries(galvaplan_optimal_control PUBLIC galvaplan::model
+                      PRIVATE PkgConfig::IPOPT galvaplan_warnings)

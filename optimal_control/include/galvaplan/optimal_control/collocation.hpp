@@ -1,0 +1,131 @@
+// Optimal field schedules by direct collocation (Ipopt), verified by full-model simulation.
+//
+// Transcription (docs/optimal_control.md). The overdamped model ẋ = f(x, E), x = (X, Y, φ), on a
+// mesh of N intervals per leg; leg k ends at waypoint k and has its own free duration T_k, so
+// h_k = T_k / N. Variables: the state and the field (Ex, Ey) at every node (legs share their
+// boundary node: continuity), and the T_k. The field is piecewise linear between nodes — exactly
+// the schedule that is written — so its rate |ΔE| / h is constant within an interval.
+//   trapezoidal:     x_{i+1} − x_i − (h/2)(f_i + f_{i+1}) = 0
+//   Hermite–Simpson: x_m = (x_i + x_{i+1})/2 + (h/8)(f_i − f_{i+1}),  E_m = (E_i + E_{i+1})/2,
+//                    x_{i+1} − x_i − (h/6)(f_i + 4 f(x_m, E_m) + f_{i+1}) = 0
+// Constraints: x_0 = start; E_min² ≤ |E_j|² ≤ E_max² at every node; |E_{i+1} − E_i|² ≤
+// (rate · h)² on every interval; the last node of leg k within (1 − waypoint_margin) of
+// waypoint k's radius, and cos(φ − φ_k) ≥ cos((1 − waypoint_margin) tol_k) when a heading is
+// given; every obstacle cleared by its radius + obstacle_margin at every node and at every
+// interval's chord midpoint; the chamber, shrunk by chamber_margin, as bounds on X and Y;
+// Σ T_k ≤ max_duration_s when given.
+// Objectives: min_time Σ T_k; min_energy ∫|E|² dt (trapezoidal; needs max_duration_s);
+// both plus rate_penalty · Σ_i |E_{i+1} − E_i|² (V/cm)² so schedules do not chatter where
+// the objective is flat.
+// Scaling: mm, rad, V/cm, s — every variable and constraint is O(1).
+// Derivatives: exact. Constraint Jacobian and Hessian of the Lagrangian from the model's
+// closed form (OverdampedDynamics::RatesT) by forward-mode automatic differentiation (nested
+// for second order), with the sparsity computed once.
+// The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ
+// (a C² blend of Eq. 6's two branches); the verification on the exact full model bounds it.
+// Initial guess: straight legs at cruise speed with the field along each leg (a leg that
+// crosses an obstacle bends around its left side), or any schedule (warm start).
+// Mesh refinement: after each solve the schedule is verified on the full model; if it fails,
+// N doubles and the solver restarts from the interpolated solution, up to max_refinements.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/verification.hpp"
+
+namespace galvaplan::optimal_control {
+
+class CollocationSolver {
+ public:
+  struct Options {
+    enum class Scheme { kTrapezoidal, kHermiteSimpson };
+    enum class Hessian { kExact, kLimitedMemory };
+
+    /// Collocation scheme. Hermite–Simpson is fourth order in h (trapezoidal: second).
+    Scheme scheme = Scheme::kHermiteSimpson;
+    /// Intervals per leg on the first solve (≥ 2).
+    int intervals_per_leg = 20;
+    /// Times the mesh is doubled when verification fails (≥ 0).
+    int max_refinements = 2;
+    /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
+    Hessian hessian = Hessian::kExact;
+    /// Ipopt's convergence tolerance (on the scaled problem).
+    double tolerance = 1e-7;
+    /// Ipopt's iteration limit per solve.
+    int max_iterations = 300;
+    /// Band of the kink smoothing in units of l² (0 = the exact, kinked model).
+    double kink_smoothing = 0.01;
+    /// Waypoint discs (and heading windows) are shrunk by this fraction for the solver, so that
+    /// the full model, which lags the overdamped one by ≲ 0.5 µm, still reaches them.
+    double waypoint_margin = 0.2;
+    /// Clearance added to every obstacle's radius [m].
+    double obstacle_margin = 5e-6;
+    /// Distance kept from the chamber walls [m].
+    double chamber_margin = 5e-6;
+    /// Weight of Σ|ΔE|² in (V/cm)² added to the objective [s/(V/cm)² or (V/cm)²·s/(V/cm)²].
+    double rate_penalty = 1e-4;
+    /// Print Ipopt's iteration log (off by default).
+    bool verbose = false;
+    /// Check Ipopt's derivative checker (second order) before solving; the result goes in the
+    /// summary. For tests and debugging: it costs many evaluations.
+    bool check_derivatives = false;
+
+    /// Empty when valid; else a message naming the option.
+    [[nodiscard]] std::string ValidationError() const;
+    /// Throws std::invalid_argument with ValidationError() when invalid.
+    void Validate() const;
+  };
+
+  struct Summary {
+    enum class Termination {
+      kSuccess,             ///< converged and the schedule passed verification
+      kVerificationFailed,  ///< converged, but the full model misses a waypoint or a bound
+      kInfeasible,          ///< Ipopt found the constraints locally infeasible
+      kIterationLimit,      ///< Ipopt stopped at max_iterations
+      kSolverFailure,       ///< any other Ipopt failure (restoration, evaluation errors, …)
+      kInvalidProblem,      ///< e.g. min_energy without max_duration_s
+    };
+    Termination termination = Termination::kSolverFailure;
+    std::string message;
+    int iterations = 0;         ///< Ipopt iterations, all solves
+    int solves = 0;             ///< solves (1 + mesh refinements done)
+    int intervals_per_leg = 0;  ///< of the last solve
+    double objective = 0.0;     ///< final objective (s for min_time, (V/cm)²·s for min_energy)
+    double duration = 0.0;      ///< schedule length [s]
+    double constraint_violation = 0.0;  ///< Ipopt's final infeasibility (scaled units)
+    double solve_time = 0.0;            ///< wall time of the whole solve, verification included [s]
+    std::optional<bool> derivative_check_passed;  ///< when check_derivatives was set
+
+    [[nodiscard]] bool IsSuccess() const { return termination == Termination::kSuccess; }
+    [[nodiscard]] std::string BriefReport() const;
+    [[nodiscard]] std::string FullReport() const;
+  };
+
+  struct Result {
+    model::FieldSchedule schedule;  ///< piecewise linear, rows at the mesh nodes
+    model::VerificationReport verification;
+    Summary summary;
+  };
+
+  CollocationSolver();  ///< default Options
+  explicit CollocationSolver(Options options);
+
+  /// Solves the scenario; `warm_start` (e.g. from the OMPL planner) replaces the default guess.
+  /// Throws model::ScenarioError if the scenario is invalid. Solver outcomes are statuses.
+  [[nodiscard]] Result Solve(const model::Scenario& scenario,
+                             const model::FieldSchedule* warm_start = nullptr) const;
+
+  [[nodiscard]] const Options& options() const { return options_; }
+
+ private:
+  Options options_;
+};
+
+/// "success", "verification_failed", "infeasible", "iteration_limit", "solver_failure",
+/// "invalid_problem".
+const char* TerminationName(CollocationSolver::Summary::Termination termination);
+
+}  // namespace galvaplan::optimal_control

@@ -1,0 +1,238 @@
+#include "galvaplan/optimal_control/collocation.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+
+#include <unistd.h>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "initial_guess.hpp"
+#include "ipopt_problem.hpp"
+#include "transcription.hpp"
+
+namespace galvaplan::optimal_control {
+namespace {
+
+using Termination = CollocationSolver::Summary::Termination;
+
+Termination FromIpopt(Ipopt::SolverReturn status) {
+  switch (status) {
+    case Ipopt::SUCCESS:
+    case Ipopt::STOP_AT_ACCEPTABLE_POINT:
+      return Termination::kSuccess;
+    case Ipopt::LOCAL_INFEASIBILITY:
+      return Termination::kInfeasible;
+    case Ipopt::MAXITER_EXCEEDED:
+      return Termination::kIterationLimit;
+    default:
+      return Termination::kSolverFailure;
+  }
+}
+
+model::FieldSchedule ToSchedule(const detail::Transcription& t, const Eigen::VectorXd& z) {
+  std::vector<model::FieldSchedule::Row> rows;
+  rows.reserve(static_cast<std::size_t>(t.nodes()));
+  for (int j = 0; j < t.nodes(); ++j) {
+    double time = t.NodeTime(z, j);
+    if (!rows.empty() && time <= rows.back().time) time = std::nextafter(rows.back().time, 1e9);
+    rows.push_back({time, model::FieldVector(z[detail::Transcription::Index(j, 3)],
+                                             z[detail::Transcription::Index(j, 4)]) *
+                              detail::kVoltsPerMetrePerUnit});
+  }
+  return model::FieldSchedule(rows);
+}
+
+}  // namespace
+
+const char* TerminationName(Termination termination) {
+  switch (termination) {
+    case Termination::kSuccess:
+      return "success";
+    case Termination::kVerificationFailed:
+      return "verification_failed";
+    case Termination::kInfeasible:
+      return "infeasible";
+    case Termination::kIterationLimit:
+      return "iteration_limit";
+    case Termination::kSolverFailure:
+      return "solver_failure";
+    case Termination::kInvalidProblem:
+      return "invalid_problem";
+  }
+  return "unknown";
+}
+
+std::string CollocationSolver::Options::ValidationError() const {
+  if (intervals_per_leg < 2 || intervals_per_leg > 5000)
+    return "intervals_per_leg must be in [2, 5000]";
+  if (max_refinements < 0 || max_refinements > 6) return "max_refinements must be in [0, 6]";
+  if (!(tolerance > 0.0 && tolerance < 1.0)) return "tolerance must be in (0, 1)";
+  if (max_iterations < 1) return "max_iterations must be >= 1";
+  if (!(kink_smoothing >= 0.0 && kink_smoothing <= 0.5))
+    return "kink_smoothing must be in [0, 0.5]";
+  if (!(waypoint_margin >= 0.0 && waypoint_margin < 1.0))
+    return "waypoint_margin must be in [0, 1)";
+  if (!(obstacle_margin >= 0.0 && obstacle_margin < 1e-3))
+    return "obstacle_margin must be in [0, 1 mm)";
+  if (!(chamber_margin >= 0.0 && chamber_margin < 1e-3))
+    return "chamber_margin must be in [0, 1 mm)";
+  if (!(rate_penalty >= 0.0 && std::isfinite(rate_penalty))) return "rate_penalty must be >= 0";
+  return {};
+}
+
+void CollocationSolver::Options::Validate() const {
+  if (const std::string e = ValidationError(); !e.empty()) {
+    throw std::invalid_argument("CollocationSolver::Options: " + e);
+  }
+}
+
+CollocationSolver::CollocationSolver() : CollocationSolver(Options{}) {}
+
+CollocationSolver::CollocationSolver(Options options) : options_(std::move(options)) {
+  options_.Validate();
+}
+
+std::string CollocationSolver::Summary::BriefReport() const {
+  std::ostringstream os;
+  os.precision(4);
+  os << "collocation: " << TerminationName(termination) << ", duration " << duration << " s, "
+     << iterations << " Ipopt iterations in " << solves << " solve(s), " << solve_time * 1e3
+     << " ms";
+  return os.str();
+}
+
+std::string CollocationSolver::Summary::FullReport() const {
+  std::ostringstream os;
+  os.precision(6);
+  os << BriefReport() << "\n"
+     << "  message:              " << message << "\n"
+     << "  objective:            " << objective << "\n"
+     << "  schedule duration:    " << duration << " s\n"
+     << "  intervals per leg:    " << intervals_per_leg << " (last solve)\n"
+     << "  constraint violation: " << constraint_violation << " (scaled)\n";
+  if (derivative_check_passed) {
+    os << "  derivative checker:   " << (*derivative_check_passed ? "clean" : "ERRORS") << "\n";
+  }
+  return os.str();
+}
+
+CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenario,
+                                                   const model::FieldSchedule* warm_start) const {
+  scenario.Validate();
+  const auto start_time = std::chrono::steady_clock::now();
+  Result result;
+  Summary& summary = result.summary;
+  auto finish = [&]() -> Result& {
+    summary.solve_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+    return result;
+  };
+  if (scenario.objective == model::Objective::kMinEnergy && !scenario.max_duration) {
+    summary.termination = Termination::kInvalidProblem;
+    summary.message =
+        "min_energy needs max_duration_s: without a time bound the energy falls "
+        "forever by going slower";
+    return finish();
+  }
+
+  int n = options_.intervals_per_leg;
+  auto transcription = std::make_unique<detail::Transcription>(scenario, options_, n);
+  Eigen::VectorXd z;
+  if (!(warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start,
+                                            options_.waypoint_margin, z))) {
+    z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
+  }
+
+  for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    app->Options()->SetIntegerValue("print_level", options_.verbose ? 5 : 0);
+    app->Options()->SetStringValue("sb", "yes");
+    app->Options()->SetNumericValue("tol", options_.tolerance);
+    app->Options()->SetIntegerValue("max_iter", options_.max_iterations);
+    app->Options()->SetStringValue("mu_strategy", "adaptive");
+    app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
+    // Minimum-time problems are flat along the weave directions; accept a point that stays
+    // near-optimal for a few iterations (it is verified on the full model anyway).
+    app->Options()->SetNumericValue("acceptable_tol", 1e3 * options_.tolerance);
+    app->Options()->SetIntegerValue("acceptable_iter", 5);
+    app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-8);
+    app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+    app->Options()->SetStringValue(
+        "hessian_approximation",
+        options_.hessian == Options::Hessian::kExact ? "exact" : "limited-memory");
+    std::string check_file;
+    if (options_.check_derivatives && attempt == 0) {
+      check_file = (std::filesystem::temp_directory_path() /
+                    ("galvaplan_derivative_check_" + std::to_string(::getpid()) + ".txt"))
+                       .string();
+      app->Options()->SetStringValue("derivative_test", "second-order");
+      app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+      app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
+      app->Options()->SetStringValue("output_file", check_file);
+      app->Options()->SetIntegerValue("file_print_level", 4);
+    }
+    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+      summary.termination = Termination::kSolverFailure;
+      summary.message = "Ipopt failed to initialize";
+      return finish();
+    }
+    Ipopt::SmartPtr<detail::IpoptProblem> problem = new detail::IpoptProblem(*transcription, z);
+    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(problem);
+    if (!check_file.empty()) {
+      std::ifstream in(check_file);
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+      summary.derivative_check_passed =
+          text.find("No errors detected by derivative checker") != std::string::npos;
+      std::filesystem::remove(check_file);
+    }
+    ++summary.solves;
+    summary.intervals_per_leg = n;
+    if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats)) {
+      summary.iterations += stats->IterationCount();
+      Ipopt::Number dual_inf, constr_viol, complementarity, kkt;
+      stats->Infeasibilities(dual_inf, constr_viol, complementarity, kkt);
+      summary.constraint_violation = constr_viol;
+    }
+    const Termination t = FromIpopt(problem->status());
+    if (problem->solution().size() != transcription->num_variables()) {
+      summary.termination = Termination::kSolverFailure;
+      summary.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
+      return finish();
+    }
+    z = problem->solution();
+    summary.objective = problem->objective();
+    result.schedule = ToSchedule(*transcription, z);
+    summary.duration = result.schedule.Duration();
+    if (t != Termination::kSuccess) {
+      summary.termination = t;
+      summary.message = std::string("Ipopt: ") + TerminationName(t) + " (application status " +
+                        std::to_string(status) + ")";
+      result.verification = model::VerifySchedule(scenario, result.schedule);
+      return finish();
+    }
+    result.verification = model::VerifySchedule(scenario, result.schedule);
+    if (result.verification.passed) {
+      summary.termination = Termination::kSuccess;
+      summary.message = "converged; " + result.verification.BriefReport();
+      return finish();
+    }
+    summary.termination = Termination::kVerificationFailed;
+    summary.message = "converged, but " + result.verification.BriefReport();
+    if (attempt < options_.max_refinements) {
+      auto finer = std::make_unique<detail::Transcription>(scenario, options_, 2 * n);
+      z = detail::Refine(*transcription, z, *finer);
+      transcription = std::move(finer);
+      n *= 2;
+    }
+  }
+  return finish();
+}
+
+}  // namespace galvaplan::optimal_control

@@ -1,0 +1,28 @@
+// Initial guesses for the collocation solver (private): node values of a Transcription.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "transcription.hpp"
+
+namespace galvaplan::optimal_control::detail {
+
+/// Straight legs at cruise speed (aligned at E_max) with the field along each leg; a leg that
+/// crosses an obstacle bends around its left side.
+Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
+                                  double obstacle_margin);
+
+/// The nodes of a given schedule: simulated (overdamped) until each waypoint in turn is reached.
+/// Returns false if a waypoint is not reached within the schedule.
+bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
+                   const model::FieldSchedule& schedule, double waypoint_margin,
+                   Eigen::VectorXd& guess);
+
+/// The solution `z` of `coarse` on the mesh of `fine` (twice the intervals), by linear
+/// interpolation of states and fields.
+Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,
+                       const Transcription& fine);
+
+}  // namespace galvaplan::optimal_control::detail

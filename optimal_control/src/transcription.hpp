@@ -1,0 +1,121 @@
+// The direct-collocation transcription of a scenario (private; collocation.hpp has the maths).
+// Evaluates objective, constraints, the sparse constraint Jacobian and the sparse Hessian of the
+// Lagrangian; knows nothing of Ipopt, so tests check every derivative by finite differences.
+//
+// Sparse derivatives are emitted by one code path per quantity into an accumulator that, the
+// first time, records the structure (unique (row, col) pairs and, per emitted entry, its slot)
+// and afterwards only adds values into those slots: structure and values cannot disagree, and
+// the structure is computed once.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "galvaplan/model/dynamics.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
+
+namespace galvaplan::optimal_control::detail {
+
+/// Solver-side units: positions in mm, angles in rad, fields in V/cm, times in s.
+inline constexpr double kMetresPerUnit = 1e-3;
+inline constexpr double kVoltsPerMetrePerUnit = 100.0;
+
+class SparseAccumulator {
+ public:
+  /// Records the structure on the first pass (Begin(nullptr)) and adds values afterwards.
+  void Begin(double* values) {
+    values_ = values;
+    cursor_ = 0;
+    recording_ = !frozen_;
+  }
+  void End() { frozen_ = true; }
+  void Add(int row, int col, double value, bool lower_triangle = false) {
+    if (lower_triangle && col > row) std::swap(row, col);
+    if (recording_) {
+      const auto [it, inserted] = index_.try_emplace({row, col}, static_cast<int>(entries_.size()));
+      if (inserted) entries_.emplace_back(row, col);
+      tape_.push_back(it->second);
+    } else {
+      values_[tape_[cursor_++]] += value;
+    }
+  }
+  const std::vector<std::pair<int, int>>& entries() const { return entries_; }
+
+ private:
+  std::map<std::pair<int, int>, int> index_;
+  std::vector<std::pair<int, int>> entries_;
+  std::vector<int> tape_;
+  std::size_t cursor_ = 0;
+  double* values_ = nullptr;
+  bool recording_ = true, frozen_ = false;
+};
+
+class Transcription {
+ public:
+  Transcription(const model::Scenario& scenario, const CollocationSolver::Options& options,
+                int intervals_per_leg);
+
+  // Layout: node j (0 … M) holds (X, Y, φ, ex, ey) at 5j; the leg durations T_k follow.
+  int legs() const { return legs_; }
+  int intervals_per_leg() const { return n_; }
+  int nodes() const { return legs_ * n_ + 1; }
+  int num_variables() const { return 5 * nodes() + legs_; }
+  int num_constraints() const { return static_cast<int>(lower_.size()); }
+  int DurationIndex(int leg) const { return 5 * nodes() + leg; }
+  static int Index(int node, int component) { return 5 * node + component; }
+
+  void VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& upper) const;
+  const Eigen::VectorXd& ConstraintLower() const { return lower_; }
+  const Eigen::VectorXd& ConstraintUpper() const { return upper_; }
+
+  double Objective(const Eigen::VectorXd& z) const;
+  void ObjectiveGradient(const Eigen::VectorXd& z, Eigen::VectorXd& grad) const;
+  void Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) const;
+
+  const std::vector<std::pair<int, int>>& JacobianStructure() const { return jacobian_.entries(); }
+  void JacobianValues(const Eigen::VectorXd& z, Eigen::VectorXd& values) const;
+  /// Lower triangle (row ≥ column) of ∇²(σ f + Σ λ_i g_i).
+  const std::vector<std::pair<int, int>>& HessianStructure() const { return hessian_.entries(); }
+  void HessianValues(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda,
+                     Eigen::VectorXd& values) const;
+
+  /// Time of node j [s] for the durations in z.
+  double NodeTime(const Eigen::VectorXd& z, int node) const;
+  /// Scaled rates (mm/s, mm/s, rad/s) of the overdamped model at (φ, ex, ey) (ex, ey in V/cm).
+  Eigen::Vector3d Rates(double heading, double ex, double ey) const;
+
+ private:
+  enum class Kind {
+    kDefect,
+    kMagnitude,
+    kMidMagnitude,
+    kRate,
+    kWaypoint,
+    kHeading,
+    kObstacle,
+    kDuration
+  };
+  struct Row {
+    Kind kind;
+    int a = 0, b = 0;  // defect: interval; magnitude: node; rate: interval; waypoint/heading:
+                       // waypoint (node b); obstacle: obstacle a at node b (or midpoint if
+                       // b < 0: interval −b−1); duration: —
+  };
+  void AddRow(Kind kind, int a, int b, double lower, double upper);
+  void EmitJacobian(const Eigen::VectorXd& z) const;
+  void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
+
+  model::Scenario scenario_;
+  CollocationSolver::Options options_;
+  model::OverdampedDynamics dynamics_;
+  int legs_, n_;
+  double rate_limit_ = 0.0;  // V/cm/s; 0 = unlimited
+  std::vector<Row> rows_;
+  Eigen::VectorXd lower_, upper_;
+  mutable SparseAccumulator jacobian_, hessian_;
+};
+
+}  // namespace galvaplan::optimal_control::detail

@@ -1,0 +1,235 @@
+// The collocation solver: exact derivatives (against finite differences and Ipopt's checker),
+// and solutions of the example cases, each verified on the full model.
+#include "galvaplan/optimal_control/collocation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "galvaplan/model/analysis.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+#include "test_support.hpp"
+#include "transcription.hpp"
+
+namespace galvaplan::optimal_control {
+namespace {
+
+using Options = CollocationSolver::Options;
+using Termination = CollocationSolver::Summary::Termination;
+using galvaplan::testing::kRichardsonRelTol;
+using galvaplan::testing::RichardsonDifference;
+
+model::Scenario Example(const std::string& name) {
+  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name);
+}
+
+// A rich scenario for derivative checks: obstacle, heading window, rate limit, time bound.
+model::Scenario Rich(model::Objective objective) {
+  model::Scenario s = Example("obstacle.yaml");
+  s.waypoints[0].heading = 0.3;
+  s.waypoints.push_back({Eigen::Vector2d(2500e-6, 500e-6), 40e-6, std::nullopt, 0.3});
+  s.objective = objective;
+  s.max_duration = 20.0;
+  return s;
+}
+
+// A plausible, non-special point: a guess-like path with noise on every variable.
+Eigen::VectorXd RandomPoint(const detail::Transcription& t, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd z(t.num_variables());
+  for (int j = 0; j < t.nodes(); ++j) {
+    const double s = static_cast<double>(j) / (t.nodes() - 1);
+    z[detail::Transcription::Index(j, 0)] = 2.0 * s + 0.1 * u(rng);
+    z[detail::Transcription::Index(j, 1)] = 0.3 * std::sin(3 * s) + 0.1 * u(rng);
+    z[detail::Transcription::Index(j, 2)] = 0.5 * u(rng);
+    z[detail::Transcription::Index(j, 3)] = 3.0 + u(rng);
+    z[detail::Transcription::Index(j, 4)] = 2.0 * u(rng);
+  }
+  for (int k = 0; k < t.legs(); ++k)
+    z[t.DurationIndex(k)] = 1.5 + 0.5 * u(rng);
+  return z;
+}
+
+class Derivatives : public ::testing::TestWithParam<std::tuple<Options::Scheme, model::Objective>> {
+};
+
+TEST_P(Derivatives, JacobianAndHessianMatchFiniteDifferences) {
+  Options o;
+  o.scheme = std::get<0>(GetParam());
+  const model::Scenario s = Rich(std::get<1>(GetParam()));
+  const detail::Transcription t(s, o, 4);
+  const int n = t.num_variables(), m = t.num_constraints();
+  for (unsigned seed : {1u, 2u}) {
+    const Eigen::VectorXd z = RandomPoint(t, seed);
+    // Dense analytic Jacobian and Lagrangian Hessian from the sparse values.
+    Eigen::VectorXd jv, hv, grad;
+    t.JacobianValues(z, jv);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+    for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
+      J(t.JacobianStructure()[k].first, t.JacobianStructure()[k].second) +=
+          jv[static_cast<Eigen::Index>(k)];
+    }
+    std::mt19937 rng(seed + 10);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Eigen::VectorXd lambda(m);
+    for (int r = 0; r < m; ++r)
+      lambda[r] = u(rng);
+    const double sigma = 0.7;
+    t.HessianValues(z, sigma, lambda, hv);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t k = 0; k < t.HessianStructure().size(); ++k) {
+      const auto [r, c] = t.HessianStructure()[k];
+      ASSERT_GE(r, c);
+      H(r, c) += hv[static_cast<Eigen::Index>(k)];
+      if (r != c) H(c, r) += hv[static_cast<Eigen::Index>(k)];
+    }
+    t.ObjectiveGradient(z, grad);
+    for (int i = 0; i < n; ++i) {
+      // ∂g/∂z_i and ∂f/∂z_i by differences of the values.
+      const Eigen::VectorXd dg = RichardsonDifference(
+          [&](const Eigen::VectorXd& v) {
+            Eigen::VectorXd g;
+            t.Constraints(v, g);
+            return g;
+          },
+          z, i, 1.0);
+      for (int r = 0; r < m; ++r) {
+        ASSERT_NEAR(J(r, i), dg[r], kRichardsonRelTol * (1.0 + std::abs(dg[r])))
+            << "Jacobian row " << r << " column " << i;
+      }
+      const auto df = RichardsonDifference(
+          [&](const Eigen::VectorXd& v) { return Eigen::VectorXd::Constant(1, t.Objective(v)); }, z,
+          i, 1.0);
+      ASSERT_NEAR(grad[i], df[0], kRichardsonRelTol * (1.0 + std::abs(df[0]))) << "gradient " << i;
+      // Column i of the Hessian: differences of σ∇f + Jᵀλ (both analytic, checked above).
+      const Eigen::VectorXd dl = RichardsonDifference(
+          [&](const Eigen::VectorXd& v) {
+            Eigen::VectorXd gf, values;
+            t.ObjectiveGradient(v, gf);
+            t.JacobianValues(v, values);
+            Eigen::VectorXd out = sigma * gf;
+            for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
+              const auto [r, c] = t.JacobianStructure()[k];
+              out[c] += lambda[r] * values[static_cast<Eigen::Index>(k)];
+            }
+            return out;
+          },
+          z, i, 1.0);
+      for (int r = 0; r < n; ++r) {
+        ASSERT_NEAR(H(r, i), dl[r], kRichardsonRelTol * (1.0 + std::abs(dl[r])))
+            << "Hessian row " << r << " column " << i;
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, Derivatives,
+                         ::testing::Combine(::testing::Values(Options::Scheme::kTrapezoidal,
+                                                              Options::Scheme::kHermiteSimpson),
+                                            ::testing::Values(model::Objective::kMinTime,
+                                                              model::Objective::kMinEnergy)));
+
+TEST(CollocationSolver, IpoptsDerivativeCheckerIsClean) {
+  Options o;
+  o.intervals_per_leg = 4;
+  o.check_derivatives = true;
+  o.max_iterations = 1;
+  o.max_refinements = 0;
+  const auto r = CollocationSolver(o).Solve(Example("turn90.yaml"));
+  ASSERT_TRUE(r.summary.derivative_check_passed.has_value());
+  EXPECT_TRUE(*r.summary.derivative_check_passed);
+}
+
+void ExpectVerifiedWithinLimits(const model::Scenario& s, const CollocationSolver::Result& r) {
+  EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport() << r.verification.FullReport();
+  EXPECT_TRUE(r.verification.passed) << r.verification.FullReport();
+  if (s.field.max_rate) EXPECT_LE(r.verification.peak_rate, *s.field.max_rate * (1 + 1e-9));
+  EXPECT_LE(r.verification.max_field, s.field.max_magnitude * (1 + 1e-9));
+}
+
+TEST(CollocationSolver, StraightLegIsBetweenTheAlignedAndTheOffAxisSpeed) {
+  // Minimum time under the rate limit: never slower than swimming aligned at E_max (the
+  // straight-leg guess, feasible), never faster than the off-axis maximum speed 1651.6 µm/s.
+  const model::Scenario s = Example("straight.yaml");
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  const double distance = 1000e-6 - (1 - 0.2) * 25e-6;  // to the shrunk disc's edge
+  const double aligned = model::TerminalSpeed(s.cell, 0.0, 500.0);
+  double fastest = 0.0;
+  for (int i = 0; i <= 1800; ++i) {
+    fastest = std::max(fastest, model::TerminalSpeed(s.cell, i * std::numbers::pi / 1800, 500.0));
+  }
+  EXPECT_LE(r.summary.duration, distance / aligned + 1e-3);
+  EXPECT_GE(r.summary.duration, distance / fastest);
+}
+
+class ExampleScenarios : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ExampleScenarios, AreSolvedAndVerifiedWithinTheRateLimit) {
+  const model::Scenario s = Example(GetParam());
+  ExpectVerifiedWithinLimits(s, CollocationSolver().Solve(s));
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenarios,
+                         ::testing::Values("turn90.yaml", "uturn.yaml", "zigzag5.yaml",
+                                           "obstacle.yaml", "narrow_chamber.yaml"));
+
+TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {
+  Options o;
+  o.scheme = Options::Scheme::kTrapezoidal;
+  const model::Scenario s = Example("zigzag5.yaml");
+  ExpectVerifiedWithinLimits(s, CollocationSolver(o).Solve(s));
+}
+
+TEST(CollocationSolver, HeadingWindowAtAWaypointIsMet) {
+  model::Scenario s = Example("turn90.yaml");
+  s.waypoints[0].heading = std::numbers::pi / 2;  // arrive heading +Y
+  s.waypoints[0].heading_tolerance = 15.0 * std::numbers::pi / 180;
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  EXPECT_NEAR(r.verification.waypoints[0].heading, std::numbers::pi / 2,
+              s.waypoints[0].heading_tolerance);
+}
+
+TEST(CollocationSolver, UnreachableWaypointEndsWithAClearFailure) {
+  model::Scenario s = Example("straight.yaml");
+  s.waypoints[0].position = {5000e-6, 0};
+  s.max_duration = 1.0;  // 5 mm in 1 s: faster than any cell swims
+  const auto r = CollocationSolver().Solve(s);
+  EXPECT_FALSE(r.summary.IsSuccess());
+  EXPECT_NE(r.summary.termination, Termination::kSuccess);
+  EXPECT_FALSE(r.summary.message.empty());
+  EXPECT_FALSE(r.verification.passed);
+}
+
+TEST(CollocationSolver, MinEnergyWithoutATimeBoundIsAnInvalidProblem) {
+  model::Scenario s = Example("straight.yaml");
+  s.objective = model::Objective::kMinEnergy;
+  s.max_duration.reset();
+  const auto r = CollocationSolver().Solve(s);
+  EXPECT_EQ(r.summary.termination, Termination::kInvalidProblem);
+}
+
+TEST(CollocationSolver, MinEnergyUsesWeakFieldsWhenTimeAllows) {
+  model::Scenario s = Example("straight.yaml");
+  s.objective = model::Objective::kMinEnergy;
+  s.max_duration = 4.0;
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  EXPECT_LT(r.verification.max_field, 0.9 * s.field.max_magnitude);  // no need for E_max
+}
+
+TEST(CollocationSolver, OptionsAreValidated) {
+  Options o;
+  o.intervals_per_leg = 1;
+  EXPECT_THROW(CollocationSolver{o}, std::invalid_argument);
+  o = {};
+  o.waypoint_margin = 1.5;
+  EXPECT_NE(o.ValidationError().find("waypoint_margin"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace galvaplan::optimal_control
