@@ -8,3 +8,7 @@ galvaplan_add_benchmark(dynamics_bench dynamics_bench.cpp)
 galvaplan_add_benchmark(simulation_bench simulation_bench.cpp)
 find_package(Boost 1.71 REQUIRED)
 target_link_libraries(simulation_bench PRIVATE Boost::headers)
+
+galvaplan_add_benchmark(collocation_bench collocation_bench.cpp)
+target_link_libraries(collocation_bench PRIVATE galvaplan::optimal_control)
+target_compile_definitions(collocation_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

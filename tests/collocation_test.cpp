@@ -146,7 +146,9 @@ TEST(CollocationSolver, IpoptsDerivativeCheckerIsClean) {
 void ExpectVerifiedWithinLimits(const model::Scenario& s, const CollocationSolver::Result& r) {
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport() << r.verification.FullReport();
   EXPECT_TRUE(r.verification.passed) << r.verification.FullReport();
-  if (s.field.max_rate) EXPECT_LE(r.verification.peak_rate, *s.field.max_rate * (1 + 1e-9));
+  if (s.field.max_rate) {
+    EXPECT_LE(r.verification.peak_rate, *s.field.max_rate * (1 + 1e-9));
+  }
   EXPECT_LE(r.verification.max_field, s.field.max_magnitude * (1 + 1e-9));
 }
 

@@ -1,0 +1,153 @@
+// Collocation: solve time and Ipopt iterations against the mesh size, exact against
+// limited-memory Hessians, trapezoidal against Hermite–Simpson, and each example scenario from
+// the default guess. Every solve is verified on the full model (counter verified = 1).
+// Run: build/bench/collocation_bench
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
+
+namespace {
+
+using galvaplan::optimal_control::CollocationSolver;
+using Options = CollocationSolver::Options;
+
+galvaplan::model::Scenario Example(const std::string& name) {
+  return galvaplan::model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) +
+                                            "/examples/scenarios/" + name);
+}
+
+void Run(benchmark::State& state, const galvaplan::model::Scenario& scenario, const Options& o) {
+  const CollocationSolver solver(o);
+  CollocationSolver::Result r;
+  for (auto _ : state) {
+    r = solver.Solve(scenario);
+    benchmark::DoNotOptimize(r.summary.objective);
+  }
+  state.counters["iterations"] = r.summary.iterations;
+  state.counters["solves"] = r.summary.solves;
+  state.counters["duration_s"] = r.summary.duration;
+  state.counters["verified"] = r.verification.passed ? 1 : 0;
+  state.counters["max_miss_um"] = r.verification.max_miss * 1e6;
+}
+
+// Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement.
+void BM_MeshSize(benchmark::State& state) {
+  Options o;
+  o.intervals_per_leg = static_cast<int>(state.range(0));
+  o.max_refinements = 0;
+  Run(state, Example("uturn.yaml"), o);
+}
+BENCHMARK(BM_MeshSize)
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Arg(800)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// Exact against limited-memory Hessian on the same problems.
+void BM_Hessian(benchmark::State& state, const char* scenario, bool exact) {
+  Options o;
+  o.hessian = exact ? Options::Hessian::kExact : Options::Hessian::kLimitedMemory;
+  o.max_iterations = 3000;
+  Run(state, Example(scenario), o);
+}
+BENCHMARK_CAPTURE(BM_Hessian, uturn_exact, "uturn.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, uturn_lbfgs, "uturn.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, zigzag5_exact, "zigzag5.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, zigzag5_lbfgs, "zigzag5.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// Trapezoidal against Hermite–Simpson at the same mesh (both verified or not).
+void BM_Scheme(benchmark::State& state, const char* scenario, bool hermite_simpson, int n) {
+  Options o;
+  o.scheme = hermite_simpson ? Options::Scheme::kHermiteSimpson : Options::Scheme::kTrapezoidal;
+  o.intervals_per_leg = n;
+  Run(state, Example(scenario), o);
+}
+BENCHMARK_CAPTURE(BM_Scheme, zigzag5_trapezoidal_20, "zigzag5.yaml", false, 20)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Scheme, zigzag5_hermite_simpson_20, "zigzag5.yaml", true, 20)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Scheme, zigzag5_trapezoidal_10, "zigzag5.yaml", false, 10)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Scheme, zigzag5_hermite_simpson_10, "zigzag5.yaml", true, 10)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// Every example from the default guess with the default options.
+void BM_Example(benchmark::State& state, const char* scenario) {
+  Run(state, Example(scenario), Options{});
+}
+BENCHMARK_CAPTURE(BM_Example, straight, "straight.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, turn90, "turn90.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, uturn, "uturn.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, zigzag5, "zigzag5.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, obstacle, "obstacle.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, narrow_chamber, "narrow_chamber.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+
+// The price of the field-rate limit: minimum-time durations at 5, 25, 100 V/cm/s and unlimited.
+void BM_RateLimit(benchmark::State& state, const char* scenario) {
+  galvaplan::model::Scenario s = Example(scenario);
+  if (state.range(0) > 0) {
+    s.field.max_rate = 100.0 * static_cast<double>(state.range(0));  // V/cm/s → V/m/s
+  } else {
+    s.field.max_rate.reset();
+  }
+  Run(state, s, Options{});
+}
+BENCHMARK_CAPTURE(BM_RateLimit, straight, "straight.yaml")
+    ->Arg(5)
+    ->Arg(25)
+    ->Arg(100)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_RateLimit, turn90, "turn90.yaml")
+    ->Arg(5)
+    ->Arg(25)
+    ->Arg(100)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_RateLimit, uturn, "uturn.yaml")
+    ->Arg(5)
+    ->Arg(25)
+    ->Arg(100)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_RateLimit, zigzag5, "zigzag5.yaml")
+    ->Arg(5)
+    ->Arg(25)
+    ->Arg(100)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
