@@ -2,6 +2,7 @@ add_executable(galvaplan_cli
   src/main.cpp
   src/atomic_file.cpp
   src/cell_options.cpp
+  src/inputs.cpp
   src/outputs.cpp
   src/plan_command.cpp
   src/plotting.cpp

@@ -1,8 +1,10 @@
 // End-to-end: bad scenario files through every command that reads one (exit 2, the message
 // names the file, line and key, nothing is written), and verify's exit statuses and reports.
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
 #include <unistd.h>
+#include "cli_support.hpp"
 
 #include <array>
 #include <cstdio>
@@ -14,23 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status = -1;
-  std::string output;
-};
-
-Result RunCli(const std::string& args) {
-  const std::string command = std::string(GALVAPLAN_CLI_PATH) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe))
-    r.output += buffer.data();
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using Result = galvaplan::testing::CliResult;
+using galvaplan::testing::RunCli;
 
 const std::string kExamples = std::string(GALVAPLAN_SOURCE_DIR) + "/examples";
 

@@ -1,6 +1,8 @@
 // End-to-end tests of the `galvaplan` command: exit statuses, messages, and no partial output.
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
+#include "cli_support.hpp"
 
 #include <unistd.h>
 #include <array>
@@ -13,23 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result RunCli(const std::string& args) {
-  const std::string command = std::string(GALVAPLAN_CLI_PATH) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe))
-    r.output += buffer.data();
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using Result = galvaplan::testing::CliResult;
+using galvaplan::testing::RunCli;
 
 class CliTest : public ::testing::Test {
  protected:

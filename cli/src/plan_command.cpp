@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
+#include "inputs.hpp"
 #include "outputs.hpp"
 
 namespace galvaplan::cli {
@@ -34,12 +35,7 @@ int RunPlan(const PlanFlags& o) {
   if (o.intervals != 0 && (o.intervals < 2 || o.intervals > 5000)) {
     throw UsageError("--intervals-per-leg must be in [2, 5000]");
   }
-  model::Scenario scenario;
-  try {
-    scenario = model::ReadScenarioFile(o.scenario);
-  } catch (const model::ScenarioError& e) {
-    throw UsageError(e.what());
-  }
+  const model::Scenario scenario = LoadScenario(o.scenario);
   if (o.method != "collocation") {
     std::cerr << "galvaplan plan: no planner available: method '" << o.method
               << "' is not implemented in this version (use --method collocation); nothing was "

@@ -11,6 +11,7 @@
 #include "galvaplan/model/integrators.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/model/units.hpp"
+#include "inputs.hpp"
 #include "outputs.hpp"
 
 namespace galvaplan::cli {
@@ -39,18 +40,8 @@ int RunSimulate(const SimulateFlags& o) {
   if (!std::isfinite(o.duration_s) || o.duration_s < 0.0 || o.duration_s > 1e5) {
     throw UsageError("--duration-s must be in [0, 1e5] (0: the schedule's length)");
   }
-  Scenario scenario;
-  FieldSchedule schedule;
-  try {
-    scenario = ReadScenarioFile(o.scenario);
-  } catch (const ScenarioError& e) {
-    throw UsageError(e.what());
-  }
-  try {
-    schedule = FieldSchedule::ReadCsv(o.schedule);
-  } catch (const ScheduleError& e) {
-    throw UsageError(e.what());
-  }
+  const Scenario scenario = LoadScenario(o.scenario);
+  const FieldSchedule schedule = LoadSchedule(o.schedule);
   SimulationOptions so;
   so.duration = o.duration_s > 0.0 ? o.duration_s : schedule.Duration();
   if (!(so.duration > 0.0)) {

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/model/verification.hpp"
+#include "inputs.hpp"
 #include "outputs.hpp"
 
 namespace galvaplan::cli {
@@ -29,18 +30,8 @@ int RunVerify(const VerifyFlags& o) {
   if (o.monte_carlo < 0 || o.monte_carlo > 100000) {
     throw UsageError("--monte-carlo must be in [0, 100000] cells");
   }
-  Scenario scenario;
-  FieldSchedule schedule;
-  try {
-    scenario = ReadScenarioFile(o.scenario);
-  } catch (const ScenarioError& e) {
-    throw UsageError(e.what());
-  }
-  try {
-    schedule = FieldSchedule::ReadCsv(o.schedule);
-  } catch (const ScheduleError& e) {
-    throw UsageError(e.what());
-  }
+  const Scenario scenario = LoadScenario(o.scenario);
+  const FieldSchedule schedule = LoadSchedule(o.schedule);
   VerificationOptions options;
   options.monte_carlo_cells = o.monte_carlo;
   options.seed = o.seed;

@@ -25,14 +25,6 @@ constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -218
 constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
 
-struct NoSway {
-  double operator()(double, double heading) const { return heading; }
-};
-struct WithSway {
-  const SwayPath* sway;
-  double operator()(double t, double heading) const { return sway->AxisAngle(t, heading); }
-};
-
 template <typename Axis>
 class DopriStepper {
  public:
@@ -148,10 +140,10 @@ SimulationResult<OverdampedDynamics::State> AdaptiveIntegrator::Simulate(
     const SimulationOptions& options, const SwayPath* sway) const {
   if (!initial.allFinite()) throw std::invalid_argument("initial state must be finite");
   if (sway) {
-    DopriStepper<WithSway> stepper(dynamics_, schedule, options_, WithSway{sway});
+    DopriStepper<detail::WithSway> stepper(dynamics_, schedule, options_, detail::WithSway{sway});
     return detail::SimulationDriver(stepper, schedule, options).Run(initial);
   }
-  DopriStepper<NoSway> stepper(dynamics_, schedule, options_, NoSway{});
+  DopriStepper<detail::NoSway> stepper(dynamics_, schedule, options_, detail::NoSway{});
   return detail::SimulationDriver(stepper, schedule, options).Run(initial);
 }
 

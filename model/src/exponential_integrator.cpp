@@ -71,14 +71,6 @@ struct StepCoefficients {
   BlockCoefficients translation, rotation;
 };
 
-struct NoSway {
-  double operator()(double, double heading) const { return heading; }
-};
-struct WithSway {
-  const SwayPath* sway;
-  double operator()(double t, double heading) const { return sway->AxisAngle(t, heading); }
-};
-
 template <typename Axis>
 class EtdStepper {
  public:
@@ -205,10 +197,11 @@ SimulationResult<FullDynamics::State> ExponentialIntegrator::Simulate(
     const SimulationOptions& options, const SwayPath* sway) const {
   if (!initial.allFinite()) throw std::invalid_argument("initial state must be finite");
   if (sway) {
-    EtdStepper<WithSway> stepper(dynamics_, schedule, options_.max_step, WithSway{sway});
+    EtdStepper<detail::WithSway> stepper(dynamics_, schedule, options_.max_step,
+                                         detail::WithSway{sway});
     return detail::SimulationDriver(stepper, schedule, options).Run(initial);
   }
-  EtdStepper<NoSway> stepper(dynamics_, schedule, options_.max_step, NoSway{});
+  EtdStepper<detail::NoSway> stepper(dynamics_, schedule, options_.max_step, detail::NoSway{});
   return detail::SimulationDriver(stepper, schedule, options).Run(initial);
 }
 

@@ -18,6 +18,15 @@
 
 namespace galvaplan::model::detail {
 
+// The angle the cilia act at: the heading itself, or the swayed axis of Sec. 3.5.
+struct NoSway {
+  double operator()(double, double heading) const { return heading; }
+};
+struct WithSway {
+  const SwayPath* sway;
+  double operator()(double t, double heading) const { return sway->AxisAngle(t, heading); }
+};
+
 // Breakpoints closer than this are one (absorbs k·Δ rounding against schedule row times).
 inline double SnapTolerance(double t) {
   return 1e-12 * std::max(1.0, std::abs(t));
