@@ -224,6 +224,16 @@ TEST(CollocationSolver, MinEnergyUsesWeakFieldsWhenTimeAllows) {
   EXPECT_LT(r.verification.max_field, 0.9 * s.field.max_magnitude);  // no need for E_max
 }
 
+TEST(CollocationSolver, WarmStartFromASolvedScheduleConvergesFaster) {
+  const model::Scenario s = Example("turn90.yaml");
+  const auto cold = CollocationSolver().Solve(s);
+  ASSERT_TRUE(cold.summary.IsSuccess());
+  const auto warm = CollocationSolver().Solve(s, &cold.schedule);
+  ExpectVerifiedWithinLimits(s, warm);
+  EXPECT_LT(warm.summary.iterations, cold.summary.iterations);
+  EXPECT_NEAR(warm.summary.duration, cold.summary.duration, 0.02 * cold.summary.duration);
+}
+
 TEST(CollocationSolver, OptionsAreValidated) {
   Options o;
   o.intervals_per_leg = 1;

@@ -144,8 +144,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   int n = options_.intervals_per_leg;
   auto transcription = std::make_unique<detail::Transcription>(scenario, options_, n);
   Eigen::VectorXd z;
-  if (!(warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start,
-                                            options_.waypoint_margin, z))) {
+  if (!(warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z))) {
     z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
   }
 

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <numbers>
 #include <vector>
 
@@ -40,9 +38,6 @@ void FillLeg(const Transcription& tr, int leg, const Track& track, Eigen::Vector
     const OverdampedDynamics::State x = track.x[k] + s * (track.x[k1] - track.x[k]);
     const FieldVector e = track.e[k] + s * (track.e[k1] - track.e[k]);
     const int node = leg * n + j;
-    if (node == 0 && leg == 0) {
-      // Node 0 is fixed at the start; keep its field.
-    }
     z[Transcription::Index(node, 0)] = x[0] / kMetresPerUnit;
     z[Transcription::Index(node, 1)] = x[1] / kMetresPerUnit;
     z[Transcription::Index(node, 2)] = x[2];
@@ -109,8 +104,7 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
 }
 
 bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
-                   const model::FieldSchedule& schedule, double waypoint_margin,
-                   Eigen::VectorXd& guess) {
+                   const model::FieldSchedule& schedule, Eigen::VectorXd& guess) {
   const OverdampedDynamics dyn(s.cell);
   model::SimulationOptions so;
   so.duration = std::max(schedule.Duration(), 1e-3);
@@ -127,7 +121,9 @@ bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
       track.t.push_back(r.times[i]);
       track.x.push_back(r.states[i]);
       track.e.push_back(schedule.FieldAt(r.times[i]));
-      if ((r.states[i].head<2>() - w.position).norm() <= (1.0 - waypoint_margin) * w.radius) {
+      // Split where the schedule reaches the disc (its full radius: a solution of the shrunk
+      // problem ends right on the shrunk edge, which a re-simulation may just miss).
+      if ((r.states[i].head<2>() - w.position).norm() <= w.radius) {
         reached = true;
         break;
       }

@@ -17,8 +17,7 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
 /// The nodes of a given schedule: simulated (overdamped) until each waypoint in turn is reached.
 /// Returns false if a waypoint is not reached within the schedule.
 bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
-                   const model::FieldSchedule& schedule, double waypoint_margin,
-                   Eigen::VectorXd& guess);
+                   const model::FieldSchedule& schedule, Eigen::VectorXd& guess);
 
 /// The solution `z` of `coarse` on the mesh of `fine` (twice the intervals), by linear
 /// interpolation of states and fields.
