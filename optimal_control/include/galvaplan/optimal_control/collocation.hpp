@@ -8,25 +8,24 @@
 //   trapezoidal:     x_{i+1} − x_i − (h/2)(f_i + f_{i+1}) = 0
 //   Hermite–Simpson: x_m = (x_i + x_{i+1})/2 + (h/8)(f_i − f_{i+1}),  E_m = (E_i + E_{i+1})/2,
 //                    x_{i+1} − x_i − (h/6)(f_i + 4 f(x_m, E_m) + f_{i+1}) = 0
-// Constraints: x_0 = start; E_min² ≤ |E_j|² ≤ E_max² at every node; |E_{i+1} − E_i|² ≤
-// (rate · h)² on every interval; the last node of leg k within (1 − waypoint_margin) of
-// waypoint k's radius, and cos(φ − φ_k) ≥ cos((1 − waypoint_margin) tol_k) when a heading is
-// given; every obstacle cleared by its radius + obstacle_margin at every node and at every
-// interval's chord midpoint; the chamber, shrunk by chamber_margin, as bounds on X and Y;
-// Σ T_k ≤ max_duration_s when given.
-// Objectives: min_time Σ T_k; min_energy ∫|E|² dt (trapezoidal; needs max_duration_s);
-// both plus rate_penalty · Σ_i |E_{i+1} − E_i|² (V/cm)² so schedules do not chatter where
-// the objective is flat.
-// Scaling: mm, rad, V/cm, s — every variable and constraint is O(1).
-// Derivatives: exact. Constraint Jacobian and Hessian of the Lagrangian from the model's
-// closed form (OverdampedDynamics::RatesT) by forward-mode automatic differentiation (nested
-// for second order), with the sparsity computed once.
-// The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ
-// (a C² blend of Eq. 6's two branches); the verification on the exact full model bounds it.
-// Initial guess: straight legs at cruise speed with the field along each leg (a leg that
-// crosses an obstacle bends around its left side), or any schedule (warm start).
-// Mesh refinement: after each solve the schedule is verified on the full model; if it fails,
-// N doubles and the solver restarts from the interpolated solution, up to max_refinements.
+// Constraints: x_0 = start; E_min² ≤ |E_j|² ≤ E_max² at every node and E_i·E_{i+1} ≥ E_min²
+// on every interval (with the nodes' bounds this keeps |E| ≥ E_min along the whole linear
+// interval: Bernstein form); |E_{i+1} − E_i|² ≤ (rate · h)² on every interval; the last node of leg
+// k within (1 − waypoint_margin) of waypoint k's radius, and cos(φ − φ_k) ≥ cos((1 −
+// waypoint_margin) tol_k) when a heading is given; every obstacle cleared by its radius +
+// obstacle_margin at every node and at every interval's chord midpoint; the chamber, shrunk by
+// chamber_margin, as bounds on X and Y; Σ T_k ≤ max_duration_s when given. Objectives: min_time Σ
+// T_k; min_energy ∫|E|² dt (trapezoidal; needs max_duration_s); both plus rate_penalty · Σ_i
+// |E_{i+1} − E_i|² (V/cm)² so schedules do not chatter where the objective is flat. Scaling: mm,
+// rad, V/cm, s — every variable and constraint is O(1). Derivatives: exact. Constraint Jacobian and
+// Hessian of the Lagrangian from the model's closed form (OverdampedDynamics::RatesT) by
+// forward-mode automatic differentiation (nested for second order), with the sparsity computed
+// once. The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ (a
+// C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
+// guess: straight legs at cruise speed with the field along each leg (a leg that crosses an
+// obstacle bends around its left side), or any schedule (warm start). Mesh refinement: after each
+// solve the schedule is verified on the full model; if it fails, N doubles and the solver restarts
+// from the interpolated solution, up to max_refinements.
 #pragma once
 
 #include <optional>
@@ -65,7 +64,8 @@ class CollocationSolver {
     double obstacle_margin = 5e-6;
     /// Distance kept from the chamber walls [m].
     double chamber_margin = 5e-6;
-    /// Weight of Σ|ΔE|² in (V/cm)² added to the objective [s/(V/cm)² or (V/cm)²·s/(V/cm)²].
+    /// Weight of Σ_i |E_{i+1} − E_i|² (field in V/cm) added to the objective, in the objective's
+    /// units per (V/cm)²: a 1 V/cm step between nodes costs 0.1 ms of min_time.
     double rate_penalty = 1e-4;
     /// Print Ipopt's iteration log (off by default).
     bool verbose = false;
