@@ -13,7 +13,6 @@ constexpr int kNonlinear = 7;       // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T)
 constexpr double kBackOff = 1e-5;   // relative back-off of the field bounds
 
 using Jet = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNonlinear, 1>>;
-using Jet2 = Eigen::AutoDiffScalar<Eigen::Matrix<Jet, kNonlinear, 1>>;
 
 }  // namespace
 
@@ -124,6 +123,100 @@ std::array<T, 3> DefectPart(const model::OverdampedDynamics& dyn, bool hermite_s
 }
 
 }  // namespace
+
+namespace {
+
+// f (scaled rates) at v = (φ, ex, ey) with its Jacobian and the Hessian of each component,
+// by nested forward-mode AD over the three variables.
+struct LocalRates {
+  Eigen::Vector3d f;
+  Eigen::Matrix3d jacobian;    // (component, variable)
+  Eigen::Matrix3d hessian[3];  // per component
+};
+
+LocalRates Local(const model::OverdampedDynamics& dyn, double phi, double ex, double ey) {
+  using J1 = Eigen::AutoDiffScalar<Eigen::Vector3d>;
+  using J2 = Eigen::AutoDiffScalar<Eigen::Matrix<J1, 3, 1>>;
+  J2 v[3];
+  const double x[3] = {phi, ex, ey};
+  for (int k = 0; k < 3; ++k) {
+    v[k].value() = J1(x[k], 3, k);
+    v[k].derivatives() = Eigen::Matrix<J1, 3, 1>::Constant(J1(0.0));
+    v[k].derivatives()[k] = J1(1.0);
+  }
+  const Eigen::Matrix<J2, 3, 1> r =
+      dyn.RatesT<J2>(v[0], J2(kVoltsPerMetrePerUnit * v[1]), J2(kVoltsPerMetrePerUnit * v[2]));
+  LocalRates out;
+  const double scale[3] = {1.0 / kMetresPerUnit, 1.0 / kMetresPerUnit, 1.0};
+  for (int c = 0; c < 3; ++c) {
+    out.f[c] = scale[c] * r[c].value().value();
+    for (int a = 0; a < 3; ++a) {
+      out.jacobian(c, a) = scale[c] * r[c].derivatives()[a].value();
+      for (int b = 0; b < 3; ++b)
+        out.hessian[c](a, b) = scale[c] * r[c].derivatives()[a].derivatives()[b];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+// ∇²(Σ_c λ_c D_c) over w = (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T), by the chain rule from the
+// second derivatives of f at the interval's points (three variables each). D = −(T/(κN)) S with
+// S = f_a + f_b (trapezoidal, κ = 2) or f_a + 4 f_m + f_b (Hermite–Simpson, κ = 6), where
+// v_m = (φ_m, u_m), φ_m = (φ_a + φ_b)/2 + (T/8N)(f_φ(v_a) − f_φ(v_b)), u_m = (u_a + u_b)/2.
+Eigen::Matrix<double, 7, 7> Transcription::DefectHessian(bool hermite_simpson, const double* w,
+                                                         const Eigen::Vector3d& lambda) const {
+  using Mat7 = Eigen::Matrix<double, 7, 7>;
+  using Row7 = Eigen::Matrix<double, 1, 7>;
+  const double n = static_cast<double>(n_), T = w[6];
+  const LocalRates a = Local(dynamics_, w[0], w[1], w[2]);
+  const LocalRates b = Local(dynamics_, w[3], w[4], w[5]);
+  const double kappa = hermite_simpson ? 6.0 : 2.0;
+  Mat7 out = Mat7::Zero();
+  // Midpoint quantities (Hermite–Simpson only).
+  LocalRates m{};
+  Eigen::Matrix<double, 3, 7> Jm = Eigen::Matrix<double, 3, 7>::Zero();
+  Mat7 Hphi_m = Mat7::Zero();
+  if (hermite_simpson) {
+    const double c8 = T / (8.0 * n);
+    const double phi_m = 0.5 * (w[0] + w[3]) + c8 * (a.f[2] - b.f[2]);
+    m = Local(dynamics_, phi_m, 0.5 * (w[1] + w[4]), 0.5 * (w[2] + w[5]));
+    Jm.block<1, 3>(0, 0) = c8 * a.jacobian.row(2);
+    Jm.block<1, 3>(0, 3) = -c8 * b.jacobian.row(2);
+    Jm(0, 0) += 0.5;
+    Jm(0, 3) += 0.5;
+    Jm(0, 6) = (a.f[2] - b.f[2]) / (8.0 * n);
+    Jm(1, 1) = Jm(1, 4) = 0.5;
+    Jm(2, 2) = Jm(2, 5) = 0.5;
+    Hphi_m.block<3, 3>(0, 0) = c8 * a.hessian[2];
+    Hphi_m.block<3, 3>(3, 3) = -c8 * b.hessian[2];
+    for (int k = 0; k < 3; ++k) {
+      Hphi_m(6, k) = Hphi_m(k, 6) = a.jacobian(2, k) / (8.0 * n);
+      Hphi_m(6, 3 + k) = Hphi_m(3 + k, 6) = -b.jacobian(2, k) / (8.0 * n);
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    if (lambda[c] == 0.0) continue;
+    Row7 grad_s = Row7::Zero();
+    Mat7 hess_s = Mat7::Zero();
+    grad_s.segment<3>(0) = a.jacobian.row(c);
+    grad_s.segment<3>(3) = b.jacobian.row(c);
+    hess_s.block<3, 3>(0, 0) = a.hessian[c];
+    hess_s.block<3, 3>(3, 3) = b.hessian[c];
+    if (hermite_simpson) {
+      grad_s += 4.0 * m.jacobian.row(c) * Jm;
+      hess_s += 4.0 * (Jm.transpose() * m.hessian[c] * Jm + m.jacobian(c, 0) * Hphi_m);
+    }
+    Mat7 hess_d = -(T / (kappa * n)) * hess_s;
+    for (int k = 0; k < 7; ++k) {
+      hess_d(6, k) -= grad_s[k] / (kappa * n);
+      hess_d(k, 6) -= grad_s[k] / (kappa * n);
+    }
+    out += lambda[c] * hess_d;
+  }
+  return out;
+}
 
 void Transcription::VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& upper) const {
   lower.setConstant(num_variables(), -kInfinity);
@@ -431,18 +524,14 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
         const int cols[kNonlinear] = {Index(i, 2),          Index(i, 3),     Index(i, 4),
                                       Index(i + 1, 2),      Index(i + 1, 3), Index(i + 1, 4),
                                       DurationIndex(i / n_)};
-        Jet2 w[kNonlinear];
-        for (int v = 0; v < kNonlinear; ++v) {
-          w[v].value() = Jet(z[cols[v]], kNonlinear, v);
-          w[v].derivatives() = Eigen::Matrix<Jet, kNonlinear, 1>::Constant(Jet(0.0));
-          w[v].derivatives()[v] = Jet(1.0);
-        }
-        const auto D = DefectPart<Jet2>(dynamics_, hs, n_, w);
-        const Jet2 weighted = lambda[r] * D[0] + lambda[r + 1] * D[1] + lambda[r + 2] * D[2];
+        double w[kNonlinear];
+        for (int v = 0; v < kNonlinear; ++v)
+          w[v] = z[cols[v]];
+        const Eigen::Matrix<double, kNonlinear, kNonlinear> M =
+            DefectHessian(hs, w, Eigen::Vector3d(lambda[r], lambda[r + 1], lambda[r + 2]));
         for (int a = 0; a < kNonlinear; ++a) {
-          for (int b = 0; b <= a; ++b) {
-            H.Add(cols[a], cols[b], weighted.derivatives()[a].derivatives()[b], true);
-          }
+          for (int b = 0; b <= a; ++b)
+            H.Add(cols[a], cols[b], M(a, b), true);
         }
         break;
       }

@@ -107,6 +107,8 @@ class Transcription {
   void AddRow(Kind kind, int a, int b, double lower, double upper);
   void EmitJacobian(const Eigen::VectorXd& z) const;
   void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
+  Eigen::Matrix<double, 7, 7> DefectHessian(bool hermite_simpson, const double* w,
+                                            const Eigen::Vector3d& lambda) const;
 
   model::Scenario scenario_;
   CollocationSolver::Options options_;
