@@ -28,11 +28,7 @@ OverdampedDynamics::OverdampedDynamics(const CellParameters& params, double kink
 
 OverdampedDynamics::State OverdampedDynamics::Rates(double heading,
                                                     const FieldVector& field) const {
-  const double c = std::cos(heading), s = std::sin(heading);
-  const RelativeField rel = RelativeTo(c, s, field.x(), field.y());
-  const CiliaryForces f = forces_.Evaluate(rel.cos_angle, rel.sin_angle, rel.magnitude);
-  const double speed = f.propulsion * inv_drag_;
-  return {speed * c, speed * s, f.torque * inv_rotational_drag_};
+  return RatesT<double>(heading, field.x(), field.y());
 }
 
 void OverdampedDynamics::Linearize(const State& x, const FieldVector& field, State* derivative,

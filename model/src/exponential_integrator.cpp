@@ -82,8 +82,6 @@ class EtdStepper {
 
   double max_step() const { return max_step_; }
   double initial_step() const { return max_step_; }
-  long max_steps() const { return 0; }
-  bool TryStep(double, const State&, double, State&, double&) { return true; }
 
   // ETDRK4 in the slow–fast coordinates u = (s, v): s = p + v/k (X + Ẋ/k, Y + Ẏ/k, φ + φ̇/κ)
   // and v the velocities. Then ṡ = n(p)/k and v̇ = −k v + n(p) with p = s − v/k: the linear

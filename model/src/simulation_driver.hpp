@@ -2,9 +2,11 @@
 // event location by re-stepping. A Stepper provides
 //   using State;
 //   static constexpr bool kAdaptive;
-//   double max_step() const, initial_step() const; long max_steps() const;
+//   double max_step() const, initial_step() const;
 //   void Advance(double t, const State& y, double h, State& out);            // one plain step
-//   bool TryStep(double t, const State& y, double h, State& out, double& h_next);  // adaptive
+// and, when kAdaptive:
+//   long max_steps() const;
+//   bool TryStep(double t, const State& y, double h, State& out, double& h_next);
 #pragma once
 
 #include <algorithm>

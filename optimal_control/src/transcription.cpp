@@ -86,12 +86,6 @@ void Transcription::AddRow(Kind kind, int a, int b, double lower, double upper) 
   upper_[upper_.size() - 1] = upper;
 }
 
-Eigen::Vector3d Transcription::Rates(double heading, double ex, double ey) const {
-  const Eigen::Vector3d f =
-      dynamics_.RatesT<double>(heading, kVoltsPerMetrePerUnit * ex, kVoltsPerMetrePerUnit * ey);
-  return {f[0] / kMetresPerUnit, f[1] / kMetresPerUnit, f[2]};
-}
-
 namespace {
 
 // The nonlinear part D of interval i's defect (the defect is x_b − x_a + D) for any scalar.

@@ -84,8 +84,6 @@ class Transcription {
 
   /// Time of node j [s] for the durations in z.
   double NodeTime(const Eigen::VectorXd& z, int node) const;
-  /// Scaled rates (mm/s, mm/s, rad/s) of the overdamped model at (φ, ex, ey) (ex, ey in V/cm).
-  Eigen::Vector3d Rates(double heading, double ex, double ey) const;
 
  private:
   enum class Kind {
