@@ -46,13 +46,15 @@ find_package(nlohmann_json 3.2 REQUIRED)
 
 add_subdirectory(model)
 add_subdirectory(optimal_control)
+add_subdirectory(planners)
 add_subdirectory(cli)
 add_subdirectory(examples)
 
 # Umbrella target: everything a user's program links against.
 add_library(galvaplan INTERFACE)
 add_library(galvaplan::galvaplan ALIAS galvaplan)
-target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control)
+target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control
+                      galvaplan::planners)
 
 if(GALVAPLAN_BUILD_TESTS)
   enable_testing()

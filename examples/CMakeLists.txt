@@ -1,3 +1,7 @@
 # Small programs using the library API the way a user's code would.
 add_executable(weave_speed weave_speed.cpp)
 target_link_libraries(weave_speed PRIVATE galvaplan::galvaplan galvaplan_warnings)
+
+add_executable(plan_route plan_route.cpp)
+target_link_libraries(plan_route PRIVATE galvaplan::galvaplan galvaplan_warnings)
+target_compile_definitions(plan_route PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

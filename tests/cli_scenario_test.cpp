@@ -179,16 +179,33 @@ TEST_F(CliScenario, PlanFailureExitsOneAndWritesNothing) {
   EXPECT_FALSE(fs::exists(Out("plan")));
 }
 
-TEST_F(CliScenario, PlanWithoutAPlannerExitsOneAndWritesNothing) {
-  const Result r =
-      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method ompl --out " + Out("plan"));
-  EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("no planner available"), std::string::npos);
-  EXPECT_FALSE(fs::exists(Out("plan")));
+TEST_F(CliScenario, PlanWithOmplWritesAVerifiedScheduleOrFailsCleanly) {
+  const Result ok = RunCli("plan " + kExamples +
+                           "/scenarios/uturn.yaml --method ompl --seed 3 --out " + Out("plan"));
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  for (const char* f : {"schedule.csv", "trajectory.csv", "summary.json", "plot.png"}) {
+    EXPECT_TRUE(fs::exists(Out("plan") + "/" + f)) << f;
+  }
+  const Result verified = RunCli("verify " + kExamples + "/scenarios/uturn.yaml --schedule " +
+                                 Out("plan") + "/schedule.csv");
+  EXPECT_EQ(verified.status, 0) << verified.output;
+  // A budget far too small for any leg: the job fails (exit 1) and writes nothing.
+  const Result late =
+      RunCli("plan " + kExamples +
+             "/scenarios/zigzag5.yaml --method ompl --time-limit 1e-6 --out " + Out("late"));
+  EXPECT_EQ(late.status, 1) << late.output;
+  EXPECT_NE(late.output.find("no solution for leg 0"), std::string::npos) << late.output;
+  EXPECT_FALSE(fs::exists(Out("late")));
   const Result bad =
-      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method rrt --out " + Out("plan"));
+      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method rrt --out " + Out("plan2"));
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.output.find("--method"), std::string::npos);
+  const Result bad_planner =
+      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --method ompl --planner prm --out " +
+             Out("plan2"));
+  EXPECT_EQ(bad_planner.status, 2);
+  EXPECT_NE(bad_planner.output.find("--planner"), std::string::npos);
+  EXPECT_FALSE(fs::exists(Out("plan2")));
 }
 
 }  // namespace

@@ -106,6 +106,38 @@ TEST(AdaptiveIntegrator, FifthOrderAtFixedSteps) {
   }
 }
 
+TEST(OverdampedStepper, FifthOrderUnderARampedField) {
+  // The field rotates and shrinks linearly over 1 s (a planner's ramp): fixed steps of the
+  // stepper against Odeint at 1e-14, the field evaluated inside each step from its two ends.
+  // The relative angle stays below the propulsion kink (78.5°), where the right-hand side is
+  // smooth; across the kink the order drops (a 10 ms step then errs by ~2 nm per second).
+  const OverdampedDynamics dyn{CellParameters{}};
+  const FieldVector e0(500, 0), e1(250, 250);
+  const FieldSchedule ramp({{0.0, e0}, {1.0, e1}});
+  const OverdampedDynamics::State x0(0, 0, 60 * kDeg);
+  const OverdampedDynamics::State ref = ReferenceSolution(dyn, x0, ramp, 1.0);
+  const OverdampedStepper stepper(dyn);
+  double previous = 0.0;
+  for (int n : {4, 8, 16}) {
+    OverdampedDynamics::State x = x0;
+    const double h = 1.0 / n;
+    for (int i = 0; i < n; ++i) {
+      x = stepper.Step(x, e0 + (i * h) * (e1 - e0), e0 + ((i + 1) * h) * (e1 - e0), h);
+    }
+    const double error = PositionError(x, ref);
+    if (previous > 0.0) {
+      EXPECT_GT(std::log2(previous / error), 4.5) << n;
+    }
+    previous = error;
+  }
+  // At the planners' 10 ms step the error is far below a micrometre.
+  OverdampedDynamics::State x = x0;
+  for (int i = 0; i < 100; ++i) {
+    x = stepper.Step(x, e0 + (i * 0.01) * (e1 - e0), e0 + ((i + 1) * 0.01) * (e1 - e0), 0.01);
+  }
+  EXPECT_LT(PositionError(x, ref), 1e-6 * kMicron);  // 1 pm
+}
+
 TEST(AdaptiveIntegrator, ErrorFollowsTheTolerance) {
   const OverdampedDynamics dyn{CellParameters{}};
   const FieldSchedule field = FieldSchedule::Constant(FieldVector(410, 0));

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
+#include "galvaplan/planners/pipeline.hpp"
 #include "inputs.hpp"
 #include "outputs.hpp"
 
@@ -17,40 +18,45 @@ namespace {
 struct PlanFlags {
   std::string scenario;
   std::string out;
-  std::string method = "collocation";
+  std::string method = planners::MethodName(planners::PlanOptions{}.method);
   std::string scheme = "hermite-simpson";
+  std::string planner = "rrt";
   int intervals = 0;
+  double time_limit = 10.0;
   std::uint64_t seed = 1;
   bool verbose = false;
 };
 
 int RunPlan(const PlanFlags& o) {
-  if (o.method != "collocation" && o.method != "ompl" && o.method != "ompl+collocation") {
+  planners::PlanOptions options;
+  if (!planners::ParseMethod(o.method, &options.method)) {
     throw UsageError("--method must be collocation, ompl or ompl+collocation, got '" + o.method +
                      "'");
   }
   if (o.scheme != "hermite-simpson" && o.scheme != "trapezoidal") {
     throw UsageError("--scheme must be hermite-simpson or trapezoidal, got '" + o.scheme + "'");
   }
+  if (!planners::ParseAlgorithm(o.planner, &options.kinodynamic.algorithm)) {
+    throw UsageError("--planner must be rrt, kpiece1, sst, est or pdst, got '" + o.planner + "'");
+  }
   if (o.intervals != 0 && (o.intervals < 2 || o.intervals > 5000)) {
     throw UsageError("--intervals-per-leg must be in [2, 5000]");
   }
-  const model::Scenario scenario = LoadScenario(o.scenario);
-  if (o.method != "collocation") {
-    std::cerr << "galvaplan plan: no planner available: method '" << o.method
-              << "' is not implemented in this version (use --method collocation); nothing was "
-                 "written to "
-              << o.out << "\n";
-    return kExitJobFailed;
+  if (!(o.time_limit > 0.0 && o.time_limit <= 3600.0)) {
+    throw UsageError("--time-limit must be in (0, 3600] s");
   }
-  optimal_control::CollocationSolver::Options options;
-  options.scheme = o.scheme == "trapezoidal"
-                       ? optimal_control::CollocationSolver::Options::Scheme::kTrapezoidal
-                       : optimal_control::CollocationSolver::Options::Scheme::kHermiteSimpson;
-  if (o.intervals > 0) options.intervals_per_leg = o.intervals;
-  options.verbose = o.verbose;
-  const auto result = optimal_control::CollocationSolver(options).Solve(scenario);
-  std::cout << result.summary.BriefReport() << "\n" << result.verification.FullReport();
+  const model::Scenario scenario = LoadScenario(o.scenario);
+  options.collocation.scheme =
+      o.scheme == "trapezoidal"
+          ? optimal_control::CollocationSolver::Options::Scheme::kTrapezoidal
+          : optimal_control::CollocationSolver::Options::Scheme::kHermiteSimpson;
+  if (o.intervals > 0) options.collocation.intervals_per_leg = o.intervals;
+  options.collocation.verbose = o.verbose;
+  options.kinodynamic.seed = o.seed;
+  options.kinodynamic.time_limit = o.time_limit;
+  options.kinodynamic.verbose = o.verbose;
+  const planners::PlanResult result = planners::Plan(scenario, options);
+  std::cout << result.summary.FullReport() << result.verification.FullReport();
   if (!result.summary.IsSuccess()) {
     std::cerr << "galvaplan plan: failed: " << result.summary.message << "; nothing was written to "
               << o.out << "\n";
@@ -58,7 +64,8 @@ int RunPlan(const PlanFlags& o) {
   }
   const PlanInfo info{o.method, "success", result.summary.solve_time, result.summary.iterations};
   WritePlanOutputs(o.out, scenario, result.schedule, result.verification, info);
-  std::cout << "schedule: " << o.out << "/schedule.csv\nplot:     " << o.out << "/plot.png\n";
+  std::cout << result.summary.BriefReport() << "\nschedule: " << o.out
+            << "/schedule.csv\nplot:     " << o.out << "/plot.png\n";
   return kExitSuccess;
 }
 
@@ -72,13 +79,17 @@ Command AddPlanCommand(CLI::App& parent) {
       "writes DIR/schedule.csv, trajectory.csv, summary.json and plot.png (none on failure).");
   app->add_option("scenario", o->scenario, "scenario file (YAML)")->required();
   app->add_option("--out", o->out, "output directory")->required();
-  app->add_option("--method", o->method, "collocation (ompl, ompl+collocation: not yet)")
+  app->add_option("--method", o->method, "collocation, ompl or ompl+collocation")
+      ->capture_default_str();
+  app->add_option("--planner", o->planner, "OMPL planner: rrt, kpiece1, sst, est or pdst")
+      ->capture_default_str();
+  app->add_option("--time-limit", o->time_limit, "OMPL planning budget, all legs [s]")
       ->capture_default_str();
   app->add_option("--scheme", o->scheme, "collocation scheme: hermite-simpson or trapezoidal")
       ->capture_default_str();
   app->add_option("--intervals-per-leg", o->intervals, "mesh intervals per leg (default 20)");
   app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();
-  app->add_flag("--verbose", o->verbose, "print Ipopt's iteration log");
+  app->add_flag("--verbose", o->verbose, "print Ipopt's iteration log and OMPL's messages");
   return {app, [o] { return RunPlan(*o); }};
 }
 

@@ -25,6 +25,24 @@ constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -218
 constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
 
+using State = OverdampedDynamics::State;
+
+// The seven Dormand–Prince stages from k1 = f(0, y): f(c, x) is the right-hand side at the
+// fraction c of the step. Writes the fifth-order solution and the error estimate; returns k7.
+template <typename RightHandSide>
+State DormandPrinceStages(RightHandSide&& f, const State& y, const State& k1, double h, State& out,
+                          State& err) {
+  const State k2 = f(c2, y + h * (a21 * k1));
+  const State k3 = f(c3, y + h * (a31 * k1 + a32 * k2));
+  const State k4 = f(c4, y + h * (a41 * k1 + a42 * k2 + a43 * k3));
+  const State k5 = f(c5, y + h * (a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4));
+  const State k6 = f(1.0, y + h * (a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5));
+  out = y + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
+  const State k7 = f(1.0, out);
+  err = h * (e1 * k1 + e3 * k3 + e4 * k4 + e5 * k5 + e6 * k6 + e7 * k7);
+  return k7;
+}
+
 template <typename Axis>
 class DopriStepper {
  public:
@@ -87,19 +105,12 @@ class DopriStepper {
     const State k1 = (fsal_valid_ && fsal_t_ == t && fsal_y_ == y && fsal_e_ == e_start)
                          ? fsal_k_
                          : F(t, y, e_start);
-    const State k2 = F(t + c2 * h, y + h * (a21 * k1));
-    const State k3 = F(t + c3 * h, y + h * (a31 * k1 + a32 * k2));
-    const State k4 = F(t + c4 * h, y + h * (a41 * k1 + a42 * k2 + a43 * k3));
-    const State k5 = F(t + c5 * h, y + h * (a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4));
     // The stages at t + h use the field's left limit: a step landing on a jump ends before it.
     const FieldVector e_end = schedule_.LeftLimitAt(t + h, &hint_);
-    const State k6 =
-        F(t + h, y + h * (a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5), e_end);
-    out = y + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
-    const State k7 = F(t + h, out, e_end);
     last_end_field_ = e_end;
-    err = h * (e1 * k1 + e3 * k3 + e4 * k4 + e5 * k5 + e6 * k6 + e7 * k7);
-    return k7;
+    return DormandPrinceStages(
+        [&](double c, const State& x) { return c == 1.0 ? F(t + h, x, e_end) : F(t + c * h, x); },
+        y, k1, h, out, err);
   }
 
   const OverdampedDynamics& dyn_;
@@ -145,6 +156,20 @@ SimulationResult<OverdampedDynamics::State> AdaptiveIntegrator::Simulate(
   }
   DopriStepper<detail::NoSway> stepper(dynamics_, schedule, options_, detail::NoSway{});
   return detail::SimulationDriver(stepper, schedule, options).Run(initial);
+}
+
+OverdampedStepper::OverdampedStepper(const OverdampedDynamics& dynamics) : dynamics_(dynamics) {}
+
+OverdampedDynamics::State OverdampedStepper::Step(const OverdampedDynamics::State& x,
+                                                  const FieldVector& field_begin,
+                                                  const FieldVector& field_end, double h) const {
+  const auto rates = [&](double c, const State& y) {
+    return dynamics_.Rates(y[OverdampedDynamics::kHeading],
+                           field_begin + c * (field_end - field_begin));
+  };
+  State out, err;
+  DormandPrinceStages(rates, x, rates(0.0, x), h, out, err);
+  return out;
 }
 
 }  // namespace galvaplan::model

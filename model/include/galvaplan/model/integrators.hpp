@@ -18,9 +18,12 @@
 // error control on every component (relative tolerance plus absolute tolerances for positions
 // and heading) and FSAL.
 //
-// Both step exactly onto every row time of the schedule and every output time, locate events by
-// re-stepping (simulation.hpp), and never allocate per step (outputs are reserved up front).
-// An optional SwayPath (sway.hpp) makes the cilia act at the swayed axis angle (Sec. 3.5).
+// OverdampedStepper — one fixed Dormand–Prince step of the overdamped model under a field linear
+// across the step, for propagators that advance a state by a known interval (planners/).
+//
+// Both integrators step exactly onto every row time of the schedule and every output time, locate
+// events by re-stepping (simulation.hpp), and never allocate per step (outputs are reserved up
+// front). An optional SwayPath (sway.hpp) makes the cilia act at the swayed axis angle (Sec. 3.5).
 #pragma once
 
 #include "galvaplan/model/dynamics.hpp"
@@ -85,6 +88,26 @@ class AdaptiveIntegrator {
  private:
   OverdampedDynamics dynamics_;
   Options options_;
+};
+
+/// One fixed Dormand–Prince 5 step of the overdamped model (the same stages as
+/// AdaptiveIntegrator) under a field that is linear in time across the step, from `field_begin`
+/// at its start to `field_end` at its end. For propagators that step a planning state by a
+/// known short interval (the OMPL planners): no schedule, no outputs, no allocation.
+class OverdampedStepper {
+ public:
+  explicit OverdampedStepper(const OverdampedDynamics& dynamics);
+
+  /// The state h seconds after `x` (h > 0; the caller keeps h small against the turning time,
+  /// ~0.1 s: the local error is O(h⁶)).
+  [[nodiscard]] OverdampedDynamics::State Step(const OverdampedDynamics::State& x,
+                                               const FieldVector& field_begin,
+                                               const FieldVector& field_end, double h) const;
+
+  [[nodiscard]] const OverdampedDynamics& dynamics() const { return dynamics_; }
+
+ private:
+  OverdampedDynamics dynamics_;
 };
 
 /// Pose of a full or an overdamped state.

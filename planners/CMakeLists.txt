@@ -1,0 +1,18 @@
+# OMPL 1.5 (Debian's libompl-dev); its CMake config also needs Boost's serialization,
+# filesystem and system libraries (scripts/install-deps.sh installs them).
+find_package(ompl REQUIRED)
+
+add_library(galvaplan_planners
+  src/field_ramp.cpp
+  src/kinodynamic_planner.cpp
+  src/pipeline.cpp
+  src/planning_space.cpp
+)
+add_library(galvaplan::planners ALIAS galvaplan_planners)
+target_include_directories(galvaplan_planners PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+# OMPL stays private: no OMPL type appears in a public header.
+target_include_directories(galvaplan_planners SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(galvaplan_planners PUBLIC galvaplan::model galvaplan::optimal_control
+                      PRIVATE ${OMPL_LIBRARIES} galvaplan_warnings)

@@ -1,0 +1,331 @@
+#include "galvaplan/planners/kinodynamic_planner.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include <ompl/base/PlannerData.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
+#include <ompl/control/PathControl.h>
+#include <ompl/control/planners/est/EST.h>
+#include <ompl/control/planners/kpiece/KPIECE1.h>
+#include <ompl/control/planners/pdst/PDST.h>
+#include <ompl/control/planners/rrt/RRT.h>
+#include <ompl/control/planners/sst/SST.h>
+#include <ompl/datastructures/NearestNeighborsLinear.h>
+#include <ompl/util/Console.h>
+
+#include "field_ramp.hpp"
+#include "planning_space.hpp"
+
+namespace galvaplan::planners {
+namespace {
+
+using Algorithm = KinodynamicPlanner::Options::Algorithm;
+using Termination = KinodynamicPlanner::Summary::Termination;
+using Clock = std::chrono::steady_clock;
+namespace ob = detail::ob;
+namespace oc = detail::oc;
+
+// OMPL's planners keep their random generator protected; these set its seed.
+template <typename Planner>
+class Seeded : public Planner {
+ public:
+  Seeded(const oc::SpaceInformationPtr& si, std::uint32_t seed) : Planner(si) {
+    this->rng_.setLocalSeed(seed);
+  }
+};
+
+// The planner, seeded, with its problem set (setNearestNeighbors runs setup(), which for SST
+// needs the problem definition already).
+ob::PlannerPtr MakePlanner(const KinodynamicPlanner::Options& o, const oc::SpaceInformationPtr& si,
+                           const ob::ProblemDefinitionPtr& pdef, std::uint32_t seed) {
+  switch (o.algorithm) {
+    case Algorithm::kRRT: {
+      auto p = std::make_shared<Seeded<oc::RRT>>(si, seed);
+      p->setProblemDefinition(pdef);
+      p->setGoalBias(o.goal_bias);
+      p->setNearestNeighbors<ompl::NearestNeighborsLinear>();  // the distance is asymmetric
+      return p;
+    }
+    case Algorithm::kKPIECE1: {
+      auto p = std::make_shared<Seeded<oc::KPIECE1>>(si, seed);
+      p->setGoalBias(std::max(o.goal_bias, 0.05));
+      return p;
+    }
+    case Algorithm::kSST: {
+      auto p = std::make_shared<Seeded<oc::SST>>(si, seed);
+      p->setProblemDefinition(pdef);
+      p->setGoalBias(o.goal_bias);
+      p->setNearestNeighbors<ompl::NearestNeighborsLinear>();
+      return p;
+    }
+    case Algorithm::kEST: {
+      auto p = std::make_shared<Seeded<oc::EST>>(si, seed);
+      p->setGoalBias(o.goal_bias);
+      return p;
+    }
+    case Algorithm::kPDST: {
+      auto p = std::make_shared<Seeded<oc::PDST>>(si, seed);
+      p->setGoalBias(o.goal_bias);
+      return p;
+    }
+  }
+  throw std::logic_error("unknown planner algorithm");
+}
+
+std::string Seconds(double s) {
+  std::ostringstream os;
+  os.precision(4);
+  os << s << " s";
+  return os.str();
+}
+
+}  // namespace
+
+std::string KinodynamicPlanner::Options::ValidationError() const {
+  auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!finite_positive(time_limit)) return "time_limit must be finite and > 0 s";
+  if (!finite_positive(propagation_step) || propagation_step > 0.1) {
+    return "propagation_step must be in (0, 0.1] s";
+  }
+  if (min_control_steps < 1) return "min_control_steps must be >= 1";
+  if (max_control_steps < min_control_steps || max_control_steps > 10000) {
+    return "max_control_steps must be in [min_control_steps, 10000]";
+  }
+  if (steering_candidates < 1 || steering_candidates > 1000) {
+    return "steering_candidates must be in [1, 1000]";
+  }
+  if (!(goal_bias >= 0.0 && goal_bias <= 1.0)) return "goal_bias must be in [0, 1]";
+  if (initial_field_directions < 1 || initial_field_directions > 360) {
+    return "initial_field_directions must be in [1, 360]";
+  }
+  if (!(waypoint_margin >= 0.0 && waypoint_margin < 1.0)) {
+    return "waypoint_margin must be in [0, 1)";
+  }
+  if (!(clearance >= 0.0 && std::isfinite(clearance))) return "clearance must be finite and >= 0 m";
+  return {};
+}
+
+void KinodynamicPlanner::Options::Validate() const {
+  const std::string e = ValidationError();
+  if (!e.empty()) throw std::invalid_argument("KinodynamicPlanner::Options: " + e);
+}
+
+const char* AlgorithmName(Algorithm algorithm) {
+  switch (algorithm) {
+    case Algorithm::kRRT:
+      return "rrt";
+    case Algorithm::kKPIECE1:
+      return "kpiece1";
+    case Algorithm::kSST:
+      return "sst";
+    case Algorithm::kEST:
+      return "est";
+    case Algorithm::kPDST:
+      return "pdst";
+  }
+  return "unknown";
+}
+
+bool ParseAlgorithm(const std::string& name, Algorithm* algorithm) {
+  std::string lower = name;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (Algorithm a :
+       {Algorithm::kRRT, Algorithm::kKPIECE1, Algorithm::kSST, Algorithm::kEST, Algorithm::kPDST}) {
+    if (lower == AlgorithmName(a)) {
+      *algorithm = a;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* TerminationName(Termination termination) {
+  switch (termination) {
+    case Termination::kSuccess:
+      return "success";
+    case Termination::kVerificationFailed:
+      return "verification_failed";
+    case Termination::kTimeLimit:
+      return "time_limit";
+    case Termination::kDurationExceeded:
+      return "duration_exceeded";
+    case Termination::kInvalidStart:
+      return "invalid_start";
+  }
+  return "unknown";
+}
+
+std::string KinodynamicPlanner::Summary::BriefReport() const {
+  std::ostringstream os;
+  os.precision(4);
+  os << "ompl " << AlgorithmName(algorithm) << " (seed " << seed
+     << "): " << TerminationName(termination) << ", duration " << duration << " s, " << legs_solved
+     << "/" << legs << " legs, " << tree_states << " tree states in " << solve_time * 1e3 << " ms";
+  return os.str();
+}
+
+std::string KinodynamicPlanner::Summary::FullReport() const {
+  std::ostringstream os;
+  os.precision(6);
+  os << BriefReport() << "\n"
+     << "  message:           " << message << "\n"
+     << "  schedule duration: " << duration << " s\n"
+     << "  planning time:     " << planning_time << " s (OMPL, all legs)\n";
+  for (std::size_t i = 0; i < leg_times.size(); ++i) {
+    os << "  leg " << i << ":             solved in " << Seconds(leg_times[i]) << "\n";
+  }
+  return os.str();
+}
+
+KinodynamicPlanner::KinodynamicPlanner() : KinodynamicPlanner(Options{}) {}
+
+KinodynamicPlanner::KinodynamicPlanner(Options options) : options_(std::move(options)) {
+  options_.Validate();
+}
+
+KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scenario) const {
+  scenario.Validate();
+  const auto start_time = Clock::now();
+  const auto deadline = start_time + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double>(options_.time_limit));
+  ompl::msg::setLogLevel(options_.verbose ? ompl::msg::LOG_INFO : ompl::msg::LOG_NONE);
+
+  Result result;
+  Summary& summary = result.summary;
+  summary.algorithm = options_.algorithm;
+  summary.seed = options_.seed;
+  summary.legs = static_cast<int>(scenario.waypoints.size());
+  auto finish = [&]() -> Result& {
+    summary.solve_time = std::chrono::duration<double>(Clock::now() - start_time).count();
+    return result;
+  };
+
+  detail::PlanningContext context(scenario, options_);
+  const oc::SpaceInformationPtr si = detail::MakeSpaceInformation(&context, options_);
+
+  // Start states of the first leg: the pose at rest and the field at E_max in every direction
+  // (t = 0 is free: the schedule's first row may hold any field).
+  std::vector<ob::State*> starts;
+  const Eigen::Vector2d start_position(scenario.start.x, scenario.start.y);
+  for (unsigned i = 0; i < options_.initial_field_directions; ++i) {
+    const Eigen::Vector2d toward = scenario.waypoints.front().position - start_position;
+    const double a = std::atan2(toward.y(), toward.x()) +
+                     2.0 * std::numbers::pi * i / options_.initial_field_directions;
+    ob::State* s = si->allocState();
+    detail::SetState(s, start_position, model::WrapAngle(scenario.start.heading),
+                     context.max_field * model::FieldVector(std::cos(a), std::sin(a)));
+    starts.push_back(s);
+  }
+  auto free_states = [&] {
+    for (ob::State* s : starts)
+      si->freeState(s);
+    starts.clear();
+  };
+
+  std::optional<detail::ScheduleBuilder> builder;
+  for (std::size_t leg = 0; leg < scenario.waypoints.size(); ++leg) {
+    context.goal_centre = scenario.waypoints[leg].position;
+    context.goal_radius = scenario.waypoints[leg].radius;
+    context.goal_heading = scenario.waypoints[leg].heading;
+    context.goal_heading_tolerance =
+        (1.0 - options_.waypoint_margin) * scenario.waypoints[leg].heading_tolerance;
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+    for (ob::State* s : starts) {
+      if (si->isValid(s)) pdef->addStartState(s);
+    }
+    if (pdef->getStartStateCount() == 0) {
+      summary.termination = Termination::kInvalidStart;
+      summary.message = leg == 0 ? "the start is inside an obstacle or outside the chamber (with "
+                                   "the planner's clearance)"
+                                 : "leg " + std::to_string(leg) + " starts at an invalid state";
+      free_states();
+      return finish();
+    }
+    std::optional<Eigen::Vector2d> next;
+    if (leg + 1 < scenario.waypoints.size()) next = scenario.waypoints[leg + 1].position;
+    const Eigen::Vector2d from = leg == 0 ? start_position : scenario.waypoints[leg - 1].position;
+    const Eigen::Vector2d along = scenario.waypoints[leg].position - from;
+    context.goal_arrival =
+        scenario.waypoints[leg].heading.value_or(std::atan2(along.y(), along.x()));
+    const auto goal = std::make_shared<detail::WaypointGoal>(
+        si, &context, scenario.waypoints[leg], options_.waypoint_margin,
+        std::atan2(along.y(), along.x()), next);
+    pdef->setGoal(goal);
+    if (options_.algorithm == Algorithm::kSST) {
+      pdef->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si));
+    }
+    const ob::PlannerPtr planner =
+        MakePlanner(options_, si, pdef, static_cast<std::uint32_t>(context.NextSamplerSeed()));
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+
+    const auto leg_start = Clock::now();
+    auto leg_deadline = deadline;
+    if (options_.improve_until_time_limit) {
+      const double share = std::chrono::duration<double>(deadline - leg_start).count() /
+                           static_cast<double>(scenario.waypoints.size() - leg);
+      leg_deadline = leg_start + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(share));
+    }
+    const bool improve = options_.improve_until_time_limit;
+    const ob::PlannerTerminationCondition ptc([leg_deadline, improve, &goal] {
+      return Clock::now() >= leg_deadline || (!improve && goal->reached());
+    });
+    planner->solve(ptc);
+    const double leg_time = std::chrono::duration<double>(Clock::now() - leg_start).count();
+    summary.planning_time += leg_time;
+    ob::PlannerData data(si);
+    planner->getPlannerData(data);
+    summary.tree_states += static_cast<long>(data.numVertices());
+    if (!pdef->hasExactSolution()) {
+      summary.termination = Termination::kTimeLimit;
+      summary.message = "no solution for leg " + std::to_string(leg) + " (to waypoint " +
+                        std::to_string(leg) + ") within the time limit of " +
+                        Seconds(options_.time_limit);
+      free_states();
+      return finish();
+    }
+    summary.leg_times.push_back(leg_time);
+    ++summary.legs_solved;
+
+    const auto& path = *pdef->getSolutionPath()->as<oc::PathControl>();
+    if (!builder) builder.emplace(detail::FieldOf(path.getState(0)));
+    for (std::size_t i = 0; i < path.getControlCount(); ++i) {
+      builder->Apply(detail::TargetOf(path.getControl(i)), path.getControlDuration(i),
+                     context.rate);
+    }
+    ob::State* end = si->cloneState(path.getState(path.getStateCount() - 1));
+    free_states();
+    starts.push_back(end);
+  }
+  free_states();
+
+  result.schedule = builder->Build();
+  summary.duration = result.schedule.Duration();
+  if (scenario.max_duration && summary.duration > *scenario.max_duration) {
+    summary.termination = Termination::kDurationExceeded;
+    summary.message = "the schedule takes " + Seconds(summary.duration) +
+                      ", longer than max_duration_s = " + Seconds(*scenario.max_duration);
+    result.schedule = {};
+    return finish();
+  }
+  result.verification = model::VerifySchedule(scenario, result.schedule);
+  if (result.verification.passed) {
+    summary.termination = Termination::kSuccess;
+    summary.message = "every leg solved; " + result.verification.BriefReport();
+  } else {
+    summary.termination = Termination::kVerificationFailed;
+    summary.message = "every leg solved, but " + result.verification.BriefReport();
+  }
+  return finish();
+}
+
+}  // namespace galvaplan::planners

@@ -1,0 +1,589 @@
+#include "planning_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/base/spaces/SO2StateSpace.h>
+#include <ompl/control/spaces/RealVectorControlSpace.h>
+
+namespace galvaplan::planners::detail {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+using RealState = ob::RealVectorStateSpace::StateType;
+using AngleState = ob::SO2StateSpace::StateType;
+using RealControl = oc::RealVectorControlSpace::ControlType;
+
+// The fastest the cell swims at any |E| ≤ E_max [m/s]: the off-axis maximum of Eq. 6
+// (~1650 µm/s at 5 V/cm), from a grid of relative angles and magnitudes, 2 % added for the grid.
+double MaxSpeed(const model::OverdampedDynamics& dynamics, double max_field) {
+  double best = dynamics.forces().RegularPropulsion();
+  for (int m = 1; m <= 20; ++m) {
+    const double e = max_field * m / 20.0;
+    for (int i = 0; i < 1440; ++i) {
+      best = std::max(best, dynamics.forces().Propulsion(-kPi + 2.0 * kPi * i / 1440.0, e));
+    }
+  }
+  return 1.02 * best / dynamics.translational_drag();
+}
+
+// SplitMix64: a well-mixed 32-bit seed from a 64-bit counter.
+std::uint32_t MixSeed(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  x ^= x >> 31;
+  return static_cast<std::uint32_t>(x) | 1u;  // OMPL treats a seed of 0 as "unset"
+}
+
+model::FieldVector RandomField(ompl::RNG& rng, double min_field, double max_field) {
+  // Half the samples at E_max (where minimum time lives), half uniform in magnitude.
+  const double magnitude =
+      rng.uniform01() < 0.5 ? max_field : rng.uniformReal(min_field, max_field);
+  const double direction = rng.uniformReal(-kPi, kPi);
+  return magnitude * model::FieldVector(std::cos(direction), std::sin(direction));
+}
+
+// Length of the shortest turn-then-straight path, on a circle of radius r, from the origin
+// heading +x to the point (x, y), turning left; +∞ when the point is inside the left circle.
+// Writes the heading at arrival.
+double TurnThenStraight(double x, double y, double r, double* arrival) {
+  const double vx = x, vy = y - r;  // from the circle's centre (0, r)
+  const double dc2 = vx * vx + vy * vy;
+  if (dc2 < r * r) return std::numeric_limits<double>::infinity();
+  const double t = std::sqrt(dc2 - r * r);
+  double alpha = std::atan2(vy, vx) + std::atan2(r, t);
+  alpha = std::fmod(alpha + 4.0 * kPi, 2.0 * kPi);
+  *arrival = alpha;
+  return r * alpha + t;
+}
+
+// The planning state space. Its distance from a (a tree state) to b (a sample) is how far the
+// cell has to swim from a to b's position, turning on the minimum turning radius and then going
+// straight (reachability: a point beside the cell, inside its turning circle, is far), plus the
+// heading mismatch at arrival and the field difference, weighted as the header says. It is not
+// symmetric, so the planners that query it use exact (linear) nearest neighbours.
+class CellStateSpace : public ob::CompoundStateSpace {
+ public:
+  CellStateSpace() {
+    setName("CellState");
+    addSubspace(std::make_shared<ob::RealVectorStateSpace>(2), kPositionWeight);
+    addSubspace(std::make_shared<ob::SO2StateSpace>(), kHeadingWeight);
+    addSubspace(std::make_shared<ob::RealVectorStateSpace>(2), kFieldWeight);
+    lock();
+  }
+  bool isMetricSpace() const override { return false; }
+  double distance(const ob::State* a, const ob::State* b) const override {
+    const Eigen::Vector2d d = PositionOf(b) - PositionOf(a);
+    const double h = HeadingOf(a);
+    const double c = std::cos(h), s = std::sin(h);
+    const double x = c * d.x() + s * d.y(), y = -s * d.x() + c * d.y();
+    double left_arrival = 0.0, right_arrival = 0.0;
+    const double left = TurnThenStraight(x, y, kTurningRadius, &left_arrival);
+    const double right = TurnThenStraight(x, -y, kTurningRadius, &right_arrival);
+    const double length = std::min(left, right);
+    const double arrival = h + (left <= right ? left_arrival : -right_arrival);
+    return kPositionWeight * length +
+           kHeadingWeight * std::abs(model::WrapAngle(arrival - HeadingOf(b))) +
+           kFieldWeight * (FieldOf(a) - FieldOf(b)).norm();
+  }
+};
+
+// The ramp toward the control's target, integrated by the model's stepper in substeps that end
+// where the ramp ends (the field is linear inside every substep).
+class RampPropagator : public oc::StatePropagator {
+ public:
+  RampPropagator(const oc::SpaceInformationPtr& si, PlanningContext* context)
+      : oc::StatePropagator(si), context_(context) {}
+
+  void propagate(const ob::State* state, const oc::Control* control, double duration,
+                 ob::State* result) const override {
+    const FieldRamp ramp{FieldOf(state), TargetOf(control), context_->rate};
+    const Eigen::Vector2d p = PositionOf(state);
+    model::OverdampedDynamics::State x(p.x(), p.y(), HeadingOf(state));
+    const double tr = ramp.Duration();
+    double t = 0.0;
+    model::FieldVector e = std::isfinite(context_->rate) ? ramp.start : ramp.target;
+    while (t < duration) {
+      double t_next = std::min(duration, t + context_->step);
+      if (t < tr && tr < t_next) t_next = tr;
+      const model::FieldVector e_next = ramp.At(t_next);
+      x = context_->stepper.Step(x, e, e_next, t_next - t);
+      e = e_next;
+      t = t_next;
+    }
+    SetState(result, {x[0], x[1]}, model::WrapAngle(x[2]), ramp.At(duration));
+  }
+
+  bool canPropagateBackward() const override { return false; }
+
+ private:
+  PlanningContext* context_;
+};
+
+class CellValidityChecker : public ob::StateValidityChecker {
+ public:
+  CellValidityChecker(const oc::SpaceInformationPtr& si, const PlanningContext* context)
+      : ob::StateValidityChecker(si.get()), context_(context) {}
+
+  bool isValid(const ob::State* state) const override {
+    const Eigen::Vector2d p = PositionOf(state);
+    const model::FieldVector e = FieldOf(state);
+    if (!p.allFinite() || !e.allFinite() || !std::isfinite(HeadingOf(state))) return false;
+    if (context_->chamber && !context_->chamber->Contains(p)) return false;
+    for (const auto& o : context_->obstacles) {
+      if ((p - o.centre).squaredNorm() < o.radius * o.radius) return false;
+    }
+    return e.norm() >= context_->min_field;
+  }
+
+ private:
+  const PlanningContext* context_;
+};
+
+class CellStateSampler : public ob::StateSampler {
+ public:
+  CellStateSampler(const ob::StateSpace* space, PlanningContext* context)
+      : ob::StateSampler(space), context_(context) {
+    rng_.setLocalSeed(context->NextSamplerSeed());
+  }
+
+  void sampleUniform(ob::State* state) override {
+    if (rng_.uniform01() < kApproachFraction) {
+      SampleApproach(state);
+      return;
+    }
+    const Eigen::Vector2d p(rng_.uniformReal(context_->sample_min.x(), context_->sample_max.x()),
+                            rng_.uniformReal(context_->sample_min.y(), context_->sample_max.y()));
+    SetState(state, p, rng_.uniformReal(-kPi, kPi),
+             RandomField(rng_, context_->min_field, context_->max_field));
+  }
+  // Near `near` within `distance` of the metric: each part spread by its share of it.
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    const double dp = distance / kPositionWeight;
+    const Eigen::Vector2d p =
+        PositionOf(near) + Eigen::Vector2d(rng_.uniformReal(-dp, dp), rng_.uniformReal(-dp, dp));
+    const double heading = model::WrapAngle(
+        HeadingOf(near) + rng_.uniformReal(-1.0, 1.0) * std::min(kPi, distance / kHeadingWeight));
+    SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stddev) override {
+    const double sp = stddev / kPositionWeight;
+    const Eigen::Vector2d p =
+        PositionOf(mean) + Eigen::Vector2d(rng_.gaussian(0.0, sp), rng_.gaussian(0.0, sp));
+    const double heading = model::WrapAngle(
+        HeadingOf(mean) + rng_.gaussian(0.0, std::min(kPi, stddev / kHeadingWeight)));
+    SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
+  }
+
+ private:
+  // A fifth of the uniform samples are approach states of the current waypoint: 1–3 turning
+  // radii behind it along an arrival heading (the waypoint's, within its window, or the
+  // bearing from the previous waypoint ± 45°), heading toward it. Without them the nearest
+  // tree states to the waypoint are often ones passing beside it, inside their own turning
+  // circle: they cannot reach it, and RRT keeps choosing them.
+  static constexpr double kApproachFraction = 0.2;
+
+  void SampleApproach(ob::State* state) {
+    const double spread = context_->goal_heading ? context_->goal_heading_tolerance : 0.25 * kPi;
+    const double heading =
+        model::WrapAngle(context_->goal_arrival + rng_.uniformReal(-1.0, 1.0) * spread);
+    const double back = rng_.uniformReal(1.0, 3.0) * kTurningRadius;
+    const Eigen::Vector2d p =
+        context_->goal_centre - back * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
+  }
+
+  PlanningContext* context_;
+};
+
+// Targets on the annulus E_min' ≤ |U| ≤ E_max. sampleNext (KPIECE1, PDST) aims a quarter of its
+// samples at the current waypoint from the state's position (± 20°): the cell turns toward
+// the field, so these steer it home.
+class AnnulusControlSampler : public oc::ControlSampler {
+ public:
+  AnnulusControlSampler(const oc::ControlSpace* space, PlanningContext* context)
+      : oc::ControlSampler(space), context_(context) {
+    rng_.setLocalSeed(context->NextSamplerSeed());
+  }
+
+  void sample(oc::Control* control) override {
+    SetTarget(control, RandomField(rng_, context_->min_field, context_->max_field));
+  }
+  void sampleNext(oc::Control* control, const oc::Control* /*previous*/,
+                  const ob::State* state) override {
+    if (rng_.uniform01() < 0.25) {
+      const Eigen::Vector2d d = context_->goal_centre - PositionOf(state);
+      const double bearing = std::atan2(d.y(), d.x()) + rng_.uniformReal(-0.35, 0.35);
+      SetTarget(control,
+                context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+      return;
+    }
+    sample(control);
+  }
+
+ private:
+  PlanningContext* context_;
+};
+
+// Steering: tries candidate targets and returns the one, and the number of steps, whose
+// propagation comes closest to the sampled state in position (the closest approach along it,
+// not its end); dest receives the state reached. Candidates: the field at E_max aimed at the
+// sample's position and at bearings ±5°, ±12°, ±25° off it (the cell ends up swimming along the
+// field, offset sideways by its turn), then the best aim refined by halving steps from 2.5° to
+// 0.31°, and at least one random target. Toward a sample of a waypoint that sets a heading, the
+// heading error counts too (in the metric's units).
+class SteeringControlSampler : public oc::DirectedControlSampler {
+ public:
+  SteeringControlSampler(const oc::SpaceInformation* si, PlanningContext* context,
+                         unsigned candidates, unsigned max_steps)
+      : oc::DirectedControlSampler(si),
+        context_(context),
+        sampler_(si->getControlSpace().get(), context),
+        candidates_(candidates),
+        max_steps_(max_steps),
+        trial_(si->allocControl()),
+        error_(max_steps) {
+    path_.resize(max_steps);
+    for (auto& s : path_)
+      s = si->allocState();
+    best_state_ = si->allocState();
+  }
+
+  ~SteeringControlSampler() override {
+    si_->freeControl(trial_);
+    for (auto* s : path_)
+      si_->freeState(s);
+    si_->freeState(best_state_);
+  }
+
+  unsigned int sampleTo(oc::Control* control, const ob::State* source, ob::State* dest) override {
+    return sampleTo(control, nullptr, source, dest);
+  }
+
+  unsigned int sampleTo(oc::Control* control, const oc::Control* /*previous*/,
+                        const ob::State* source, ob::State* dest) override {
+    static constexpr double kOffsets[] = {0.0, 5.0, -5.0, 12.0, -12.0, 25.0, -25.0};
+    constexpr unsigned kAimed = sizeof(kOffsets) / sizeof(kOffsets[0]);
+    const unsigned aimed = candidates_ > 1 ? std::min(kAimed, candidates_ - 1) : 1;
+    const Eigen::Vector2d target = PositionOf(dest);
+    heading_target_.reset();
+    if (context_->goal_heading &&
+        (target - context_->goal_centre).norm() <= context_->goal_radius) {
+      heading_target_ = HeadingOf(dest);
+    }
+    const Eigen::Vector2d d = target - PositionOf(source);
+    const double bearing = std::atan2(d.y(), d.x());
+
+    double best = std::numeric_limits<double>::infinity();
+    unsigned best_steps = 0;
+    double best_offset = std::numeric_limits<double>::quiet_NaN();  // of the best aimed try
+    for (unsigned c = 0; c < candidates_; ++c) {
+      if (c < aimed) {
+        SetAim(bearing + kOffsets[c] * kDegree);
+      } else {
+        sampler_.sample(trial_);
+      }
+      if (Try(source, target, control, &best, &best_steps) && c < aimed) {
+        best_offset = kOffsets[c];
+      }
+    }
+    if (!std::isnan(best_offset)) {
+      for (double step = 2.5; step > 0.3; step *= 0.5) {
+        const double centre = best_offset;
+        for (double offset : {centre - step, centre + step}) {
+          SetAim(bearing + offset * kDegree);
+          if (Try(source, target, control, &best, &best_steps)) best_offset = offset;
+        }
+      }
+    }
+    if (best_steps > 0) si_->copyState(dest, best_state_);
+    return best_steps;
+  }
+
+ private:
+  static constexpr double kDegree = kPi / 180.0;
+
+  void SetAim(double bearing) {
+    SetTarget(trial_,
+              context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+  }
+
+  // Propagates trial_ from `source` step by step while valid; if it comes closer to `target`
+  // than *best, records the control, the steps and the state, and returns true. A propagation
+  // cut short by a wall or an obstacle does not count its last kBackOff steps: a state just
+  // short of the wall, heading into it, is a dead end (the cell turns on a ~310 µm radius) that
+  // nearest-neighbour queries would keep choosing.
+  bool Try(const ob::State* source, const Eigen::Vector2d& target, oc::Control* control,
+           double* best, unsigned* best_steps) {
+    constexpr unsigned kBackOff = 10;
+    unsigned steps = 0;
+    bool cut = false;
+    for (unsigned k = 0; k < max_steps_; ++k) {
+      si_->propagate(k == 0 ? source : path_[k - 1], trial_, 1, path_[k]);
+      if (!si_->isValid(path_[k])) {
+        cut = true;
+        break;
+      }
+      error_[k] = Error(path_[k], target);
+      steps = k + 1;
+    }
+    const unsigned usable = cut ? (steps > kBackOff ? steps - kBackOff : 0) : steps;
+    unsigned found = 0;
+    for (unsigned k = 0; k < usable; ++k) {
+      if (error_[k] < *best) {
+        *best = error_[k];
+        found = k + 1;
+      }
+    }
+    if (found == 0) return false;
+    *best_steps = found;
+    si_->copyControl(control, trial_);
+    si_->copyState(best_state_, path_[found - 1]);
+    return true;
+  }
+
+  double Error(const ob::State* state, const Eigen::Vector2d& target) const {
+    double e = (PositionOf(state) - target).squaredNorm();
+    if (heading_target_) {
+      const double r =
+          kHeadingWeight / kPositionWeight * model::WrapAngle(HeadingOf(state) - *heading_target_);
+      e += r * r;
+    }
+    return e;
+  }
+
+  PlanningContext* context_;
+  AnnulusControlSampler sampler_;
+  unsigned candidates_;
+  unsigned max_steps_;
+  oc::Control* trial_;
+  std::vector<ob::State*> path_;
+  std::vector<double> error_;
+  ob::State* best_state_ = nullptr;
+  std::optional<double> heading_target_;
+};
+
+// KPIECE1, EST and PDST discretize this projection: the centre's position, 50 µm cells.
+class PositionProjection : public ob::ProjectionEvaluator {
+ public:
+  explicit PositionProjection(const ob::StateSpace* space) : ob::ProjectionEvaluator(space) {}
+  unsigned int getDimension() const override { return 2; }
+  void defaultCellSizes() override { cellSizes_ = {50e-6, 50e-6}; }
+  void project(const ob::State* state, Eigen::Ref<Eigen::VectorXd> projection) const override {
+    const Eigen::Vector2d p = PositionOf(state);
+    projection(0) = p.x();
+    projection(1) = p.y();
+  }
+};
+
+}  // namespace
+
+PlanningContext::PlanningContext(const model::Scenario& scenario,
+                                 const KinodynamicPlanner::Options& options)
+    : stepper(model::OverdampedDynamics(scenario.cell)),
+      step(options.propagation_step),
+      seed(options.seed) {
+  // The ramp runs a hair below the limit so that rounding never lifts |ΔE|/Δt above it.
+  rate = scenario.field.max_rate ? *scenario.field.max_rate * (1.0 - 1e-6)
+                                 : std::numeric_limits<double>::infinity();
+  max_field = scenario.field.max_magnitude;
+  const double chord = std::isfinite(rate) ? rate * step : 0.0;
+  min_field = std::sqrt(scenario.field.min_magnitude * scenario.field.min_magnitude +
+                        0.25 * chord * chord) *
+              (1.0 + 1e-9);
+  max_speed = MaxSpeed(stepper.dynamics(), max_field);
+  margin = options.clearance + 0.5 * max_speed * step;
+  if (scenario.chamber) {
+    model::Chamber c = *scenario.chamber;
+    c.x_min += margin;
+    c.x_max -= margin;
+    c.y_min += margin;
+    c.y_max -= margin;
+    chamber = c;
+  }
+  for (auto o : scenario.obstacles) {
+    o.radius += margin;
+    obstacles.push_back(o);
+  }
+  // Uniform samples: the chamber, or the box around the start, the waypoints and the obstacles
+  // grown by 1 mm (room for the loops a turn needs: the turning radius is ~310 µm).
+  if (chamber) {
+    sample_min = {chamber->x_min, chamber->y_min};
+    sample_max = {chamber->x_max, chamber->y_max};
+  } else {
+    sample_min = sample_max = Eigen::Vector2d(scenario.start.x, scenario.start.y);
+    for (const auto& w : scenario.waypoints) {
+      sample_min = sample_min.cwiseMin(w.position);
+      sample_max = sample_max.cwiseMax(w.position);
+    }
+    for (const auto& o : scenario.obstacles) {
+      sample_min = sample_min.cwiseMin(o.centre - Eigen::Vector2d::Constant(o.radius));
+      sample_max = sample_max.cwiseMax(o.centre + Eigen::Vector2d::Constant(o.radius));
+    }
+    sample_min -= Eigen::Vector2d::Constant(1e-3);
+    sample_max += Eigen::Vector2d::Constant(1e-3);
+  }
+}
+
+std::uint32_t PlanningContext::NextSamplerSeed() {
+  return MixSeed(seed * 0x100000001b3ULL + (++samplers_made));
+}
+
+Eigen::Vector2d PositionOf(const ob::State* state) {
+  const auto* v = state->as<ob::CompoundState>()->as<RealState>(0)->values;
+  return {v[0], v[1]};
+}
+double HeadingOf(const ob::State* state) {
+  return state->as<ob::CompoundState>()->as<AngleState>(1)->value;
+}
+model::FieldVector FieldOf(const ob::State* state) {
+  const auto* v = state->as<ob::CompoundState>()->as<RealState>(2)->values;
+  return {v[0], v[1]};
+}
+void SetState(ob::State* state, const Eigen::Vector2d& position, double heading,
+              const model::FieldVector& field) {
+  auto* c = state->as<ob::CompoundState>();
+  c->as<RealState>(0)->values[0] = position.x();
+  c->as<RealState>(0)->values[1] = position.y();
+  c->as<AngleState>(1)->value = heading;
+  c->as<RealState>(2)->values[0] = field.x();
+  c->as<RealState>(2)->values[1] = field.y();
+}
+model::FieldVector TargetOf(const oc::Control* control) {
+  const auto* v = control->as<RealControl>()->values;
+  return {v[0], v[1]};
+}
+void SetTarget(oc::Control* control, const model::FieldVector& target) {
+  auto* v = control->as<RealControl>()->values;
+  v[0] = target.x();
+  v[1] = target.y();
+}
+
+ob::StateSpacePtr MakeStateSpace(PlanningContext* context) {
+  auto space = std::make_shared<CellStateSpace>();
+  ob::RealVectorBounds pb(2);
+  pb.setLow(0, context->sample_min.x());
+  pb.setHigh(0, context->sample_max.x());
+  pb.setLow(1, context->sample_min.y());
+  pb.setHigh(1, context->sample_max.y());
+  space->as<ob::RealVectorStateSpace>(0)->setBounds(pb);
+  space->as<ob::RealVectorStateSpace>(2)->setBounds(-context->max_field, context->max_field);
+  space->setStateSamplerAllocator([context](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+    return std::make_shared<CellStateSampler>(s, context);
+  });
+  space->registerDefaultProjection(std::make_shared<PositionProjection>(space.get()));
+  return space;
+}
+
+oc::ControlSpacePtr MakeControlSpace(const ob::StateSpacePtr& space, PlanningContext* context) {
+  auto controls = std::make_shared<oc::RealVectorControlSpace>(space, 2);
+  ob::RealVectorBounds b(2);
+  b.setLow(-context->max_field);
+  b.setHigh(context->max_field);
+  controls->setBounds(b);
+  controls->setControlSamplerAllocator(
+      [context](const oc::ControlSpace* cs) -> oc::ControlSamplerPtr {
+        return std::make_shared<AnnulusControlSampler>(cs, context);
+      });
+  return controls;
+}
+
+oc::SpaceInformationPtr MakeSpaceInformation(PlanningContext* context,
+                                             const KinodynamicPlanner::Options& options) {
+  const ob::StateSpacePtr space = MakeStateSpace(context);
+  auto si = std::make_shared<oc::SpaceInformation>(space, MakeControlSpace(space, context));
+  si->setStatePropagator(std::make_shared<RampPropagator>(si, context));
+  si->setStateValidityChecker(std::make_shared<CellValidityChecker>(si, context));
+  si->setPropagationStepSize(options.propagation_step);
+  si->setMinMaxControlDuration(options.min_control_steps, options.max_control_steps);
+  const unsigned candidates = options.steering_candidates;
+  const unsigned max_steps = options.max_control_steps;
+  si->setDirectedControlSamplerAllocator(
+      [context, candidates,
+       max_steps](const oc::SpaceInformation* s) -> oc::DirectedControlSamplerPtr {
+        return std::make_shared<SteeringControlSampler>(s, context, candidates, max_steps);
+      });
+  si->setup();
+  return si;
+}
+
+WaypointGoal::WaypointGoal(const oc::SpaceInformationPtr& si, PlanningContext* context,
+                           const model::Waypoint& waypoint, double margin, double arrival,
+                           std::optional<Eigen::Vector2d> next)
+    : ob::GoalSampleableRegion(si),
+      context_(context),
+      centre_(waypoint.position),
+      radius_((1.0 - margin) * waypoint.radius),
+      heading_(waypoint.heading),
+      heading_tolerance_((1.0 - margin) * waypoint.heading_tolerance),
+      arrival_(arrival),
+      next_(next),
+      si_control_(si.get()),
+      probe_control_(si->allocControl()),
+      probe_a_(si->allocState()),
+      probe_b_(si->allocState()) {
+  rng_.setLocalSeed(context->NextSamplerSeed());
+}
+
+double WaypointGoal::distanceGoal(const ob::State* state) const {
+  double d = kPositionWeight * std::max(0.0, (PositionOf(state) - centre_).norm() - radius_);
+  if (heading_) {
+    const double off = std::abs(model::WrapAngle(HeadingOf(state) - *heading_));
+    d += kHeadingWeight * std::max(0.0, off - heading_tolerance_);
+  }
+  return d;
+}
+
+WaypointGoal::~WaypointGoal() {
+  si_control_->freeControl(probe_control_);
+  si_control_->freeState(probe_a_);
+  si_control_->freeState(probe_b_);
+}
+
+bool WaypointGoal::Viable(const ob::State* state) const {
+  if (!next_) return true;
+  const Eigen::Vector2d d = *next_ - PositionOf(state);
+  const double bearing = std::atan2(d.y(), d.x());
+  SetTarget(probe_control_,
+            context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+  si_control_->copyState(probe_a_, state);
+  for (unsigned k = 0; k < kViabilitySteps; ++k) {
+    si_control_->propagate(probe_a_, probe_control_, 1, probe_b_);
+    if (!si_control_->isValid(probe_b_)) return false;
+    if ((PositionOf(probe_b_) - *next_).norm() < radius_) return true;
+    std::swap(probe_a_, probe_b_);
+  }
+  return true;
+}
+
+bool WaypointGoal::isSatisfied(const ob::State* state) const {
+  return isSatisfied(state, nullptr);
+}
+
+bool WaypointGoal::isSatisfied(const ob::State* state, double* distance) const {
+  const double d = distanceGoal(state);
+  if (distance) *distance = d;
+  const bool satisfied = d <= 0.0 && Viable(state);
+  reached_ = reached_ || satisfied;
+  return satisfied;
+}
+
+void WaypointGoal::sampleGoal(ob::State* state) const {
+  // Inside half the disc (a state that comes close to the sample then lands inside it).
+  const double r = 0.5 * radius_ * std::sqrt(rng_.uniform01());
+  const double a = rng_.uniformReal(-kPi, kPi);
+  const Eigen::Vector2d p = centre_ + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+  const double heading =
+      heading_ ? model::WrapAngle(*heading_ + rng_.uniformReal(-1.0, 1.0) * heading_tolerance_)
+               : model::WrapAngle(arrival_ + rng_.uniformReal(-0.25, 0.25) * kPi);
+  SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
+}
+
+unsigned int WaypointGoal::maxSampleCount() const {
+  return std::numeric_limits<unsigned int>::max();
+}
+
+}  // namespace galvaplan::planners::detail
