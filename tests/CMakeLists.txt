@@ -29,6 +29,13 @@ target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
 target_include_directories(collocation_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)
 target_compile_definitions(collocation_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+galvaplan_add_test(planner_test planner_test.cpp)
+target_link_libraries(planner_test PRIVATE galvaplan::planners)
+target_include_directories(planner_test PRIVATE ${PROJECT_SOURCE_DIR}/planners/src)
+target_include_directories(planner_test SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(planner_test PRIVATE ${OMPL_LIBRARIES})
+target_compile_definitions(planner_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 foreach(cli_suite cli_test cli_scenario_test)
   galvaplan_add_test(${cli_suite} ${cli_suite}.cpp)
   add_dependencies(${cli_suite} galvaplan_cli)
