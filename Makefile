@@ -29,11 +29,11 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# The main job: plan the 5-waypoint zigzag (minimum time, Ipopt collocation), verify it on the
-# full model, and show the brief report and where the schedule and the plot are.
+# The main job: plan the 5-waypoint zigzag (minimum time) with the default method, verify it on
+# the full model, and show the brief report and where the schedule and the plot are.
 demo: build
 	@rm -rf $(DEMO_DIR)
-	$(GALVAPLAN) plan examples/scenarios/zigzag5.yaml --method collocation --out $(DEMO_DIR)
+	$(GALVAPLAN) plan examples/scenarios/zigzag5.yaml --out $(DEMO_DIR)
 	$(GALVAPLAN) verify examples/scenarios/zigzag5.yaml --schedule $(DEMO_DIR)/schedule.csv
 
 test: build

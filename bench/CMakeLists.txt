@@ -12,3 +12,7 @@ target_link_libraries(simulation_bench PRIVATE Boost::headers)
 galvaplan_add_benchmark(collocation_bench collocation_bench.cpp)
 target_link_libraries(collocation_bench PRIVATE galvaplan::optimal_control)
 target_compile_definitions(collocation_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+galvaplan_add_benchmark(planner_bench planner_bench.cpp)
+target_link_libraries(planner_bench PRIVATE galvaplan::planners)
+target_compile_definitions(planner_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,3 +5,7 @@ target_link_libraries(weave_speed PRIVATE galvaplan::galvaplan galvaplan_warning
 add_executable(plan_route plan_route.cpp)
 target_link_libraries(plan_route PRIVATE galvaplan::galvaplan galvaplan_warnings)
 target_compile_definitions(plan_route PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(plan_then_simulate_noisy plan_then_simulate_noisy.cpp)
+target_link_libraries(plan_then_simulate_noisy PRIVATE galvaplan::galvaplan galvaplan_warnings)
+target_compile_definitions(plan_then_simulate_noisy PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

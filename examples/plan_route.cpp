@@ -27,7 +27,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "unknown method '%s' (collocation, ompl, ompl+collocation)\n", argv[2]);
     return 2;
   }
-  options.kinodynamic.verbose = std::getenv("GALVAPLAN_VERBOSE") != nullptr;
   if (argc > 3) options.kinodynamic.seed = std::strtoull(argv[3], nullptr, 10);
   try {
     const model::Scenario scenario = model::ReadScenarioFile(path);
