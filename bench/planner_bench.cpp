@@ -1,7 +1,8 @@
 // The kinodynamic planner over many seeds, and the pipeline's methods against each other.
 //
 //   BM_Planner/<planner>/<scenario>   success rate, time to the first (verified) solution and
-//                                     schedule duration over GALVAPLAN_BENCH_SEEDS seeds (50)
+//                                     schedule duration over GALVAPLAN_BENCH_SEEDS seeds (50);
+//                                     rrt-rate-control: RRT with the field's rate as the control
 //   BM_Pipeline/<scenario>            collocation alone against ompl+collocation: final
 //                                     objective, Ipopt iterations, success from each guess
 //   BM_SstImprovement/<ms>            SST's schedule duration against its planning budget
@@ -60,7 +61,8 @@ const CollocationSolver::Result& Collocation(const std::string& name) {
   return it->second;
 }
 
-void BM_Planner(benchmark::State& state, Algorithm algorithm, const char* name) {
+void BM_Planner(benchmark::State& state, Algorithm algorithm, const char* name,
+                KinodynamicPlanner::Options::ControlMode control) {
   const Scenario scenario = Example(name);
   const double baseline = Collocation(name).summary.solve_time;
   std::vector<double> times, durations;
@@ -73,6 +75,7 @@ void BM_Planner(benchmark::State& state, Algorithm algorithm, const char* name) 
     for (int seed = 1; seed <= seeds; ++seed) {
       KinodynamicPlanner::Options o;
       o.algorithm = algorithm;
+      o.control = control;
       o.seed = static_cast<std::uint64_t>(seed);
       o.time_limit = 5.0;
       const auto r = KinodynamicPlanner(o).Plan(scenario);
@@ -203,10 +206,18 @@ const int kRegistered = [] {
     for (const char* s : kScenarios) {
       benchmark::RegisterBenchmark(
           (std::string("BM_Planner/") + galvaplan::planners::AlgorithmName(a) + "/" + s).c_str(),
-          BM_Planner, a, s)
+          BM_Planner, a, s, KinodynamicPlanner::Options::ControlMode::kTargetField)
           ->Unit(benchmark::kSecond)
           ->Iterations(1);
     }
+  }
+  // The control as the field's rate instead of a target field (issue: which, and why).
+  for (const char* s : kScenarios) {
+    benchmark::RegisterBenchmark((std::string("BM_Planner/rrt-rate-control/") + s).c_str(),
+                                 BM_Planner, Algorithm::kRRT, s,
+                                 KinodynamicPlanner::Options::ControlMode::kFieldRate)
+        ->Unit(benchmark::kSecond)
+        ->Iterations(1);
   }
   for (const char* s : kScenarios) {
     benchmark::RegisterBenchmark((std::string("BM_Pipeline/") + s).c_str(), BM_Pipeline, s)

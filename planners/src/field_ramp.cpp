@@ -8,11 +8,14 @@ ScheduleBuilder::ScheduleBuilder(const model::FieldVector& initial_field) : fiel
   rows_.push_back({0.0, initial_field});
 }
 
-void ScheduleBuilder::Apply(const model::FieldVector& target, double duration, double rate) {
+void ScheduleBuilder::Apply(const model::FieldVector& target, double duration, double rate,
+                            bool is_rate) {
   if (!(duration > 0.0)) return;
-  const FieldRamp ramp{field_, target, rate};
+  const FieldRamp ramp{field_, target, rate, is_rate};
   const double tr = ramp.Duration();
-  if (!std::isfinite(rate)) {
+  if (is_rate) {
+    // linear over the whole control: the end row below is all it needs
+  } else if (!std::isfinite(rate)) {
     if (target != field_) rows_.push_back({time_, target});  // a jump: two rows at one time
   } else if (tr > 0.0 && tr < duration) {
     rows_.push_back({time_ + tr, target});

@@ -299,8 +299,8 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     const auto& path = *pdef->getSolutionPath()->as<oc::PathControl>();
     if (!builder) builder.emplace(detail::FieldOf(path.getState(0)));
     for (std::size_t i = 0; i < path.getControlCount(); ++i) {
-      builder->Apply(detail::TargetOf(path.getControl(i)), path.getControlDuration(i),
-                     context.rate);
+      builder->Apply(detail::TargetOf(path.getControl(i)), path.getControlDuration(i), context.rate,
+                     context.rate_control);
     }
     ob::State* end = si->cloneState(path.getState(path.getStateCount() - 1));
     free_states();

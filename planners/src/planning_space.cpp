@@ -29,6 +29,17 @@ double MaxSpeed(const model::OverdampedDynamics& dynamics, double max_field) {
   return 1.02 * best / dynamics.translational_drag();
 }
 
+// The smallest turning radius v / |φ̇| over relative angles at |E| = max_field [m].
+double TurningRadius(const model::OverdampedDynamics& dynamics, double max_field) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 1; i < 3600; ++i) {
+    const auto r = dynamics.Rates(kPi * i / 3600.0, model::FieldVector(max_field, 0.0));
+    const double turn = std::abs(r[2]);
+    if (turn > 0.0) best = std::min(best, std::hypot(r[0], r[1]) / turn);
+  }
+  return best;
+}
+
 // SplitMix64: a well-mixed 32-bit seed from a 64-bit counter.
 std::uint32_t MixSeed(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -67,7 +78,7 @@ double TurnThenStraight(double x, double y, double r, double* arrival) {
 // symmetric, so the planners that query it use exact (linear) nearest neighbours.
 class CellStateSpace : public ob::CompoundStateSpace {
  public:
-  CellStateSpace() {
+  explicit CellStateSpace(double turning_radius) : turning_radius_(turning_radius) {
     setName("CellState");
     addSubspace(std::make_shared<ob::RealVectorStateSpace>(2), kPositionWeight);
     addSubspace(std::make_shared<ob::SO2StateSpace>(), kHeadingWeight);
@@ -81,14 +92,17 @@ class CellStateSpace : public ob::CompoundStateSpace {
     const double c = std::cos(h), s = std::sin(h);
     const double x = c * d.x() + s * d.y(), y = -s * d.x() + c * d.y();
     double left_arrival = 0.0, right_arrival = 0.0;
-    const double left = TurnThenStraight(x, y, kTurningRadius, &left_arrival);
-    const double right = TurnThenStraight(x, -y, kTurningRadius, &right_arrival);
+    const double left = TurnThenStraight(x, y, turning_radius_, &left_arrival);
+    const double right = TurnThenStraight(x, -y, turning_radius_, &right_arrival);
     const double length = std::min(left, right);
     const double arrival = h + (left <= right ? left_arrival : -right_arrival);
     return kPositionWeight * length +
            kHeadingWeight * std::abs(model::WrapAngle(arrival - HeadingOf(b))) +
            kFieldWeight * (FieldOf(a) - FieldOf(b)).norm();
   }
+
+ private:
+  double turning_radius_;
 };
 
 // The ramp toward the control's target, integrated by the model's stepper in substeps that end
@@ -100,7 +114,7 @@ class RampPropagator : public oc::StatePropagator {
 
   void propagate(const ob::State* state, const oc::Control* control, double duration,
                  ob::State* result) const override {
-    const FieldRamp ramp{FieldOf(state), TargetOf(control), context_->rate};
+    const FieldRamp ramp{FieldOf(state), TargetOf(control), context_->rate, context_->rate_control};
     const Eigen::Vector2d p = PositionOf(state);
     model::OverdampedDynamics::State x(p.x(), p.y(), HeadingOf(state));
     const double tr = ramp.Duration();
@@ -136,7 +150,8 @@ class CellValidityChecker : public ob::StateValidityChecker {
     for (const auto& o : context_->obstacles) {
       if ((p - o.centre).squaredNorm() < o.radius * o.radius) return false;
     }
-    return e.norm() >= context_->min_field;
+    const double magnitude = e.norm();
+    return magnitude >= context_->min_field && magnitude <= context_->max_field * (1.0 + 1e-12);
   }
 
  private:
@@ -190,7 +205,7 @@ class CellStateSampler : public ob::StateSampler {
     const double spread = context_->goal_heading ? context_->goal_heading_tolerance : 0.25 * kPi;
     const double heading =
         model::WrapAngle(context_->goal_arrival + rng_.uniformReal(-1.0, 1.0) * spread);
-    const double back = rng_.uniformReal(1.0, 3.0) * kTurningRadius;
+    const double back = rng_.uniformReal(1.0, 3.0) * context_->turning_radius;
     const Eigen::Vector2d p =
         context_->goal_centre - back * Eigen::Vector2d(std::cos(heading), std::sin(heading));
     SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
@@ -209,16 +224,16 @@ class AnnulusControlSampler : public oc::ControlSampler {
     rng_.setLocalSeed(context->NextSamplerSeed());
   }
 
-  void sample(oc::Control* control) override {
-    SetTarget(control, RandomField(rng_, context_->min_field, context_->max_field));
-  }
+  void sample(oc::Control* control) override { SetTarget(control, context_->RandomControl(rng_)); }
   void sampleNext(oc::Control* control, const oc::Control* /*previous*/,
                   const ob::State* state) override {
     if (rng_.uniform01() < 0.25) {
       const Eigen::Vector2d d = context_->goal_centre - PositionOf(state);
       const double bearing = std::atan2(d.y(), d.x()) + rng_.uniformReal(-0.35, 0.35);
       SetTarget(control,
-                context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+                context_->AimControl(FieldOf(state),
+                                     context_->max_field *
+                                         model::FieldVector(std::cos(bearing), std::sin(bearing))));
       return;
     }
     sample(control);
@@ -282,7 +297,7 @@ class SteeringControlSampler : public oc::DirectedControlSampler {
     double best_offset = std::numeric_limits<double>::quiet_NaN();  // of the best aimed try
     for (unsigned c = 0; c < candidates_; ++c) {
       if (c < aimed) {
-        SetAim(bearing + kOffsets[c] * kDegree);
+        SetAim(source, bearing + kOffsets[c] * kDegree);
       } else {
         sampler_.sample(trial_);
       }
@@ -294,7 +309,7 @@ class SteeringControlSampler : public oc::DirectedControlSampler {
       for (double step = 2.5; step > 0.3; step *= 0.5) {
         const double centre = best_offset;
         for (double offset : {centre - step, centre + step}) {
-          SetAim(bearing + offset * kDegree);
+          SetAim(source, bearing + offset * kDegree);
           if (Try(source, target, control, &best, &best_steps)) best_offset = offset;
         }
       }
@@ -306,15 +321,17 @@ class SteeringControlSampler : public oc::DirectedControlSampler {
  private:
   static constexpr double kDegree = kPi / 180.0;
 
-  void SetAim(double bearing) {
+  void SetAim(const ob::State* source, double bearing) {
     SetTarget(trial_,
-              context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+              context_->AimControl(
+                  FieldOf(source),
+                  context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing))));
   }
 
   // Propagates trial_ from `source` step by step while valid; if it comes closer to `target`
   // than *best, records the control, the steps and the state, and returns true. A propagation
   // cut short by a wall or an obstacle does not count its last kBackOff steps: a state just
-  // short of the wall, heading into it, is a dead end (the cell turns on a ~310 µm radius) that
+  // short of the wall, heading into it, is a dead end (the cell turns on a ~290 µm radius) that
   // nearest-neighbour queries would keep choosing.
   bool Try(const ob::State* source, const Eigen::Vector2d& target, oc::Control* control,
            double* best, unsigned* best_steps) {
@@ -386,6 +403,8 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
     : stepper(model::OverdampedDynamics(scenario.cell)),
       step(options.propagation_step),
       seed(options.seed) {
+  rate_control = options.control == KinodynamicPlanner::Options::ControlMode::kFieldRate &&
+                 scenario.field.max_rate.has_value();
   // The ramp runs a hair below the limit so that rounding never lifts |ΔE|/Δt above it.
   rate = scenario.field.max_rate ? *scenario.field.max_rate * (1.0 - 1e-6)
                                  : std::numeric_limits<double>::infinity();
@@ -395,6 +414,7 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
                         0.25 * chord * chord) *
               (1.0 + 1e-9);
   max_speed = MaxSpeed(stepper.dynamics(), max_field);
+  turning_radius = TurningRadius(stepper.dynamics(), max_field);
   margin = options.clearance + 0.5 * max_speed * step;
   if (scenario.chamber) {
     model::Chamber c = *scenario.chamber;
@@ -409,7 +429,7 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
     obstacles.push_back(o);
   }
   // Uniform samples: the chamber, or the box around the start, the waypoints and the obstacles
-  // grown by 1 mm (room for the loops a turn needs: the turning radius is ~310 µm).
+  // grown by 1 mm (room for the loops a turn needs: the turning radius is ~290 µm).
   if (chamber) {
     sample_min = {chamber->x_min, chamber->y_min};
     sample_max = {chamber->x_max, chamber->y_max};
@@ -426,6 +446,21 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
     sample_min -= Eigen::Vector2d::Constant(1e-3);
     sample_max += Eigen::Vector2d::Constant(1e-3);
   }
+}
+
+model::FieldVector PlanningContext::AimControl(const model::FieldVector& now,
+                                               const model::FieldVector& aim) const {
+  if (!rate_control) return aim;
+  const model::FieldVector d = aim - now;
+  const double n = d.norm();
+  return n > 0.0 ? model::FieldVector(rate * d / n) : model::FieldVector::Zero();
+}
+
+model::FieldVector PlanningContext::RandomControl(ompl::RNG& rng) const {
+  if (!rate_control) return RandomField(rng, min_field, max_field);
+  const double magnitude = rng.uniform01() < 0.5 ? rate : rng.uniformReal(0.0, rate);
+  const double direction = rng.uniformReal(-kPi, kPi);
+  return magnitude * model::FieldVector(std::cos(direction), std::sin(direction));
 }
 
 std::uint32_t PlanningContext::NextSamplerSeed() {
@@ -463,7 +498,7 @@ void SetTarget(oc::Control* control, const model::FieldVector& target) {
 }
 
 ob::StateSpacePtr MakeStateSpace(PlanningContext* context) {
-  auto space = std::make_shared<CellStateSpace>();
+  auto space = std::make_shared<CellStateSpace>(context->turning_radius);
   ob::RealVectorBounds pb(2);
   pb.setLow(0, context->sample_min.x());
   pb.setHigh(0, context->sample_max.x());
@@ -548,7 +583,9 @@ bool WaypointGoal::Viable(const ob::State* state) const {
   const Eigen::Vector2d d = *next_ - PositionOf(state);
   const double bearing = std::atan2(d.y(), d.x());
   SetTarget(probe_control_,
-            context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing)));
+            context_->AimControl(
+                FieldOf(state),
+                context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing))));
   si_control_->copyState(probe_a_, state);
   for (unsigned k = 0; k < kViabilitySteps; ++k) {
     si_control_->propagate(probe_a_, probe_control_, 1, probe_b_);

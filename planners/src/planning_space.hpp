@@ -18,6 +18,7 @@
 #include <ompl/control/DirectedControlSampler.h>
 #include <ompl/control/SpaceInformation.h>
 #include <ompl/control/StatePropagator.h>
+#include <ompl/util/RandomNumbers.h>
 
 #include "field_ramp.hpp"
 #include "galvaplan/model/integrators.hpp"
@@ -29,25 +30,27 @@ namespace galvaplan::planners::detail {
 namespace ob = ompl::base;
 namespace oc = ompl::control;
 
-/// Subspace weights of the metric: 1 per mm of position, 0.31 per rad of heading (a radian
-/// counts like the cell's minimum turning radius, ~310 µm: turning round costs about what
-/// swimming π × 310 µm does), 2e-5 per V/m of field (5 V/cm counts like 10 µm).
+/// Subspace weights of the metric: 1 per mm of position, 0.29 per rad of heading (a radian
+/// counts like the cell's minimum turning radius, ~290 µm: turning round costs about what
+/// swimming π × 290 µm does), 2e-5 per V/m of field (5 V/cm counts like 10 µm).
 constexpr double kPositionWeight = 1e3;
-constexpr double kHeadingWeight = 0.31;
+constexpr double kHeadingWeight = 0.29;
 constexpr double kFieldWeight = 2e-5;
-/// The cell's minimum turning radius (v / φ̇ is smallest, ~310 µm, whatever |E|: docs/planning.md).
-constexpr double kTurningRadius = 310e-6;
 
 /// Everything the callbacks of one plan share. Built once per plan from the scenario.
 struct PlanningContext {
   PlanningContext(const model::Scenario& scenario, const KinodynamicPlanner::Options& options);
 
   model::OverdampedStepper stepper;
-  double step = 0.01;                                     ///< propagation step h [s]
-  double rate = 0.0;                                      ///< ρ [V/m/s]; ∞ = unlimited
-  double max_field = 0.0;                                 ///< E_max [V/m]
-  double min_field = 0.0;                                 ///< E_min' [V/m] (see header)
-  double max_speed = 0.0;                                 ///< v_max at E_max [m/s]
+  double step = 0.01;         ///< propagation step h [s]
+  double rate = 0.0;          ///< ρ [V/m/s]; ∞ = unlimited
+  bool rate_control = false;  ///< controls are rates dE/dt (ControlMode::kFieldRate)
+  double max_field = 0.0;     ///< E_max [V/m]
+  double min_field = 0.0;     ///< E_min' [V/m] (see header)
+  double max_speed = 0.0;     ///< v_max at E_max [m/s]
+  /// The smallest v / |φ̇| over relative angles at E_max [m]: 290 µm for Table 1, at 98° off
+  /// the field, and the same at any |E| (the speed and the turn rate scale alike).
+  double turning_radius = 0.0;
   double margin = 0.0;                                    ///< m = clearance + v_max h / 2 [m]
   std::optional<model::Chamber> chamber;                  ///< shrunk by m
   std::vector<model::Obstacle> obstacles;                 ///< grown by m
@@ -59,6 +62,13 @@ struct PlanningContext {
   double goal_arrival = 0.0;  ///< its heading, or the bearing from the previous waypoint [rad]
   std::uint64_t seed = 1;
   std::uint64_t samplers_made = 0;  ///< samplers allocated so far: each gets its own seed
+
+  /// The control that steers the field from `now` toward `aim`: `aim` itself (a target
+  /// field), or the rate ρ (aim − now)/|aim − now| (a rate control).
+  [[nodiscard]] model::FieldVector AimControl(const model::FieldVector& now,
+                                              const model::FieldVector& aim) const;
+  /// A random control: a target on the annulus E_min' ≤ |U| ≤ E_max, or a rate |U| ≤ ρ.
+  [[nodiscard]] model::FieldVector RandomControl(ompl::RNG& rng) const;
 
   /// A fresh seed for the next sampler, from (seed, samplers_made): deterministic by order.
   std::uint32_t NextSamplerSeed();

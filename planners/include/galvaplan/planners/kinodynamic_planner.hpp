@@ -41,6 +41,13 @@ class KinodynamicPlanner {
     /// below) is the default: fastest to a first solution on every example (docs/performance.md).
     enum class Algorithm { kRRT, kKPIECE1, kSST, kEST, kPDST };
     Algorithm algorithm = Algorithm::kRRT;
+    /// What a control is. kTargetField (the default): a target field that the propagator ramps
+    /// toward at the rate limit, then holds. kFieldRate: the rate dE/dt itself (|U| ≤ ρ), held
+    /// for the control's duration. Measured (docs/planning.md): the target field solves every
+    /// example faster; a rate control spends most samples driving |E| out of its bounds.
+    /// With an unlimited rate only kTargetField makes sense (it is used).
+    enum class ControlMode { kTargetField, kFieldRate };
+    ControlMode control = ControlMode::kTargetField;
     /// Seed of every random choice; the same seed gives the same schedule.
     std::uint64_t seed = 1;
     /// Wall-clock budget for all legs together [s]; a leg not solved by then is a failure.
@@ -49,7 +56,7 @@ class KinodynamicPlanner {
     /// cell moves ≤ 17 µm and the field ≤ ρh = 0.25 V/cm (at 25 V/cm/s) between checks.
     double propagation_step = 0.01;
     /// Control durations, in propagation steps: [1, 150] = up to 1.5 s, a U-turn (a cell
-    /// near a waypoint but heading away needs a loop of ~310 µm radius to reach it).
+    /// near a waypoint but heading away needs a loop of ~290 µm radius to reach it).
     unsigned min_control_steps = 1;
     unsigned max_control_steps = 150;
     /// Candidate controls the steering sampler (RRT, EST) tries per extension; the first points
