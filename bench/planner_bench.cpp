@@ -34,8 +34,8 @@ using galvaplan::optimal_control::CollocationSolver;
 using galvaplan::planners::KinodynamicPlanner;
 using Algorithm = KinodynamicPlanner::Options::Algorithm;
 
-const char* const kScenarios[] = {"straight", "turn90",   "uturn",
-                                  "zigzag5",  "obstacle", "narrow_chamber"};
+const char* const kScenarios[] = {"straight", "turn90",         "uturn", "zigzag5",
+                                  "obstacle", "narrow_chamber", "wall"};
 
 int Seeds() {
   const char* env = std::getenv("GALVAPLAN_BENCH_SEEDS");

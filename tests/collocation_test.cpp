@@ -186,6 +186,21 @@ TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {
   ExpectVerifiedWithinLimits(s, CollocationSolver(o).Solve(s));
 }
 
+TEST(CollocationSolver, GuessGoesRoundTheFreeSideOfAnObstacle) {
+  // The obstacle example with a second disc on the left detour's corner: the default guess
+  // must go round the right side (before it went left, through the second disc, and Ipopt
+  // stopped at its iteration limit).
+  model::Scenario s = Example("obstacle.yaml");
+  s.obstacles.push_back({Eigen::Vector2d(1000e-6, 480e-6), 250e-6});
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  for (const auto& state : r.verification.trajectory.states) {
+    if (std::abs(state[0] - 1000e-6) < 50e-6) {
+      EXPECT_LT(state[1], 0.0);  // passes below
+    }
+  }
+}
+
 TEST(CollocationSolver, HeadingWindowAtAWaypointIsMet) {
   model::Scenario s = Example("turn90.yaml");
   s.waypoints[0].heading = std::numbers::pi / 2;  // arrive heading +Y

@@ -152,7 +152,7 @@ TEST_P(PlannerOnExample, SolvesAtLeast95PercentOfSeeds) {
 
 INSTANTIATE_TEST_SUITE_P(Examples, PlannerOnExample,
                          ::testing::Values("straight", "turn90", "uturn", "zigzag5", "obstacle",
-                                           "narrow_chamber"));
+                                           "narrow_chamber", "wall"));
 
 // The other planners, on the obstacle example: at least 8 of 10 seeds (measured: 10/10 each).
 class OtherPlanner : public ::testing::TestWithParam<Algorithm> {};
@@ -243,6 +243,27 @@ TEST(Pipeline, OmplThenCollocationIsNeverWorseThanCollocationAlone) {
     ASSERT_TRUE(b.summary.kinodynamic.has_value());
     EXPECT_LT(b.summary.objective, b.summary.kinodynamic->duration) << name;
   }
+}
+
+// The wall: collocation from its default guess cannot get through (its guess goes through the
+// wall); from the planner's schedule it converges. Measured: 5 of 5 seeds, 2.26–3.51 s.
+TEST(Pipeline, OmplFindsTheGapCollocationAloneCannot) {
+  const model::Scenario scenario = Example("wall");
+  PlanOptions alone;
+  alone.method = Method::kCollocation;
+  EXPECT_FALSE(Plan(scenario, alone).summary.IsSuccess());
+  int solved = 0;
+  for (int seed = 1; seed <= 5; ++seed) {
+    PlanOptions both;
+    both.method = Method::kOmplCollocation;
+    both.kinodynamic.seed = seed;
+    const PlanResult r = Plan(scenario, both);
+    if (!r.summary.IsSuccess()) continue;
+    ++solved;
+    EXPECT_TRUE(r.verification.passed);
+    EXPECT_LT(r.summary.objective, r.summary.kinodynamic->duration);
+  }
+  EXPECT_GE(solved, 4);
 }
 
 TEST(Pipeline, ObjectiveOfASchedule) {

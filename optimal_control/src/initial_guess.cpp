@@ -60,8 +60,9 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
   Eigen::Vector2d from(s.start.x, s.start.y);
   for (int k = 0; k < t.legs(); ++k) {
     const Eigen::Vector2d to = s.waypoints[static_cast<std::size_t>(k)].position;
-    // The leg as a polyline: straight, or around the first obstacle on it by its left side
-    // (a straight line through an obstacle's centre gives the solver no side to move to).
+    // The leg as a polyline: straight, or around the first obstacle on it by the side the line
+    // passes (its left side when the line goes through the centre, which gives the solver no
+    // side to move to; the right side when the left corner is blocked and the right is not).
     std::vector<Eigen::Vector2d> corners = {from};
     for (const model::Obstacle& o : s.obstacles) {
       const Eigen::Vector2d d = to - from;
@@ -73,6 +74,19 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
         Eigen::Vector2d normal(-d.y() / len, d.x() / len);
         const Eigen::Vector2d side = from + along * d - o.centre;
         if (side.norm() > 1e-9 && normal.dot(side) < 0.0) normal = -normal;
+        // Go round the other side when this side's corner is inside another obstacle or
+        // outside the chamber and the other's is not.
+        auto clear = [&](const Eigen::Vector2d& p) {
+          if (s.chamber && !s.chamber->Contains(p)) return false;
+          for (const model::Obstacle& q : s.obstacles) {
+            if ((p - q.centre).norm() < q.radius + obstacle_margin) return false;
+          }
+          return true;
+        };
+        if (!clear(o.centre + 1.3 * clearance * normal) &&
+            clear(o.centre - 1.3 * clearance * normal)) {
+          normal = -normal;
+        }
         corners.push_back(o.centre + 1.3 * clearance * normal);
         break;
       }
