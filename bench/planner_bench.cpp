@@ -5,6 +5,7 @@
 //                                     rrt-rate-control: RRT with the field's rate as the control
 //   BM_Pipeline/<scenario>            collocation alone against ompl+collocation: final
 //                                     objective, Ipopt iterations, success from each guess
+//   BM_DefaultMethod                  the default method on the zigzag, per seed: time <= 1 s?
 //   BM_SstImprovement/<ms>            SST's schedule duration against its planning budget
 //   BM_OmplRateLimit/<scenario>/<V/cm/s>  durations the planner finds at limits 5, 25, 100, ∞
 //
@@ -143,6 +144,32 @@ void BM_Pipeline(benchmark::State& state, const char* name) {
   state.counters["final_objective_median"] = Quantile(final_objectives, 0.5);
   state.counters["final_worse_than_cold"] = worse_than_cold;
 }
+
+// The default method (PlanOptions{}) on the zigzag, once per seed: the target is
+// >= 99 % of seeds in <= 1 s. (Collocation does not use the seed; the runs measure the spread
+// of wall times on this machine.)
+void BM_DefaultMethod(benchmark::State& state) {
+  const Scenario scenario = Example("zigzag5");
+  std::vector<double> times;
+  int solved = 0, within_1s = 0;
+  const int seeds = Seeds();
+  for (auto _ : state) {
+    for (int seed = 1; seed <= seeds; ++seed) {
+      galvaplan::planners::PlanOptions o;
+      o.kinodynamic.seed = static_cast<std::uint64_t>(seed);
+      const auto r = galvaplan::planners::Plan(scenario, o);
+      if (!r.summary.IsSuccess()) continue;
+      ++solved;
+      within_1s += r.summary.solve_time <= 1.0 ? 1 : 0;
+      times.push_back(r.summary.solve_time);
+    }
+  }
+  state.counters["success_rate"] = static_cast<double>(solved) / seeds;
+  state.counters["within_1s_rate"] = static_cast<double>(within_1s) / seeds;
+  state.counters["t_median_ms"] = Quantile(times, 0.5) * 1e3;
+  state.counters["t_max_ms"] = Quantile(times, 1.0) * 1e3;
+}
+BENCHMARK(BM_DefaultMethod)->Unit(benchmark::kSecond)->Iterations(1);
 
 void BM_SstImprovement(benchmark::State& state) {
   const Scenario scenario = Example("uturn");

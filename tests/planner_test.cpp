@@ -218,6 +218,13 @@ TEST(KinodynamicPlanner, ImpossibleProblemsAreStatuses) {
   near.start.x = near.obstacles[0].centre.x() - near.obstacles[0].radius - 2e-6;
   const auto blocked = KinodynamicPlanner().Plan(near);
   EXPECT_EQ(blocked.summary.termination, Termination::kInvalidStart);
+  EXPECT_NE(blocked.summary.message.find("margin"), std::string::npos) << blocked.summary.message;
+  // Field bounds that leave no room for a ramp step: E_min = E_max at a fast rate.
+  model::Scenario squeezed = Example("straight");
+  squeezed.field.min_magnitude = squeezed.field.max_magnitude;
+  const auto none = KinodynamicPlanner().Plan(squeezed);
+  EXPECT_EQ(none.summary.termination, Termination::kInvalidStart);
+  EXPECT_NE(none.summary.message.find("max_V_per_cm"), std::string::npos) << none.summary.message;
   // A bound on the duration no plan of this planner meets (it finds ~20 s on the zigzag; the
   // optimum is 4.76 s).
   model::Scenario rushed = Example("zigzag5");

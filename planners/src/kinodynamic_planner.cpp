@@ -209,6 +209,18 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
   };
 
   detail::PlanningContext context(scenario, options_);
+  if (context.min_field > context.max_field) {
+    summary.termination = Termination::kInvalidStart;
+    std::ostringstream os;
+    os.precision(4);
+    os << "no field is valid for the planner: with a ramp step of "
+       << context.rate * options_.propagation_step / 100.0
+       << " V/cm the planner needs |E| >= " << context.min_field / 100.0
+       << " V/cm (E_min and the chord of one step), above max_V_per_cm = "
+       << context.max_field / 100.0;
+    summary.message = os.str();
+    return finish();
+  }
   const oc::SpaceInformationPtr si = detail::MakeSpaceInformation(&context, options_);
 
   // Start states of the first leg: the pose at rest and the field at E_max in every direction
@@ -243,9 +255,12 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     }
     if (pdef->getStartStateCount() == 0) {
       summary.termination = Termination::kInvalidStart;
-      summary.message = leg == 0 ? "the start is inside an obstacle or outside the chamber (with "
-                                   "the planner's clearance)"
-                                 : "leg " + std::to_string(leg) + " starts at an invalid state";
+      std::ostringstream os;
+      os.precision(4);
+      os << (leg == 0 ? "the start" : "leg " + std::to_string(leg) + "'s start")
+         << " is closer than the planner's margin (" << context.margin * 1e6
+         << " um) to an obstacle or a chamber wall";
+      summary.message = os.str();
       free_states();
       return finish();
     }
