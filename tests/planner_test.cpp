@@ -227,11 +227,16 @@ TEST(KinodynamicPlanner, ImpossibleProblemsAreStatuses) {
   EXPECT_NE(none.summary.message.find("max_V_per_cm"), std::string::npos) << none.summary.message;
   // A bound on the duration no plan of this planner meets (it finds ~20 s on the zigzag; the
   // optimum is 4.76 s).
+  // Too long a schedule is re-planned from new seed streams until the time limit.
   model::Scenario rushed = Example("zigzag5");
   rushed.max_duration = 4.0;
-  const auto over = KinodynamicPlanner().Plan(rushed);
+  KinodynamicPlanner::Options quick;
+  quick.time_limit = 1.0;
+  const auto over = KinodynamicPlanner(quick).Plan(rushed);
   EXPECT_EQ(over.summary.termination, Termination::kDurationExceeded);
   EXPECT_NE(over.summary.message.find("max_duration_s"), std::string::npos);
+  EXPECT_GT(over.summary.attempts, 1);
+  EXPECT_TRUE(over.schedule.empty());
 }
 
 TEST(Pipeline, OmplThenCollocationIsNeverWorseThanCollocationAlone) {

@@ -185,48 +185,17 @@ std::string KinodynamicPlanner::Summary::FullReport() const {
   return os.str();
 }
 
-KinodynamicPlanner::KinodynamicPlanner() : KinodynamicPlanner(Options{}) {}
+namespace {
 
-KinodynamicPlanner::KinodynamicPlanner(Options options) : options_(std::move(options)) {
-  options_.Validate();
-}
-
-KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scenario) const {
-  scenario.Validate();
-  const auto start_time = Clock::now();
-  const auto deadline = start_time + std::chrono::duration_cast<Clock::duration>(
-                                         std::chrono::duration<double>(options_.time_limit));
-  ompl::msg::setLogLevel(options_.verbose ? ompl::msg::LOG_INFO : ompl::msg::LOG_NONE);
-
-  Result result;
-  Summary& summary = result.summary;
-  summary.algorithm = options_.algorithm;
-  summary.seed = options_.seed;
-  summary.legs = static_cast<int>(scenario.waypoints.size());
-  auto finish = [&]() -> Result& {
-    summary.solve_time = std::chrono::duration<double>(Clock::now() - start_time).count();
-    return result;
-  };
-
-  detail::PlanningContext context(scenario, options_);
-  if (context.min_field > context.max_field) {
-    summary.termination = Termination::kInvalidStart;
-    std::ostringstream os;
-    os.precision(4);
-    os << "no field is valid for the planner: with a ramp step of "
-       << context.rate * options_.propagation_step / 100.0
-       << " V/cm the planner needs |E| >= " << context.min_field / 100.0
-       << " V/cm (E_min and the chord of one step), above max_V_per_cm = "
-       << context.max_field / 100.0;
-    summary.message = os.str();
-    return finish();
-  }
-  const oc::SpaceInformationPtr si = detail::MakeSpaceInformation(&context, options_);
-
+// One attempt: every leg in order, then the duration bound and verification.
+Termination PlanAllLegs(const KinodynamicPlanner::Options& options_,
+                        const model::Scenario& scenario, detail::PlanningContext& context,
+                        const oc::SpaceInformationPtr& si, const Eigen::Vector2d& start_position,
+                        Clock::time_point deadline, KinodynamicPlanner::Result* result) {
+  auto& summary = result->summary;
   // Start states of the first leg: the pose at rest and the field at E_max in every direction
   // (t = 0 is free: the schedule's first row may hold any field).
   std::vector<ob::State*> starts;
-  const Eigen::Vector2d start_position(scenario.start.x, scenario.start.y);
   for (unsigned i = 0; i < options_.initial_field_directions; ++i) {
     const Eigen::Vector2d toward = scenario.waypoints.front().position - start_position;
     const double a = std::atan2(toward.y(), toward.x()) +
@@ -241,7 +210,6 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
       si->freeState(s);
     starts.clear();
   };
-
   std::optional<detail::ScheduleBuilder> builder;
   for (std::size_t leg = 0; leg < scenario.waypoints.size(); ++leg) {
     context.goal_centre = scenario.waypoints[leg].position;
@@ -254,7 +222,6 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
       if (si->isValid(s)) pdef->addStartState(s);
     }
     if (pdef->getStartStateCount() == 0) {
-      summary.termination = Termination::kInvalidStart;
       std::ostringstream os;
       os.precision(4);
       os << (leg == 0 ? "the start" : "leg " + std::to_string(leg) + "'s start")
@@ -262,7 +229,7 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
          << " um) to an obstacle or a chamber wall";
       summary.message = os.str();
       free_states();
-      return finish();
+      return Termination::kInvalidStart;
     }
     std::optional<Eigen::Vector2d> next;
     if (leg + 1 < scenario.waypoints.size()) next = scenario.waypoints[leg + 1].position;
@@ -301,12 +268,11 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     planner->getPlannerData(data);
     summary.tree_states += static_cast<long>(data.numVertices());
     if (!pdef->hasExactSolution()) {
-      summary.termination = Termination::kTimeLimit;
       summary.message = "no solution for leg " + std::to_string(leg) + " (to waypoint " +
                         std::to_string(leg) + ") within the time limit of " +
                         Seconds(options_.time_limit);
       free_states();
-      return finish();
+      return Termination::kTimeLimit;
     }
     summary.leg_times.push_back(leg_time);
     ++summary.legs_solved;
@@ -320,27 +286,105 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     ob::State* end = si->cloneState(path.getState(path.getStateCount() - 1));
     free_states();
     starts.push_back(end);
+    if (scenario.max_duration && builder->time() > *scenario.max_duration) break;
   }
   free_states();
 
-  result.schedule = builder->Build();
-  summary.duration = result.schedule.Duration();
+  result->schedule = builder->Build();
+  summary.duration = result->schedule.Duration();
   if (scenario.max_duration && summary.duration > *scenario.max_duration) {
-    summary.termination = Termination::kDurationExceeded;
-    summary.message = "the schedule takes " + Seconds(summary.duration) +
+    summary.message = "the schedule takes at least " + Seconds(summary.duration) +
                       ", longer than max_duration_s = " + Seconds(*scenario.max_duration);
-    result.schedule = {};
+    return Termination::kDurationExceeded;
+  }
+  result->verification = model::VerifySchedule(scenario, result->schedule);
+  if (result->verification.passed) {
+    summary.message = "every leg solved; " + result->verification.BriefReport();
+    return Termination::kSuccess;
+  }
+  summary.message = "every leg solved, but " + result->verification.BriefReport();
+  return Termination::kVerificationFailed;
+}
+
+}  // namespace
+
+KinodynamicPlanner::KinodynamicPlanner() : KinodynamicPlanner(Options{}) {}
+
+KinodynamicPlanner::KinodynamicPlanner(Options options) : options_(std::move(options)) {
+  options_.Validate();
+}
+
+KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scenario) const {
+  scenario.Validate();
+  const auto start_time = Clock::now();
+  const auto deadline = start_time + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double>(options_.time_limit));
+  ompl::msg::setLogLevel(options_.verbose ? ompl::msg::LOG_INFO : ompl::msg::LOG_NONE);
+
+  Result result;
+  Summary& summary = result.summary;
+  summary.algorithm = options_.algorithm;
+  summary.seed = options_.seed;
+  summary.legs = static_cast<int>(scenario.waypoints.size());
+  auto finish = [&]() -> Result& {
+    summary.solve_time = std::chrono::duration<double>(Clock::now() - start_time).count();
+    return result;
+  };
+
+  detail::PlanningContext context(scenario, options_);
+  if (context.min_field > context.max_field) {
+    summary.termination = Termination::kInvalidStart;
+    std::ostringstream os;
+    os.precision(4);
+    os << "no field is valid for the planner: with a ramp step of "
+       << context.rate * options_.propagation_step / 100.0
+       << " V/cm the planner needs |E| >= " << context.min_field / 100.0
+       << " V/cm (E_min and the chord of one step), above max_V_per_cm = "
+       << context.max_field / 100.0;
+    summary.message = os.str();
     return finish();
   }
-  result.verification = model::VerifySchedule(scenario, result.schedule);
-  if (result.verification.passed) {
-    summary.termination = Termination::kSuccess;
-    summary.message = "every leg solved; " + result.verification.BriefReport();
-  } else {
-    summary.termination = Termination::kVerificationFailed;
-    summary.message = "every leg solved, but " + result.verification.BriefReport();
+  const oc::SpaceInformationPtr si = detail::MakeSpaceInformation(&context, options_);
+
+  // Attempts: plan every leg; a schedule longer than max_duration_s (the planners know nothing
+  // of it: their first path may wander) or one that fails verification is discarded and the
+  // legs are planned again from a new seed stream while time remains. Attempt 0 uses the seed
+  // as given; attempt a the stream (seed, a), so results stay reproducible by seed.
+  const Eigen::Vector2d start_position(scenario.start.x, scenario.start.y);
+  double shortest_discarded = std::numeric_limits<double>::infinity();
+  for (int attempt = 0;; ++attempt) {
+    context.seed = attempt == 0 ? options_.seed : options_.seed * 0x9e3779b97f4a7c15ULL + attempt;
+    context.samplers_made = 0;
+    summary.attempts = attempt + 1;
+    summary.legs_solved = 0;
+    summary.leg_times.clear();
+    const Termination t =
+        PlanAllLegs(options_, scenario, context, si, start_position, deadline, &result);
+    if (t == Termination::kSuccess || t == Termination::kInvalidStart) {
+      summary.termination = t;
+      return finish();
+    }
+    if (t == Termination::kTimeLimit) {
+      if (std::isfinite(shortest_discarded)) {
+        summary.termination = Termination::kDurationExceeded;
+        summary.message = "no schedule within max_duration_s = " + Seconds(*scenario.max_duration) +
+                          " in " + std::to_string(attempt) + " attempt(s) before the time limit " +
+                          "(the shortest took " + Seconds(shortest_discarded) + ")";
+      } else {
+        summary.termination = Termination::kTimeLimit;
+      }
+      result.schedule = {};
+      return finish();
+    }
+    if (t == Termination::kDurationExceeded) {
+      shortest_discarded = std::min(shortest_discarded, summary.duration);
+    }
+    summary.termination = t;
+    if (Clock::now() >= deadline) {
+      if (t == Termination::kDurationExceeded) result.schedule = {};
+      return finish();
+    }
   }
-  return finish();
 }
 
 }  // namespace galvaplan::planners

@@ -95,8 +95,11 @@ class KinodynamicPlanner {
     std::string message;
     Options::Algorithm algorithm = Options::Algorithm::kRRT;
     std::uint64_t seed = 0;
-    int legs_solved = 0;
+    int legs_solved = 0;  ///< of the last attempt
     int legs = 0;
+    /// Attempts made: a schedule longer than max_duration_s (or one failing verification) is
+    /// discarded and the legs re-planned from a new seed stream while time remains.
+    int attempts = 0;
     long tree_states = 0;           ///< states in the planners' trees, all legs
     double duration = 0.0;          ///< schedule length [s]
     double planning_time = 0.0;     ///< wall time in OMPL, all legs [s]
