@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <random>
 
@@ -199,6 +203,22 @@ TEST(CollocationSolver, GuessGoesRoundTheFreeSideOfAnObstacle) {
       EXPECT_LT(state[1], 0.0);  // passes below
     }
   }
+}
+
+TEST(CollocationSolver, IgnoresAnIpoptOptFileInTheWorkingDirectory) {
+  // Ipopt reads ./ipopt.opt by default; a stray one must not change the solver.
+  const std::filesystem::path previous = std::filesystem::current_path();
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("galvaplan_ipopt_opt_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "ipopt.opt") << "max_iter 1\n"; }
+  std::filesystem::current_path(dir);
+  const model::Scenario s = Example("straight.yaml");
+  const auto r = CollocationSolver().Solve(s);
+  std::filesystem::current_path(previous);
+  std::filesystem::remove_all(dir);
+  EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.message;
+  EXPECT_GT(r.summary.iterations, 1);
 }
 
 TEST(CollocationSolver, HeadingWindowAtAWaypointIsMet) {

@@ -176,7 +176,9 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       app->Options()->SetStringValue("output_file", check_file);
       app->Options()->SetIntegerValue("file_print_level", 4);
     }
-    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    // "": never read an ipopt.opt from the working directory (Ipopt's default), which would
+    // silently change the solver's behaviour with the caller's cwd.
+    if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) {
       summary.termination = Termination::kSolverFailure;
       summary.message = "Ipopt failed to initialize";
       return finish();
