@@ -7,6 +7,7 @@ add_library(galvaplan_planners
   src/kinodynamic_planner.cpp
   src/pipeline.cpp
   src/planning_space.cpp
+  src/samplers.cpp
 )
 add_library(galvaplan::planners ALIAS galvaplan_planners)
 target_include_directories(galvaplan_planners PUBLIC
