@@ -26,6 +26,14 @@ using detail::ScheduleBuilder;
 // Rounding in t·ρ and in sums of row times: far below the resolution of any bound.
 constexpr double kRowTolerance = 1e-9;
 
+// Planning budgets are wall time; under AddressSanitizer (make sanitize) everything runs 3–5×
+// slower, so the budgets of the statistical tests grow by this factor there.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kSlowdown = 5.0;
+#else
+constexpr double kSlowdown = 1.0;
+#endif
+
 model::Scenario Example(const std::string& name) {
   return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
                                  ".yaml");
@@ -129,7 +137,7 @@ TEST_P(PlannerOnExample, SolvesAtLeast95PercentOfSeeds) {
   for (int seed = 1; seed <= kSeeds; ++seed) {
     KinodynamicPlanner::Options o;
     o.seed = seed;
-    o.time_limit = 5.0;
+    o.time_limit = 5.0 * kSlowdown;
     const auto r = KinodynamicPlanner(o).Plan(scenario);
     if (!r.summary.IsSuccess()) continue;
     ++solved;
@@ -164,7 +172,7 @@ TEST_P(OtherPlanner, SolvesTheObstacleExample) {
     KinodynamicPlanner::Options o;
     o.algorithm = GetParam();
     o.seed = seed;
-    o.time_limit = 5.0;
+    o.time_limit = 5.0 * kSlowdown;
     const auto r = KinodynamicPlanner(o).Plan(scenario);
     solved += r.summary.IsSuccess() ? 1 : 0;
     if (r.summary.IsSuccess()) {
@@ -231,7 +239,7 @@ TEST(KinodynamicPlanner, ImpossibleProblemsAreStatuses) {
   model::Scenario rushed = Example("zigzag5");
   rushed.max_duration = 4.0;
   KinodynamicPlanner::Options quick;
-  quick.time_limit = 1.0;
+  quick.time_limit = 1.0 * kSlowdown;
   const auto over = KinodynamicPlanner(quick).Plan(rushed);
   EXPECT_EQ(over.summary.termination, Termination::kDurationExceeded);
   EXPECT_NE(over.summary.message.find("max_duration_s"), std::string::npos);

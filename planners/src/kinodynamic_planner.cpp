@@ -43,6 +43,25 @@ class Seeded : public Planner {
 
 // The planner, seeded, with its problem set (setNearestNeighbors runs setup(), which for SST
 // needs the problem definition already).
+// OMPL 1.5's SST deletes its witnesses without freeing the state and control each allocated
+// (Witness(si) : Motion(si); ~Motion() is empty): 16 bytes a witness leak, found by LeakSanitizer.
+// This subclass frees them before SST's destructor deletes the witnesses.
+class SeededSST : public Seeded<oc::SST> {
+ public:
+  using Seeded<oc::SST>::Seeded;
+  ~SeededSST() override {
+    if (!witnesses_) return;
+    std::vector<Motion*> witnesses;
+    witnesses_->list(witnesses);
+    for (Motion* w : witnesses) {
+      if (w->state_) si_->freeState(w->state_);
+      if (w->control_) siC_->freeControl(w->control_);
+      w->state_ = nullptr;
+      w->control_ = nullptr;
+    }
+  }
+};
+
 ob::PlannerPtr MakePlanner(const KinodynamicPlanner::Options& o, const oc::SpaceInformationPtr& si,
                            const ob::ProblemDefinitionPtr& pdef, std::uint32_t seed) {
   switch (o.algorithm) {
@@ -59,7 +78,7 @@ ob::PlannerPtr MakePlanner(const KinodynamicPlanner::Options& o, const oc::Space
       return p;
     }
     case Algorithm::kSST: {
-      auto p = std::make_shared<Seeded<oc::SST>>(si, seed);
+      auto p = std::make_shared<SeededSST>(si, seed);
       p->setProblemDefinition(pdef);
       p->setGoalBias(o.goal_bias);
       p->setNearestNeighbors<ompl::NearestNeighborsLinear>();
