@@ -62,39 +62,53 @@ const CollocationSolver::Result& Collocation(const std::string& name) {
   return it->second;
 }
 
-void BM_Planner(benchmark::State& state, Algorithm algorithm, const char* name,
-                KinodynamicPlanner::Options::ControlMode control) {
-  const Scenario scenario = Example(name);
-  const double baseline = Collocation(name).summary.solve_time;
+// The planner over seeds 1..Seeds() with `options` (the seed set per run): the successes'
+// wall times and schedule durations.
+struct Survey {
+  int seeds = 0;
+  int solved = 0;
+  int within_1s = 0;
   std::vector<double> times, durations;
-  int solved = 0, within_1s = 0;
-  const int seeds = Seeds();
+
+  void Report(benchmark::State& state) const {
+    state.counters["seeds"] = seeds;
+    state.counters["success_rate"] = static_cast<double>(solved) / seeds;
+    state.counters["within_1s_rate"] = static_cast<double>(within_1s) / seeds;
+    state.counters["t_median_ms"] = Quantile(times, 0.5) * 1e3;
+    state.counters["t_max_ms"] = Quantile(times, 1.0) * 1e3;
+    state.counters["duration_median_s"] = Quantile(durations, 0.5);
+    state.counters["duration_best_s"] = Quantile(durations, 0.0);
+  }
+};
+
+Survey RunSeeds(benchmark::State& state, const Scenario& scenario,
+                KinodynamicPlanner::Options options) {
+  Survey survey;
+  survey.seeds = Seeds();
   for (auto _ : state) {
-    times.clear();
-    durations.clear();
-    solved = within_1s = 0;
-    for (int seed = 1; seed <= seeds; ++seed) {
-      KinodynamicPlanner::Options o;
-      o.algorithm = algorithm;
-      o.control = control;
-      o.seed = static_cast<std::uint64_t>(seed);
-      o.time_limit = 5.0;
-      const auto r = KinodynamicPlanner(o).Plan(scenario);
+    for (int seed = 1; seed <= survey.seeds; ++seed) {
+      options.seed = static_cast<std::uint64_t>(seed);
+      const auto r = KinodynamicPlanner(options).Plan(scenario);
       if (!r.summary.IsSuccess()) continue;
-      ++solved;
-      within_1s += r.summary.solve_time <= 1.0 ? 1 : 0;
-      times.push_back(r.summary.solve_time);
-      durations.push_back(r.summary.duration);
+      ++survey.solved;
+      survey.within_1s += r.summary.solve_time <= 1.0 ? 1 : 0;
+      survey.times.push_back(r.summary.solve_time);
+      survey.durations.push_back(r.summary.duration);
     }
   }
-  state.counters["seeds"] = seeds;
-  state.counters["success_rate"] = static_cast<double>(solved) / seeds;
-  state.counters["within_1s_rate"] = static_cast<double>(within_1s) / seeds;
-  state.counters["t_median_ms"] = Quantile(times, 0.5) * 1e3;
-  state.counters["t_max_ms"] =
-      times.empty() ? 0.0 : *std::max_element(times.begin(), times.end()) * 1e3;
-  state.counters["duration_median_s"] = Quantile(durations, 0.5);
-  state.counters["time_ratio_to_collocation"] = Quantile(times, 0.5) / baseline;
+  return survey;
+}
+
+void BM_Planner(benchmark::State& state, Algorithm algorithm, const char* name,
+                KinodynamicPlanner::Options::ControlMode control) {
+  KinodynamicPlanner::Options o;
+  o.algorithm = algorithm;
+  o.control = control;
+  o.time_limit = 5.0;
+  const Survey survey = RunSeeds(state, Example(name), o);
+  survey.Report(state);
+  state.counters["time_ratio_to_collocation"] =
+      Quantile(survey.times, 0.5) / Collocation(name).summary.solve_time;
 }
 
 void BM_Pipeline(benchmark::State& state, const char* name) {
@@ -172,27 +186,11 @@ void BM_DefaultMethod(benchmark::State& state) {
 BENCHMARK(BM_DefaultMethod)->Unit(benchmark::kSecond)->Iterations(1);
 
 void BM_SstImprovement(benchmark::State& state) {
-  const Scenario scenario = Example("uturn");
-  const double budget = static_cast<double>(state.range(0)) * 1e-3;
-  std::vector<double> durations;
-  const int seeds = Seeds();
-  int solved = 0;
-  for (auto _ : state) {
-    for (int seed = 1; seed <= seeds; ++seed) {
-      KinodynamicPlanner::Options o;
-      o.algorithm = Algorithm::kSST;
-      o.seed = static_cast<std::uint64_t>(seed);
-      o.time_limit = budget;
-      o.improve_until_time_limit = true;
-      const auto r = KinodynamicPlanner(o).Plan(scenario);
-      if (!r.summary.IsSuccess()) continue;
-      ++solved;
-      durations.push_back(r.summary.duration);
-    }
-  }
-  state.counters["success_rate"] = static_cast<double>(solved) / seeds;
-  state.counters["duration_median_s"] = Quantile(durations, 0.5);
-  state.counters["duration_best_s"] = Quantile(durations, 0.0);
+  KinodynamicPlanner::Options o;
+  o.algorithm = Algorithm::kSST;
+  o.time_limit = static_cast<double>(state.range(0)) * 1e-3;
+  o.improve_until_time_limit = true;
+  RunSeeds(state, Example("uturn"), o).Report(state);
 }
 BENCHMARK(BM_SstImprovement)
     ->Arg(250)
@@ -209,22 +207,7 @@ void BM_OmplRateLimit(benchmark::State& state, const char* name, double limit_V_
   } else {
     scenario.field.max_rate.reset();
   }
-  std::vector<double> durations;
-  int solved = 0;
-  const int seeds = Seeds();
-  for (auto _ : state) {
-    for (int seed = 1; seed <= seeds; ++seed) {
-      KinodynamicPlanner::Options o;
-      o.seed = static_cast<std::uint64_t>(seed);
-      const auto r = KinodynamicPlanner(o).Plan(scenario);
-      if (!r.summary.IsSuccess()) continue;
-      ++solved;
-      durations.push_back(r.summary.duration);
-    }
-  }
-  state.counters["success_rate"] = static_cast<double>(solved) / seeds;
-  state.counters["duration_median_s"] = Quantile(durations, 0.5);
-  state.counters["duration_best_s"] = Quantile(durations, 0.0);
+  RunSeeds(state, scenario, KinodynamicPlanner::Options{}).Report(state);
 }
 
 const int kRegistered = [] {
