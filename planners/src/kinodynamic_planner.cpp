@@ -207,18 +207,18 @@ std::string KinodynamicPlanner::Summary::FullReport() const {
 namespace {
 
 // One attempt: every leg in order, then the duration bound and verification.
-Termination PlanAllLegs(const KinodynamicPlanner::Options& options_,
-                        const model::Scenario& scenario, detail::PlanningContext& context,
-                        const oc::SpaceInformationPtr& si, const Eigen::Vector2d& start_position,
-                        Clock::time_point deadline, KinodynamicPlanner::Result* result) {
+Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model::Scenario& scenario,
+                        detail::PlanningContext& context, const oc::SpaceInformationPtr& si,
+                        const Eigen::Vector2d& start_position, Clock::time_point deadline,
+                        KinodynamicPlanner::Result* result) {
   auto& summary = result->summary;
   // Start states of the first leg: the pose at rest and the field at E_max in every direction
   // (t = 0 is free: the schedule's first row may hold any field).
   std::vector<ob::State*> starts;
-  for (unsigned i = 0; i < options_.initial_field_directions; ++i) {
+  for (unsigned i = 0; i < options.initial_field_directions; ++i) {
     const Eigen::Vector2d toward = scenario.waypoints.front().position - start_position;
     const double a = std::atan2(toward.y(), toward.x()) +
-                     2.0 * std::numbers::pi * i / options_.initial_field_directions;
+                     2.0 * std::numbers::pi * i / options.initial_field_directions;
     ob::State* s = si->allocState();
     detail::SetState(s, start_position, model::WrapAngle(scenario.start.heading),
                      context.max_field * model::FieldVector(std::cos(a), std::sin(a)));
@@ -235,7 +235,7 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options_,
     context.goal_radius = scenario.waypoints[leg].radius;
     context.goal_heading = scenario.waypoints[leg].heading;
     context.goal_heading_tolerance =
-        (1.0 - options_.waypoint_margin) * scenario.waypoints[leg].heading_tolerance;
+        (1.0 - options.waypoint_margin) * scenario.waypoints[leg].heading_tolerance;
     auto pdef = std::make_shared<ob::ProblemDefinition>(si);
     for (ob::State* s : starts) {
       if (si->isValid(s)) pdef->addStartState(s);
@@ -256,27 +256,26 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options_,
     const Eigen::Vector2d along = scenario.waypoints[leg].position - from;
     context.goal_arrival =
         scenario.waypoints[leg].heading.value_or(std::atan2(along.y(), along.x()));
-    const auto goal = std::make_shared<detail::WaypointGoal>(
-        si, &context, scenario.waypoints[leg], options_.waypoint_margin,
-        std::atan2(along.y(), along.x()), next);
+    const auto goal = std::make_shared<detail::WaypointGoal>(si, &context, scenario.waypoints[leg],
+                                                             options.waypoint_margin, next);
     pdef->setGoal(goal);
-    if (options_.algorithm == Algorithm::kSST) {
+    if (options.algorithm == Algorithm::kSST) {
       pdef->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si));
     }
     const ob::PlannerPtr planner =
-        MakePlanner(options_, si, pdef, static_cast<std::uint32_t>(context.NextSamplerSeed()));
+        MakePlanner(options, si, pdef, static_cast<std::uint32_t>(context.NextSamplerSeed()));
     planner->setProblemDefinition(pdef);
     planner->setup();
 
     const auto leg_start = Clock::now();
     auto leg_deadline = deadline;
-    if (options_.improve_until_time_limit) {
+    if (options.improve_until_time_limit) {
       const double share = std::chrono::duration<double>(deadline - leg_start).count() /
                            static_cast<double>(scenario.waypoints.size() - leg);
       leg_deadline = leg_start + std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(share));
     }
-    const bool improve = options_.improve_until_time_limit;
+    const bool improve = options.improve_until_time_limit;
     const ob::PlannerTerminationCondition ptc([leg_deadline, improve, &goal] {
       return Clock::now() >= leg_deadline || (!improve && goal->reached());
     });
@@ -289,7 +288,7 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options_,
     if (!pdef->hasExactSolution()) {
       summary.message = "no solution for leg " + std::to_string(leg) + " (to waypoint " +
                         std::to_string(leg) + ") within the time limit of " +
-                        Seconds(options_.time_limit);
+                        Seconds(options.time_limit);
       free_states();
       return Termination::kTimeLimit;
     }

@@ -314,7 +314,7 @@ oc::SpaceInformationPtr MakeSpaceInformation(PlanningContext* context,
 }
 
 WaypointGoal::WaypointGoal(const oc::SpaceInformationPtr& si, PlanningContext* context,
-                           const model::Waypoint& waypoint, double margin, double arrival,
+                           const model::Waypoint& waypoint, double margin,
                            std::optional<Eigen::Vector2d> next)
     : ob::GoalSampleableRegion(si),
       context_(context),
@@ -322,7 +322,6 @@ WaypointGoal::WaypointGoal(const oc::SpaceInformationPtr& si, PlanningContext* c
       radius_((1.0 - margin) * waypoint.radius),
       heading_(waypoint.heading),
       heading_tolerance_((1.0 - margin) * waypoint.heading_tolerance),
-      arrival_(arrival),
       next_(next),
       si_control_(si.get()),
       probe_control_(si->allocControl()),
@@ -383,7 +382,7 @@ void WaypointGoal::sampleGoal(ob::State* state) const {
   const Eigen::Vector2d p = centre_ + r * Eigen::Vector2d(std::cos(a), std::sin(a));
   const double heading =
       heading_ ? model::WrapAngle(*heading_ + rng_.uniformReal(-1.0, 1.0) * heading_tolerance_)
-               : model::WrapAngle(arrival_ + rng_.uniformReal(-0.25, 0.25) * kPi);
+               : model::WrapAngle(context_->goal_arrival + rng_.uniformReal(-0.25, 0.25) * kPi);
   SetState(state, p, heading, RandomField(rng_, context_->min_field, context_->max_field));
 }
 

@@ -94,15 +94,14 @@ oc::SpaceInformationPtr MakeSpaceInformation(PlanningContext* context,
 /// Waypoint k's disc (shrunk) and heading window (shrunk), sampleable.
 class WaypointGoal : public ob::GoalSampleableRegion {
  public:
-  /// `arrival` is the heading goal samples get when the waypoint sets none: the bearing from
-  /// the previous waypoint (or the start), ± 45°.
+  /// Goal samples get the waypoint's heading (within its window) or, when it sets none,
+  /// context->goal_arrival (the bearing from the previous waypoint) ± 45°.
   /// `next` (when there is a next waypoint): a state in the disc satisfies the goal only if it
   /// is not a dead end: steered at `next` (the field at E_max aimed at it), it stays valid for
   /// kViabilitySteps propagation steps or reaches `next`. Leg-by-leg planning would otherwise
   /// end legs heading into a wall, where the next leg cannot start.
   WaypointGoal(const oc::SpaceInformationPtr& si, PlanningContext* context,
-               const model::Waypoint& waypoint, double margin, double arrival,
-               std::optional<Eigen::Vector2d> next);
+               const model::Waypoint& waypoint, double margin, std::optional<Eigen::Vector2d> next);
   ~WaypointGoal() override;
   static constexpr unsigned kViabilitySteps = 50;
   /// Some state has satisfied the goal (a planner that does not stop at its first solution,
@@ -122,7 +121,6 @@ class WaypointGoal : public ob::GoalSampleableRegion {
   double radius_;
   std::optional<double> heading_;
   double heading_tolerance_;
-  double arrival_;
   std::optional<Eigen::Vector2d> next_;
   oc::SpaceInformation* si_control_;
   oc::Control* probe_control_;
