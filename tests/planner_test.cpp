@@ -227,6 +227,14 @@ TEST(KinodynamicPlanner, ImpossibleProblemsAreStatuses) {
   const auto blocked = KinodynamicPlanner().Plan(near);
   EXPECT_EQ(blocked.summary.termination, Termination::kInvalidStart);
   EXPECT_NE(blocked.summary.message.find("margin"), std::string::npos) << blocked.summary.message;
+  // A waypoint 5 µm from the chamber wall, inside the planner's 13.4 µm margin.
+  model::Scenario edge = Example("straight");
+  edge.chamber = model::Chamber{-500e-6, 1000e-6, -500e-6, 500e-6};
+  edge.waypoints[0].position = Eigen::Vector2d(995e-6, 0.0);
+  edge.waypoints[0].radius = 3e-6;
+  const auto unreachable = KinodynamicPlanner().Plan(edge);
+  EXPECT_EQ(unreachable.summary.termination, Termination::kUnreachableWaypoint);
+  EXPECT_NE(unreachable.summary.message.find("waypoints[0]"), std::string::npos);
   // Field bounds that leave no room for a ramp step: E_min = E_max at a fast rate.
   model::Scenario squeezed = Example("straight");
   squeezed.field.min_magnitude = squeezed.field.max_magnitude;

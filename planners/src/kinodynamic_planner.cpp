@@ -178,6 +178,8 @@ const char* TerminationName(Termination termination) {
       return "duration_exceeded";
     case Termination::kInvalidStart:
       return "invalid_start";
+    case Termination::kUnreachableWaypoint:
+      return "unreachable_waypoint";
   }
   return "unknown";
 }
@@ -289,6 +291,14 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
       summary.message = "no solution for leg " + std::to_string(leg) + " (to waypoint " +
                         std::to_string(leg) + ") within the time limit of " +
                         Seconds(options.time_limit);
+      // Between two checked states the cell moves up to v_max h: a disc much smaller than that
+      // is hit only by luck.
+      if ((1.0 - options.waypoint_margin) * scenario.waypoints[leg].radius <
+          0.5 * context.max_speed * options.propagation_step) {
+        summary.message += "; its radius is below the planner's resolution (v_max h / 2 = " +
+                           std::to_string(0.5e6 * context.max_speed * options.propagation_step) +
+                           " um): lower propagation_step or enlarge the radius";
+      }
       free_states();
       return Termination::kTimeLimit;
     }
@@ -361,6 +371,31 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
        << context.max_field / 100.0;
     summary.message = os.str();
     return finish();
+  }
+  // A waypoint whose disc the planner's margins leave no room in cannot be reached by any
+  // tree: say so now instead of searching until the time limit.
+  for (std::size_t k = 0; k < scenario.waypoints.size(); ++k) {
+    const model::Waypoint& w = scenario.waypoints[k];
+    const double r = (1.0 - options_.waypoint_margin) * w.radius;
+    bool blocked = false;
+    if (context.chamber) {
+      const Eigen::Vector2d lo(context.chamber->x_min, context.chamber->y_min);
+      const Eigen::Vector2d hi(context.chamber->x_max, context.chamber->y_max);
+      blocked = (w.position.cwiseMax(lo).cwiseMin(hi) - w.position).norm() > r;
+    }
+    for (const auto& o : context.obstacles) {
+      blocked = blocked || (w.position - o.centre).norm() + r < o.radius;
+    }
+    if (blocked) {
+      std::ostringstream os;
+      os.precision(4);
+      os << "waypoints[" << k << "] lies within the planner's margin (" << context.margin * 1e6
+         << " um: clearance + v_max h / 2) of a chamber wall or an obstacle; move it, enlarge its "
+            "radius, or lower clearance or propagation_step";
+      summary.termination = Termination::kUnreachableWaypoint;
+      summary.message = os.str();
+      return finish();
+    }
   }
   const oc::SpaceInformationPtr si = detail::MakeSpaceInformation(&context, options_);
 

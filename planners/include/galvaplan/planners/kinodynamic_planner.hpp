@@ -85,11 +85,12 @@ class KinodynamicPlanner {
 
   struct Summary {
     enum class Termination {
-      kSuccess,             ///< every leg solved and the schedule passed verification
-      kVerificationFailed,  ///< every leg solved, but the full model misses a waypoint or bound
-      kTimeLimit,           ///< a leg had no exact solution when time_limit ran out
-      kDurationExceeded,    ///< the schedule is longer than the scenario's max_duration_s
-      kInvalidStart,        ///< the start (or a leg's start) is not a valid planning state
+      kSuccess,              ///< every leg solved and the schedule passed verification
+      kVerificationFailed,   ///< every leg solved, but the full model misses a waypoint or bound
+      kTimeLimit,            ///< a leg had no exact solution when time_limit ran out
+      kDurationExceeded,     ///< the schedule is longer than the scenario's max_duration_s
+      kInvalidStart,         ///< the start (or a leg's start) is not a valid planning state
+      kUnreachableWaypoint,  ///< a waypoint's (shrunk) disc lies wholly within the margins
     };
     Termination termination = Termination::kTimeLimit;
     std::string message;
@@ -134,7 +135,8 @@ class KinodynamicPlanner {
 const char* AlgorithmName(KinodynamicPlanner::Options::Algorithm algorithm);
 /// Parses AlgorithmName's names (case-insensitive); false when unknown.
 bool ParseAlgorithm(const std::string& name, KinodynamicPlanner::Options::Algorithm* algorithm);
-/// "success", "verification_failed", "time_limit", "duration_exceeded", "invalid_start".
+/// "success", "verification_failed", "time_limit", "duration_exceeded", "invalid_start",
+/// "unreachable_waypoint".
 const char* TerminationName(KinodynamicPlanner::Summary::Termination termination);
 
 }  // namespace galvaplan::planners
