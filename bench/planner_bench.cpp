@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/model/units.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
 #include "galvaplan/planners/kinodynamic_planner.hpp"
 #include "galvaplan/planners/pipeline.hpp"
@@ -203,7 +204,7 @@ BENCHMARK(BM_SstImprovement)
 void BM_OmplRateLimit(benchmark::State& state, const char* name, double limit_V_per_cm_per_s) {
   Scenario scenario = Example(name);
   if (limit_V_per_cm_per_s > 0.0) {
-    scenario.field.max_rate = limit_V_per_cm_per_s * 100.0;
+    scenario.field.max_rate = galvaplan::model::units::FromVoltsPerCentimetre(limit_V_per_cm_per_s);
   } else {
     scenario.field.max_rate.reset();
   }

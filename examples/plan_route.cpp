@@ -11,6 +11,7 @@
 #include <string>
 
 #include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/model/units.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 
 #ifndef GALVAPLAN_SOURCE_DIR
@@ -38,7 +39,9 @@ int main(int argc, char** argv) {
     }
     std::printf("%10s %12s %12s\n", "t_s", "Ex_V_per_cm", "Ey_V_per_cm");
     for (const auto& row : result.schedule.rows()) {
-      std::printf("%10.4f %12.4f %12.4f\n", row.time, row.field.x() / 100.0, row.field.y() / 100.0);
+      std::printf("%10.4f %12.4f %12.4f\n", row.time,
+                  model::units::ToVoltsPerCentimetre(row.field.x()),
+                  model::units::ToVoltsPerCentimetre(row.field.y()));
     }
     for (const auto& w : result.verification.waypoints) {
       std::printf("waypoint %zu reached at %.3f s\n", w.index, w.time);

@@ -21,6 +21,7 @@
 #include <ompl/util/Console.h>
 
 #include "field_ramp.hpp"
+#include "galvaplan/model/units.hpp"
 #include "planning_space.hpp"
 
 namespace galvaplan::planners {
@@ -246,7 +247,7 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
       std::ostringstream os;
       os.precision(4);
       os << (leg == 0 ? "the start" : "leg " + std::to_string(leg) + "'s start")
-         << " is closer than the planner's margin (" << context.margin * 1e6
+         << " is closer than the planner's margin (" << model::units::ToMicrometres(context.margin)
          << " um) to an obstacle or a chamber wall";
       summary.message = os.str();
       free_states();
@@ -296,7 +297,8 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
       if ((1.0 - options.waypoint_margin) * scenario.waypoints[leg].radius <
           0.5 * context.max_speed * options.propagation_step) {
         summary.message += "; its radius is below the planner's resolution (v_max h / 2 = " +
-                           std::to_string(0.5e6 * context.max_speed * options.propagation_step) +
+                           std::to_string(model::units::ToMicrometres(0.5 * context.max_speed *
+                                                                      options.propagation_step)) +
                            " um): lower propagation_step or enlarge the radius";
       }
       free_states();
@@ -365,10 +367,10 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     std::ostringstream os;
     os.precision(4);
     os << "no field is valid for the planner: with a ramp step of "
-       << context.rate * options_.propagation_step / 100.0
-       << " V/cm the planner needs |E| >= " << context.min_field / 100.0
+       << model::units::ToVoltsPerCentimetre(context.rate * options_.propagation_step)
+       << " V/cm the planner needs |E| >= " << model::units::ToVoltsPerCentimetre(context.min_field)
        << " V/cm (E_min and the chord of one step), above max_V_per_cm = "
-       << context.max_field / 100.0;
+       << model::units::ToVoltsPerCentimetre(context.max_field);
     summary.message = os.str();
     return finish();
   }
@@ -389,7 +391,8 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
     if (blocked) {
       std::ostringstream os;
       os.precision(4);
-      os << "waypoints[" << k << "] lies within the planner's margin (" << context.margin * 1e6
+      os << "waypoints[" << k << "] lies within the planner's margin ("
+         << model::units::ToMicrometres(context.margin)
          << " um: clearance + v_max h / 2) of a chamber wall or an obstacle; move it, enlarge its "
             "radius, or lower clearance or propagation_step";
       summary.termination = Termination::kUnreachableWaypoint;

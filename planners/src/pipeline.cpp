@@ -1,5 +1,7 @@
 #include "galvaplan/planners/pipeline.hpp"
 
+#include "galvaplan/model/units.hpp"
+
 #include <chrono>
 #include <sstream>
 #include <stdexcept>
@@ -10,7 +12,6 @@ namespace galvaplan::planners {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kVPerCm = 100.0;  // V/m per V/cm
 
 }  // namespace
 
@@ -71,7 +72,9 @@ double ScheduleObjective(const model::Scenario& scenario, const model::FieldSche
   const auto& rows = schedule.rows();
   for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
     const double dt = rows[i + 1].time - rows[i].time;
-    const model::FieldVector a = rows[i].field / kVPerCm, b = rows[i + 1].field / kVPerCm;
+    const model::FieldVector a = rows[i].field / model::units::kVoltsPerMetrePerVoltPerCentimetre;
+    const model::FieldVector b =
+        rows[i + 1].field / model::units::kVoltsPerMetrePerVoltPerCentimetre;
     energy += dt * (a.squaredNorm() + a.dot(b) + b.squaredNorm()) / 3.0;
   }
   return energy;
