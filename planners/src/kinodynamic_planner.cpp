@@ -75,6 +75,7 @@ ob::PlannerPtr MakePlanner(const KinodynamicPlanner::Options& o, const oc::Space
     }
     case Algorithm::kKPIECE1: {
       auto p = std::make_shared<Seeded<oc::KPIECE1>>(si, seed);
+      p->setProblemDefinition(pdef);
       p->setGoalBias(std::max(o.goal_bias, 0.05));
       return p;
     }
@@ -87,11 +88,13 @@ ob::PlannerPtr MakePlanner(const KinodynamicPlanner::Options& o, const oc::Space
     }
     case Algorithm::kEST: {
       auto p = std::make_shared<Seeded<oc::EST>>(si, seed);
+      p->setProblemDefinition(pdef);
       p->setGoalBias(o.goal_bias);
       return p;
     }
     case Algorithm::kPDST: {
       auto p = std::make_shared<Seeded<oc::PDST>>(si, seed);
+      p->setProblemDefinition(pdef);
       p->setGoalBias(o.goal_bias);
       return p;
     }
@@ -267,7 +270,6 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
     }
     const ob::PlannerPtr planner =
         MakePlanner(options, si, pdef, static_cast<std::uint32_t>(context.NextSamplerSeed()));
-    planner->setProblemDefinition(pdef);
     planner->setup();
 
     const auto leg_start = Clock::now();

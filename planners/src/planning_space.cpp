@@ -218,7 +218,9 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
 }
 
 model::FieldVector PlanningContext::AimControl(const model::FieldVector& now,
-                                               const model::FieldVector& aim) const {
+                                               double bearing) const {
+  const model::FieldVector aim =
+      max_field * model::FieldVector(std::cos(bearing), std::sin(bearing));
   if (!rate_control) return aim;
   const model::FieldVector d = aim - now;
   const double n = d.norm();
@@ -349,10 +351,7 @@ bool WaypointGoal::Viable(const ob::State* state) const {
   if (!next_) return true;
   const Eigen::Vector2d d = *next_ - PositionOf(state);
   const double bearing = std::atan2(d.y(), d.x());
-  SetTarget(probe_control_,
-            context_->AimControl(
-                FieldOf(state),
-                context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing))));
+  SetTarget(probe_control_, context_->AimControl(FieldOf(state), bearing));
   si_control_->copyState(probe_a_, state);
   for (unsigned k = 0; k < kViabilitySteps; ++k) {
     si_control_->propagate(probe_a_, probe_control_, 1, probe_b_);

@@ -63,10 +63,9 @@ struct PlanningContext {
   std::uint64_t seed = 1;
   std::uint64_t samplers_made = 0;  ///< samplers allocated so far: each gets its own seed
 
-  /// The control that steers the field from `now` toward `aim`: `aim` itself (a target
-  /// field), or the rate ρ (aim − now)/|aim − now| (a rate control).
-  [[nodiscard]] model::FieldVector AimControl(const model::FieldVector& now,
-                                              const model::FieldVector& aim) const;
+  /// The control that steers the field from `now` toward E_max along `bearing` [rad]: that
+  /// field itself (a target field), or the rate ρ toward it (a rate control).
+  [[nodiscard]] model::FieldVector AimControl(const model::FieldVector& now, double bearing) const;
   /// A random control: a target on the annulus E_min' ≤ |U| ≤ E_max, or a rate |U| ≤ ρ.
   [[nodiscard]] model::FieldVector RandomControl(ompl::RNG& rng) const;
 

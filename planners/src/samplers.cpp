@@ -68,7 +68,7 @@ class CellStateSampler : public ob::StateSampler {
   PlanningContext* context_;
 };
 
-// Targets on the annulus E_min' ≤ |U| ≤ E_max. sampleNext (KPIECE1, PDST) aims a quarter of its
+// Targets on the annulus E_min' ≤ |U| ≤ E_max. sampleNext (KPIECE1) aims a quarter of its
 // samples at the current waypoint from the state's position (± 20°): the cell turns toward
 // the field, so these steer it home.
 class AnnulusControlSampler : public oc::ControlSampler {
@@ -84,10 +84,7 @@ class AnnulusControlSampler : public oc::ControlSampler {
     if (rng_.uniform01() < 0.25) {
       const Eigen::Vector2d d = context_->goal_centre - PositionOf(state);
       const double bearing = std::atan2(d.y(), d.x()) + rng_.uniformReal(-0.35, 0.35);
-      SetTarget(control,
-                context_->AimControl(FieldOf(state),
-                                     context_->max_field *
-                                         model::FieldVector(std::cos(bearing), std::sin(bearing))));
+      SetTarget(control, context_->AimControl(FieldOf(state), bearing));
       return;
     }
     sample(control);
@@ -176,10 +173,7 @@ class SteeringControlSampler : public oc::DirectedControlSampler {
   static constexpr double kDegree = kPi / 180.0;
 
   void SetAim(const ob::State* source, double bearing) {
-    SetTarget(trial_,
-              context_->AimControl(
-                  FieldOf(source),
-                  context_->max_field * model::FieldVector(std::cos(bearing), std::sin(bearing))));
+    SetTarget(trial_, context_->AimControl(FieldOf(source), bearing));
   }
 
   // Propagates trial_ from `source` step by step while valid; if it comes closer to `target`
