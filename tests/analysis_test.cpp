@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "galvaplan/model/integrators.hpp"
 #include "test_support.hpp"
 
 namespace galvaplan::model {
@@ -105,6 +106,65 @@ TEST(TerminalSpeed, MatchesThePaperAndHandDerivations) {
   // Issue 7 (an independent implementation): ~1650 µm/s at ±75° (1 %).
   EXPECT_NEAR(TerminalSpeed(p, 75.0 * kPi / 180, 500.0), 1650e-6, 16.5e-6);
   EXPECT_NEAR(TerminalSpeed(p, -75.0 * kPi / 180, 500.0), 1650e-6, 16.5e-6);
+}
+
+// The tightest turn, checked by simulation: a field that keeps the turn's angle from the heading
+// (rotating at the turn rate) drives the overdamped cell round a circle of the turn's radius, back
+// to its start after 2π / φ̇. The mirror-image field turns it right at the same rate.
+TEST(TightestLeftTurn, IsTheCircleASimulatedCellSwims) {
+  const CellParameters p;
+  for (double field : {100.0, 500.0}) {
+    const TightestTurn turn = TightestLeftTurn(p, field);
+    ASSERT_TRUE(std::isfinite(turn.radius));
+    EXPECT_GT(turn.turn_rate, 0.0);
+    EXPECT_NEAR(turn.radius, turn.speed / turn.turn_rate, 1e-15);
+    const OverdampedDynamics dyn(p);
+    const auto mirror = dyn.Rates(
+        0.0, field * FieldVector(std::cos(turn.field_angle), -std::sin(turn.field_angle)));
+    EXPECT_NEAR(mirror[2], -turn.turn_rate, 1e-12 * turn.turn_rate);
+    const double period = 2.0 * kPi / turn.turn_rate;
+    std::vector<FieldSchedule::Row> rows;
+    constexpr int kRows = 4000;  // the chords' dip in |E|: 1 − cos(π/4000) ≈ 3e-7
+    for (int i = 0; i <= kRows; ++i) {
+      const double t = period * i / kRows;
+      const double psi = turn.field_angle + turn.turn_rate * t;
+      rows.push_back({t, field * FieldVector(std::cos(psi), std::sin(psi))});
+    }
+    SimulationOptions so;
+    so.duration = period;
+    so.output_interval = period / 400;
+    const auto r = AdaptiveIntegrator(dyn).Simulate({0, 0, 0}, FieldSchedule(rows), so);
+    double widest = 0.0;
+    for (const auto& x : r.states)
+      widest = std::max(widest, x.head<2>().norm());
+    // Tolerance: the sampled circle's widest point misses the true diameter by at most
+    // 1 − cos(π/400) ≈ 3e-5 of it; the integrator's error is far smaller.
+    constexpr double kSamplingRelTol = 1e-4;
+    EXPECT_NEAR(widest, 2.0 * turn.radius, kSamplingRelTol * 2.0 * turn.radius) << field;
+    EXPECT_LT(r.states.back().head<2>().norm(), kSamplingRelTol * turn.radius) << field;
+    EXPECT_NEAR(r.states.back()[2], 2.0 * kPi, 1e-4) << field;
+  }
+  EXPECT_THROW(TightestLeftTurn(p, 0.0), std::invalid_argument);
+}
+
+// Turn-then-straight lengths from the geometry: dead ahead (no turn, not a full circle — the
+// rounding of −0 once made it one), a quarter and a half circle, a point behind, and a point
+// inside the turning circle.
+TEST(TurnThenStraight, MatchesTheGeometry) {
+  const double r = 290e-6;
+  double angle = -1.0;
+  EXPECT_NEAR(TurnThenStraight(1e-3, 0.0, r, &angle), 1e-3, 1e-18);
+  EXPECT_EQ(angle, 0.0);
+  EXPECT_NEAR(TurnThenStraight(r, r, r, &angle), 0.5 * kPi * r, 1e-15);
+  EXPECT_NEAR(angle, 0.5 * kPi, 1e-12);
+  EXPECT_NEAR(TurnThenStraight(0.0, 2.0 * r, r, &angle), kPi * r, 1e-15);
+  EXPECT_NEAR(angle, kPi, 1e-12);
+  // Behind at (−L, 0): turn until the tangent from the circle reaches the point.
+  const double l = 1e-3, dc = std::hypot(l, r), t = std::sqrt(dc * dc - r * r);
+  const double alpha = kPi + std::atan2(r, l) + std::atan2(r, t);
+  EXPECT_NEAR(TurnThenStraight(-l, 0.0, r, &angle), r * alpha + t, 1e-15);
+  EXPECT_NEAR(angle, alpha, 1e-12);
+  EXPECT_TRUE(std::isinf(TurnThenStraight(0.0, r, r, &angle)));
 }
 
 }  // namespace

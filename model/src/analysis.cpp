@@ -1,7 +1,10 @@
 #include "galvaplan/model/analysis.hpp"
 
+#include "galvaplan/model/dynamics.hpp"
+
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -64,6 +67,38 @@ double RotationalPotential(const LudloffForces& forces, double relative_angle,
 double TerminalSpeed(const CellParameters& params, double relative_angle, double field_magnitude) {
   const LudloffForces forces(params);
   return forces.Propulsion(relative_angle, field_magnitude) / params.TranslationalDrag();
+}
+
+TightestTurn TightestLeftTurn(const CellParameters& params, double field_magnitude) {
+  if (!(field_magnitude > 0.0 && std::isfinite(field_magnitude))) {
+    throw std::invalid_argument("TightestLeftTurn: field_magnitude must be positive and finite");
+  }
+  const OverdampedDynamics dynamics(params);
+  TightestTurn best;
+  best.radius = std::numeric_limits<double>::infinity();
+  constexpr int kSteps = 7200;  // 0.05° over (−π, π)
+  for (int i = 1; i < kSteps; ++i) {
+    const double a = std::numbers::pi * (2.0 * i - kSteps) / kSteps;
+    const auto r = dynamics.Rates(
+        0.0, FieldVector(field_magnitude * std::cos(a), field_magnitude * std::sin(a)));
+    if (!(r[2] > 0.0)) continue;
+    const double speed = std::hypot(r[0], r[1]);
+    if (speed / r[2] < best.radius) best = {speed / r[2], a, speed, r[2]};
+  }
+  return best;
+}
+
+double TurnThenStraight(double x, double y, double r, double* turn_angle) {
+  const double vx = x, vy = y - r;  // from the circle's centre (0, r)
+  const double dc2 = vx * vx + vy * vy;
+  if (dc2 < r * r) return std::numeric_limits<double>::infinity();
+  const double t = std::sqrt(dc2 - r * r);  // the tangent's length
+  double alpha = std::atan2(vy, vx) + std::atan2(r, t);
+  alpha = std::fmod(alpha + 4.0 * std::numbers::pi, 2.0 * std::numbers::pi);
+  // A point dead ahead gives −0 + rounding: that is no turn, not a full circle.
+  if (alpha > 2.0 * std::numbers::pi - 1e-9) alpha = 0.0;
+  *turn_angle = alpha;
+  return r * alpha + t;
 }
 
 std::vector<ProfileSample> ForceProfile(const CellParameters& params, double field_magnitude,

@@ -1,5 +1,7 @@
 #include "planning_space.hpp"
 
+#include "galvaplan/model/analysis.hpp"
+
 #include "samplers.hpp"
 
 #include <algorithm>
@@ -31,17 +33,6 @@ double MaxSpeed(const model::OverdampedDynamics& dynamics, double max_field) {
   return 1.02 * best / dynamics.translational_drag();
 }
 
-// The smallest turning radius v / |φ̇| over relative angles at |E| = max_field [m].
-double TurningRadius(const model::OverdampedDynamics& dynamics, double max_field) {
-  double best = std::numeric_limits<double>::infinity();
-  for (int i = 1; i < 3600; ++i) {
-    const auto r = dynamics.Rates(kPi * i / 3600.0, model::FieldVector(max_field, 0.0));
-    const double turn = std::abs(r[2]);
-    if (turn > 0.0) best = std::min(best, std::hypot(r[0], r[1]) / turn);
-  }
-  return best;
-}
-
 // SplitMix64: a well-mixed 32-bit seed from a 64-bit counter.
 std::uint32_t MixSeed(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -49,20 +40,6 @@ std::uint32_t MixSeed(std::uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
   x ^= x >> 31;
   return static_cast<std::uint32_t>(x) | 1u;  // OMPL treats a seed of 0 as "unset"
-}
-
-// Length of the shortest turn-then-straight path, on a circle of radius r, from the origin
-// heading +x to the point (x, y), turning left; +∞ when the point is inside the left circle.
-// Writes the heading at arrival.
-double TurnThenStraight(double x, double y, double r, double* arrival) {
-  const double vx = x, vy = y - r;  // from the circle's centre (0, r)
-  const double dc2 = vx * vx + vy * vy;
-  if (dc2 < r * r) return std::numeric_limits<double>::infinity();
-  const double t = std::sqrt(dc2 - r * r);
-  double alpha = std::atan2(vy, vx) + std::atan2(r, t);
-  alpha = std::fmod(alpha + 4.0 * kPi, 2.0 * kPi);
-  *arrival = alpha;
-  return r * alpha + t;
 }
 
 // The planning state space. Its distance from a (a tree state) to b (a sample) is how far the
@@ -86,8 +63,8 @@ class CellStateSpace : public ob::CompoundStateSpace {
     const double c = std::cos(h), s = std::sin(h);
     const double x = c * d.x() + s * d.y(), y = -s * d.x() + c * d.y();
     double left_arrival = 0.0, right_arrival = 0.0;
-    const double left = TurnThenStraight(x, y, turning_radius_, &left_arrival);
-    const double right = TurnThenStraight(x, -y, turning_radius_, &right_arrival);
+    const double left = model::TurnThenStraight(x, y, turning_radius_, &left_arrival);
+    const double right = model::TurnThenStraight(x, -y, turning_radius_, &right_arrival);
     const double length = std::min(left, right);
     const double arrival = h + (left <= right ? left_arrival : -right_arrival);
     return kPositionWeight * length +
@@ -183,7 +160,7 @@ PlanningContext::PlanningContext(const model::Scenario& scenario,
                         0.25 * chord * chord) *
               (1.0 + 1e-9);
   max_speed = MaxSpeed(stepper.dynamics(), max_field);
-  turning_radius = TurningRadius(stepper.dynamics(), max_field);
+  turning_radius = model::TightestLeftTurn(scenario.cell, max_field).radius;
   margin = options.clearance + 0.5 * max_speed * step;
   if (scenario.chamber) {
     model::Chamber c = *scenario.chamber;

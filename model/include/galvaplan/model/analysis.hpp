@@ -10,6 +10,11 @@
 // composite 5-point Gauss–Legendre on panels of at most 1° (τ is smooth: the error is far below
 // double precision relative to U's scale).
 //
+// Tightest turn. With the field held at a fixed angle a from the heading (turning with the cell),
+// the overdamped cell (Eq. 8 without inertia) swims a circle of radius v(a)/|φ̇(a)|; over a, the
+// smallest such radius is the tightest turn at that |E|. Left turns (φ̇ > 0); right turns are the
+// mirror image (the model is symmetric under reflection in the heading).
+//
 // Terminal speed. With the heading held fixed, Eq. 8 relaxes to Ẋ = F e / D; the speed
 // F(φ, |E|)/D at relative angle φ (Eq. 11 at φ = 0, |E| = 0 gives the regular speed v0).
 #pragma once
@@ -43,6 +48,23 @@ double RotationalPotential(const LudloffForces& forces, double relative_angle,
 
 /// F(φ, |E|) / D [m/s]: the steady speed at fixed relative angle φ [rad] and |E| [V/m].
 double TerminalSpeed(const CellParameters& params, double relative_angle, double field_magnitude);
+
+struct TightestTurn {
+  double radius = 0.0;       ///< v / φ̇ at field_angle [m]
+  double field_angle = 0.0;  ///< the field's angle from the heading, counter-clockwise [rad]
+  double speed = 0.0;        ///< v [m/s]
+  double turn_rate = 0.0;    ///< φ̇ > 0 [rad/s]
+};
+
+/// The tightest left turn at |E| > 0 [V/m], over field angles on a 0.05° grid. Throws
+/// std::invalid_argument on invalid parameters or |E| ≤ 0.
+TightestTurn TightestLeftTurn(const CellParameters& params, double field_magnitude);
+
+/// Length [m] of the shortest path from the origin, heading +x, to the point (x, y) [m] that turns
+/// left on a circle of radius r [m] and then goes straight; +∞ when the point is inside that
+/// circle. Writes the turn's angle in [0, 2π) (= the heading on arrival) to *turn_angle. Right
+/// turns: call with −y.
+double TurnThenStraight(double x, double y, double r, double* turn_angle);
 
 /// One row of the torque/propulsion/potential profile (Figs. 5 and 6).
 struct ProfileSample {
