@@ -4,6 +4,7 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 add_library(galvaplan_optimal_control
   src/collocation.cpp
   src/initial_guess.cpp
+  src/guess_path.cpp
   src/ipopt_problem.cpp
   src/transcription.cpp
 )

@@ -14,6 +14,8 @@
 
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
+#include "guess_path.hpp"
+#include "initial_guess.hpp"
 #include "test_support.hpp"
 #include "transcription.hpp"
 
@@ -181,7 +183,7 @@ TEST_P(ExampleScenarios, AreSolvedAndVerifiedWithinTheRateLimit) {
 
 INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenarios,
                          ::testing::Values("turn90.yaml", "uturn.yaml", "zigzag5.yaml",
-                                           "obstacle.yaml", "narrow_chamber.yaml"));
+                                           "obstacle.yaml", "narrow_chamber.yaml", "wall.yaml"));
 
 TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {
   Options o;
@@ -203,6 +205,79 @@ TEST(CollocationSolver, GuessGoesRoundTheFreeSideOfAnObstacle) {
       EXPECT_LT(state[1], 0.0);  // passes below
     }
   }
+}
+
+// The wall example's grid way, pulled taut, against the shortest way from the geometry: the two
+// tangents from start and goal to the top disc grown by the clearance, and the arc between them.
+TEST(GuessPath, GoesThroughTheWallsGapNearlyAsShortAsTheTangents) {
+  const model::Scenario s = Example("wall.yaml");
+  const Eigen::Vector2d from(s.start.x, s.start.y), to = s.waypoints[0].position;
+  constexpr double kClearance = 35e-6;
+  EXPECT_FALSE(detail::SegmentClear(s, from, to, kClearance));
+  const auto way = detail::GridPolyline(s, from, to, kClearance);
+  ASSERT_TRUE(way.has_value());
+  ASSERT_GE(way->size(), 3u);
+  EXPECT_EQ(way->front(), from);
+  EXPECT_EQ(way->back(), to);
+  double length = 0.0;
+  for (std::size_t i = 0; i + 1 < way->size(); ++i) {
+    const Eigen::Vector2d a = (*way)[i], b = (*way)[i + 1];
+    length += (b - a).norm();
+    for (int k = 0; k <= 200; ++k) {  // every segment clear, by sampling
+      const Eigen::Vector2d p = a + (b - a) * (k / 200.0);
+      EXPECT_TRUE(s.chamber->Contains(p));
+      for (const model::Obstacle& o : s.obstacles) {
+        EXPECT_GE((p - o.centre).norm(), o.radius + kClearance * (1 - 1e-9));
+      }
+    }
+  }
+  // Symmetric about x = 1000 µm round the top disc (centre c, grown radius R).
+  const model::Obstacle& top = s.obstacles.back();
+  const double R = top.radius + kClearance, d = (top.centre - from).norm();
+  const double tangent = std::sqrt(d * d - R * R);
+  const double beta = std::atan2(top.centre.y() - from.y(), top.centre.x() - from.x());
+  const double arc = std::numbers::pi + 2.0 * beta - 2.0 * std::acos(R / d);
+  const double shortest = 2.0 * tangent + R * arc;
+  // Tolerance: corners at grid points (20 µm cells) approximate the arc; a few per cent.
+  constexpr double kGridRelTol = 0.03;
+  EXPECT_GE(length, shortest * (1 - 1e-9));
+  EXPECT_LE(length, shortest * (1 + kGridRelTol));
+}
+
+// A waypoint behind the cell: the default guess turns on the tightest circle first instead of
+// pointing the cell backwards (a jump of π in φ at the first node, where Ipopt spent 111
+// iterations; 51 now).
+TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
+  const model::Scenario s = Example("uturn.yaml");
+  const detail::Transcription t(s, Options{}, 20);
+  const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
+  double largest_step = 0.0;
+  for (int j = 0; j + 1 < t.nodes(); ++j) {
+    largest_step = std::max(largest_step, std::abs(z[detail::Transcription::Index(j + 1, 2)] -
+                                                   z[detail::Transcription::Index(j, 2)]));
+  }
+  EXPECT_LT(largest_step, 0.5);  // a turn of more than π spread over the arc's nodes
+  // It arrives with the heading of the tangent from the turning circle to the waypoint, 800 µm
+  // behind: a turn of π + atan(r / l) + atan(r / t), t the tangent's length.
+  const double r = model::TightestLeftTurn(s.cell, s.field.max_magnitude).radius;
+  const double l = 800e-6, t_len = l;  // |centre − waypoint|² − r² = l² + r² − r²
+  const double turn = std::numbers::pi + std::atan2(r, l) + std::atan2(r, t_len);
+  EXPECT_NEAR(std::abs(z[detail::Transcription::Index(t.nodes() - 1, 2)]), turn, 1e-9);
+}
+
+TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {
+  const model::Scenario s = Example("straight.yaml");
+  Options o;
+  o.ipopt_options = {{"max_iter", "3"}};
+  const auto r = CollocationSolver(o).Solve(s);
+  EXPECT_EQ(r.summary.termination, Termination::kIterationLimit);
+  EXPECT_EQ(r.summary.iterations, 3);
+  o.ipopt_options = {{"mu_strategy", "monotone"}, {"mu_init", "1e-2"}};
+  EXPECT_TRUE(CollocationSolver(o).Solve(s).summary.IsSuccess());
+  o.ipopt_options = {{"no_such_option", "1"}};
+  EXPECT_THROW((void)CollocationSolver(o).Solve(s), std::invalid_argument);
+  o.ipopt_options = {{"max_iter", "many"}};
+  EXPECT_THROW((void)CollocationSolver(o).Solve(s), std::invalid_argument);
 }
 
 TEST(CollocationSolver, IgnoresAnIpoptOptFileInTheWorkingDirectory) {

@@ -273,13 +273,17 @@ TEST(Pipeline, OmplThenCollocationIsNeverWorseThanCollocationAlone) {
   }
 }
 
-// The wall: collocation from its default guess cannot get through (its guess goes through the
-// wall); from the planner's schedule it converges. Measured: 5 of 5 seeds, 2.26–3.51 s.
-TEST(Pipeline, OmplFindsTheGapCollocationAloneCannot) {
+// The wall: collocation from its default guess (a grid path through the gap, pulled taut) and
+// collocation warm-started from the planner both get through; the pipeline keeps the better, so
+// it is never worse than collocation alone. Measured: collocation alone 2.242 s; the pipeline
+// 5 of 5 seeds.
+TEST(Pipeline, BothWaysThroughTheWall) {
   const model::Scenario scenario = Example("wall");
   PlanOptions alone;
   alone.method = Method::kCollocation;
-  EXPECT_FALSE(Plan(scenario, alone).summary.IsSuccess());
+  const PlanResult a = Plan(scenario, alone);
+  ASSERT_TRUE(a.summary.IsSuccess()) << a.summary.message;
+  EXPECT_TRUE(a.verification.passed);
   int solved = 0;
   for (int seed = 1; seed <= 5; ++seed) {
     PlanOptions both;
@@ -289,7 +293,7 @@ TEST(Pipeline, OmplFindsTheGapCollocationAloneCannot) {
     if (!r.summary.IsSuccess()) continue;
     ++solved;
     EXPECT_TRUE(r.verification.passed);
-    EXPECT_LT(r.summary.objective, r.summary.kinodynamic->duration);
+    EXPECT_LE(r.summary.objective, a.summary.objective * (1.0 + 1e-9));
   }
   EXPECT_GE(solved, 4);
 }

@@ -3,6 +3,8 @@
 // trajectory.csv, summary.json and plot.png — all of them on success, none on failure.
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -24,6 +26,7 @@ struct PlanFlags {
   int intervals = 0;
   double time_limit = 10.0;
   std::uint64_t seed = 1;
+  std::vector<std::string> ipopt_options;
   bool verbose = false;
 };
 
@@ -51,6 +54,13 @@ int RunPlan(const PlanFlags& o) {
           ? optimal_control::CollocationSolver::Options::Scheme::kTrapezoidal
           : optimal_control::CollocationSolver::Options::Scheme::kHermiteSimpson;
   if (o.intervals > 0) options.collocation.intervals_per_leg = o.intervals;
+  for (const std::string& option : o.ipopt_options) {
+    const std::size_t eq = option.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == option.size()) {
+      throw UsageError("--ipopt-option must be NAME=VALUE, got '" + option + "'");
+    }
+    options.collocation.ipopt_options.emplace_back(option.substr(0, eq), option.substr(eq + 1));
+  }
   options.collocation.verbose = o.verbose;
   options.kinodynamic.seed = o.seed;
   options.kinodynamic.time_limit = o.time_limit;
@@ -89,6 +99,8 @@ Command AddPlanCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--intervals-per-leg", o->intervals, "mesh intervals per leg (default 20)");
   app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();
+  app->add_option("--ipopt-option", o->ipopt_options,
+                  "an Ipopt option for the collocation solver, NAME=VALUE (repeatable)");
   app->add_flag("--verbose", o->verbose, "print Ipopt's iteration log and OMPL's messages");
   return {app, [o] { return RunPlan(*o); }};
 }

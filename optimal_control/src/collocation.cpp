@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -165,6 +166,23 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     app->Options()->SetStringValue(
         "hessian_approximation",
         options_.hessian == Options::Hessian::kExact ? "exact" : "limited-memory");
+    for (const auto& [name, value] : options_.ipopt_options) {
+      // Ipopt's options are typed; the first setter that accepts the text wins.
+      Ipopt::OptionsList& list = *app->Options();
+      char* end = nullptr;
+      const long as_integer = std::strtol(value.c_str(), &end, 10);
+      const bool is_integer = !value.empty() && *end == '\0';
+      const double as_number = std::strtod(value.c_str(), &end);
+      const bool is_number = !value.empty() && *end == '\0';
+      const bool accepted =
+          list.SetStringValue(name, value, true, true) ||
+          (is_integer && list.SetIntegerValue(name, static_cast<int>(as_integer), true, true)) ||
+          (is_number && list.SetNumericValue(name, as_number, true, true));
+      if (!accepted) {
+        throw std::invalid_argument("CollocationSolver::Options::ipopt_options: Ipopt rejects " +
+                                    name + " = \"" + value + "\"");
+      }
+    }
     std::string check_file;
     if (options_.check_derivatives && attempt == 0) {
       check_file = (std::filesystem::temp_directory_path() /

@@ -7,6 +7,7 @@
 
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/integrators.hpp"
+#include "guess_path.hpp"
 
 namespace galvaplan::optimal_control::detail {
 namespace {
@@ -47,9 +48,73 @@ void FillLeg(const Transcription& tr, int leg, const Track& track, Eigen::Vector
 }
 
 constexpr double kGuessFieldOffset = 0.05;  // rad (3°)
+// Distance the guess keeps from an obstacle beyond its radius and obstacle_margin [m].
+constexpr double kGuessClearance = 30e-6;
+// A waypoint more than 135° off the heading is nearly behind the cell: a straight guess points
+// the cell backwards, left and right turns are then almost symmetric, and Ipopt spends its
+// iterations choosing one (the U-turn: 111 iterations). Such a leg starts with the tightest turn.
+constexpr double kTurnFirstBearing = 0.75 * std::numbers::pi;
 
 double Cruise(const model::Scenario& s) {
   return model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
+}
+
+// The field at E_max slightly off the heading (kGuessFieldOffset): exactly aligned, the aligned
+// path is a saddle of minimum time (weaving is faster) and Ipopt crawls off it.
+FieldVector AlongHeading(const model::Scenario& s, double heading) {
+  const double psi = heading + kGuessFieldOffset;
+  return s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi));
+}
+
+// Appends to `track` the way from its last point, heading `heading`, to `to`: the tightest turn
+// (field held at the turn's angle from the heading) toward `to`, left or right, whichever is
+// shorter, then straight at cruise speed. When `to` is inside both turning circles, straight.
+// Updates `heading` (unwrapped) to the arrival heading.
+void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn& turn,
+                            const Eigen::Vector2d& to, Track& track, double& heading) {
+  const Eigen::Vector2d p = track.x.back().head<2>();
+  const Eigen::Vector2d d = to - p;
+  const Eigen::Vector2d forward(std::cos(heading), std::sin(heading));
+  const Eigen::Vector2d left(-forward.y(), forward.x());
+  const double x = d.dot(forward), y = d.dot(left);
+  double left_angle = 0.0, right_angle = 0.0;
+  const double r = turn.radius;
+  const double via_left = model::TurnThenStraight(x, y, r, &left_angle);
+  const double via_right = model::TurnThenStraight(x, -y, r, &right_angle);
+  double time = track.t.back();
+  const bool behind = std::abs(std::atan2(y, x)) > kTurnFirstBearing;
+  if (behind && (std::isfinite(via_left) || std::isfinite(via_right))) {
+    const double sign = via_left <= via_right ? 1.0 : -1.0;
+    const double angle = sign > 0 ? left_angle : right_angle;
+    const Eigen::Vector2d centre = p + sign * r * left;
+    const int pieces = static_cast<int>(std::ceil(angle / 0.2));  // none when dead ahead
+    for (int i = 1; i <= pieces; ++i) {
+      const double h = heading + sign * angle * i / pieces;
+      const Eigen::Vector2d radial = -sign * r * Eigen::Vector2d(-std::sin(h), std::cos(h));
+      time += r * angle / pieces / turn.speed;
+      const double psi = h + sign * turn.field_angle;
+      track.t.push_back(time);
+      track.x.push_back({centre.x() + radial.x(), centre.y() + radial.y(), h});
+      track.e.push_back(s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi)));
+    }
+    heading += sign * angle;
+  } else {
+    // The heading and field jump to the segment's at its start (at a leg's first point, in
+    // place; at a corner, a second point at the same time).
+    heading = std::atan2(d.y(), d.x());
+    if (track.t.size() > 1) {
+      track.t.push_back(time);
+      track.x.push_back(track.x.back());
+      track.e.push_back(track.e.back());
+    }
+    track.x.back()[2] = heading;
+    track.e.back() = AlongHeading(s, heading);
+  }
+  const Eigen::Vector2d q = track.x.back().head<2>();
+  time += std::max((to - q).norm() / Cruise(s), 0.05);
+  track.t.push_back(time);
+  track.x.push_back({to.x(), to.y(), heading});
+  track.e.push_back(AlongHeading(s, heading));
 }
 
 }  // namespace
@@ -58,19 +123,24 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
                                   double obstacle_margin) {
   Eigen::VectorXd z = Eigen::VectorXd::Zero(t.num_variables());
   Eigen::Vector2d from(s.start.x, s.start.y);
+  double heading = s.start.heading;  // unwrapped: φ is a real variable of the NLP
+  const model::TightestTurn turn = model::TightestLeftTurn(s.cell, s.field.max_magnitude);
   for (int k = 0; k < t.legs(); ++k) {
     const Eigen::Vector2d to = s.waypoints[static_cast<std::size_t>(k)].position;
-    // The leg as a polyline: straight, or around the first obstacle on it by the side the line
-    // passes (its left side when the line goes through the centre, which gives the solver no
-    // side to move to; the right side when the left corner is blocked and the right is not).
+    // The leg as a polyline: straight when clear; else round the first obstacle on it by one
+    // corner, on the side the line passes (its left side when the line goes through the
+    // centre, which gives the solver no side to move to; the right side when the left corner is
+    // blocked and the right is not); else, when that corner's way is blocked too (a wall, a
+    // cluster), a shortest way on a grid pulled taut (guess_path.hpp).
     std::vector<Eigen::Vector2d> corners = {from};
+    const double clearance = obstacle_margin + kGuessClearance;
     for (const model::Obstacle& o : s.obstacles) {
       const Eigen::Vector2d d = to - from;
       const double len = d.norm();
       if (len == 0.0) continue;
       const double along = std::clamp((o.centre - from).dot(d) / (len * len), 0.0, 1.0);
-      const double clearance = o.radius + obstacle_margin + 30e-6;
-      if ((from + along * d - o.centre).norm() < clearance) {
+      const double reach = o.radius + clearance;
+      if ((from + along * d - o.centre).norm() < reach) {
         Eigen::Vector2d normal(-d.y() / len, d.x() / len);
         const Eigen::Vector2d side = from + along * d - o.centre;
         if (side.norm() > 1e-9 && normal.dot(side) < 0.0) normal = -normal;
@@ -83,32 +153,27 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
           }
           return true;
         };
-        if (!clear(o.centre + 1.3 * clearance * normal) &&
-            clear(o.centre - 1.3 * clearance * normal)) {
+        if (!clear(o.centre + 1.3 * reach * normal) && clear(o.centre - 1.3 * reach * normal)) {
           normal = -normal;
         }
-        corners.push_back(o.centre + 1.3 * clearance * normal);
+        const Eigen::Vector2d corner = o.centre + 1.3 * reach * normal;
+        if (!(SegmentClear(s, from, corner, clearance) && SegmentClear(s, corner, to, clearance))) {
+          if (auto way = GridPolyline(s, from, to, clearance)) {
+            corners.assign(way->begin(), way->end() - 1);
+            break;
+          }
+        }
+        corners.push_back(corner);
         break;
       }
     }
     corners.push_back(to);
     Track track;
-    double time = 0.0;
-    for (std::size_t c = 0; c + 1 < corners.size(); ++c) {
-      const Eigen::Vector2d d = corners[c + 1] - corners[c];
-      const double heading = std::atan2(d.y(), d.x());
-      // The field slightly off the leg (kGuessFieldOffset): exactly aligned with the heading, the
-      // aligned path is a saddle of minimum time (weaving is faster) and Ipopt crawls off it.
-      const double psi = heading + kGuessFieldOffset;
-      const FieldVector e = s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi));
-      const double duration = std::max(d.norm() / Cruise(s), 0.05);
-      track.t.push_back(time);
-      track.x.push_back({corners[c].x(), corners[c].y(), heading});
-      track.e.push_back(e);
-      time += duration;
-      track.t.push_back(time);
-      track.x.push_back({corners[c + 1].x(), corners[c + 1].y(), heading});
-      track.e.push_back(e);
+    track.t.push_back(0.0);
+    track.x.push_back({from.x(), from.y(), heading});
+    track.e.push_back(AlongHeading(s, heading));
+    for (std::size_t c = 1; c < corners.size(); ++c) {
+      AppendTurnThenStraight(s, turn, corners[c], track, heading);
     }
     FillLeg(t, k, track, z);
     from = to;

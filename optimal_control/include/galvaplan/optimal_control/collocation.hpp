@@ -30,6 +30,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "galvaplan/model/field_schedule.hpp"
 #include "galvaplan/model/scenario.hpp"
@@ -67,6 +69,10 @@ class CollocationSolver {
     /// Weight of Σ_i |E_{i+1} − E_i|² (field in V/cm) added to the objective, in the objective's
     /// units per (V/cm)²: a 1 V/cm step between nodes costs 0.1 ms of min_time.
     double rate_penalty = 1e-4;
+    /// Further Ipopt options, name and value as in an ipopt.opt file (e.g. {"mu_init", "1e-2"}),
+    /// applied after galvaplan's own settings. Empty by default. Solve() throws
+    /// std::invalid_argument naming the option when Ipopt rejects a name or a value.
+    std::vector<std::pair<std::string, std::string>> ipopt_options;
     /// Print Ipopt's iteration log (off by default).
     bool verbose = false;
     /// Check Ipopt's derivative checker (second order) before solving; the result goes in the
