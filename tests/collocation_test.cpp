@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -263,6 +264,24 @@ TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
   const double l = 800e-6, t_len = l;  // |centre − waypoint|² − r² = l² + r² − r²
   const double turn = std::numbers::pi + std::atan2(r, l) + std::atan2(r, t_len);
   EXPECT_NEAR(std::abs(z[detail::Transcription::Index(t.nodes() - 1, 2)]), turn, 1e-9);
+}
+
+// Between two nodes the path bulges from the chord by up to L²/(8 R_min) (9.7 µm for the
+// obstacle example's 150 µm intervals at N = 20, against a 5 µm margin); the midpoint constraint
+// allows for it. With the bare chord midpoint the first solve's path entered the obstacle by
+// 1.2 µm on the full model.
+TEST(CollocationSolver, PathBetweenNodesClearsTheObstacle) {
+  const model::Scenario s = Example("obstacle.yaml");
+  Options o;
+  o.max_refinements = 0;
+  const auto r = CollocationSolver(o).Solve(s);
+  ASSERT_FALSE(r.verification.trajectory.states.empty());
+  const model::Obstacle& ob = s.obstacles[0];
+  double closest = std::numeric_limits<double>::infinity();
+  for (const auto& x : r.verification.trajectory.states) {
+    closest = std::min(closest, (x.head<2>() - ob.centre).norm());
+  }
+  EXPECT_GT(closest, ob.radius);
 }
 
 TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {

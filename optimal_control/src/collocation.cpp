@@ -22,6 +22,11 @@ namespace {
 
 using Termination = CollocationSolver::Summary::Termination;
 
+// Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
+// from the interpolated coarse optimum (docs/optimal_control.md).
+constexpr double kRefinementBarrier = 1e-6;
+constexpr double kRefinementBoundPush = 1e-5;
+
 Termination FromIpopt(Ipopt::SolverReturn status) {
   switch (status) {
     case Ipopt::SUCCESS:
@@ -163,6 +168,17 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     app->Options()->SetIntegerValue("acceptable_iter", 5);
     app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-8);
     app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+    if (attempt > 0) {
+      // A refinement starts next to the coarse optimum: a small fixed barrier and a small push
+      // off the bounds keep it there (the adaptive barrier re-opens the problem: the obstacle
+      // example's second solve took 41 iterations with it, 17 so).
+      app->Options()->SetStringValue("mu_strategy", "monotone");
+      app->Options()->SetNumericValue("mu_init", kRefinementBarrier);
+      for (const char* push :
+           {"bound_push", "bound_frac", "slack_bound_push", "slack_bound_frac"}) {
+        app->Options()->SetNumericValue(push, kRefinementBoundPush);
+      }
+    }
     app->Options()->SetStringValue(
         "hessian_approximation",
         options_.hessian == Options::Hessian::kExact ? "exact" : "limited-memory");

@@ -1,5 +1,7 @@
 #include "transcription.hpp"
 
+#include "galvaplan/model/analysis.hpp"
+
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -25,6 +27,11 @@ Transcription::Transcription(const model::Scenario& scenario,
       n_(intervals_per_leg) {
   if (n_ < 2) throw std::invalid_argument("collocation needs at least 2 intervals per leg");
   if (scenario.field.max_rate) rate_limit_ = *scenario.field.max_rate / kVoltsPerMetrePerUnit;
+  // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
+  // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
+  sagitta_coefficient_ =
+      kMetresPerUnit /
+      (8.0 * model::TightestLeftTurn(scenario.cell, scenario.field.max_magnitude).radius);
   const int intervals = legs_ * n_;
   for (int i = 0; i < intervals; ++i) {
     for (int r = 0; r < 3; ++r)
@@ -61,7 +68,7 @@ Transcription::Transcription(const model::Scenario& scenario,
     for (int j = 1; j < nodes(); ++j)
       AddRow(Kind::kObstacle, static_cast<int>(o), j, r * r, kInfinity);
     for (int i = 0; i < intervals; ++i) {
-      AddRow(Kind::kObstacle, static_cast<int>(o), -i - 1, r * r, kInfinity);
+      AddRow(Kind::kObstacle, static_cast<int>(o), -i - 1, 0.0, kInfinity);
     }
   }
   if (scenario.max_duration) AddRow(Kind::kDuration, 0, 0, -kInfinity, *scenario.max_duration);
@@ -244,6 +251,19 @@ void Transcription::VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& uppe
   }
 }
 
+Transcription::MidpointClearance Transcription::Midpoint(const Eigen::VectorXd& z, int interval,
+                                                         int obstacle) const {
+  const model::Obstacle& o = scenario_.obstacles[static_cast<std::size_t>(obstacle)];
+  const Eigen::Vector2d a(z[Index(interval, 0)], z[Index(interval, 1)]);
+  const Eigen::Vector2d b(z[Index(interval + 1, 0)], z[Index(interval + 1, 1)]);
+  MidpointClearance m;
+  m.d = 0.5 * (a + b) - o.centre / kMetresPerUnit;
+  m.u = b - a;
+  m.q = (o.radius + options_.obstacle_margin) / kMetresPerUnit +
+        sagitta_coefficient_ * m.u.squaredNorm();
+  return m;
+}
+
 double Transcription::NodeTime(const Eigen::VectorXd& z, int node) const {
   double t = 0.0;
   for (int k = 0; k < legs_ && node > 0; ++k) {
@@ -355,16 +375,13 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
       case Kind::kObstacle: {
         const Eigen::Vector2d c =
             scenario_.obstacles[static_cast<std::size_t>(row.a)].centre / kMetresPerUnit;
-        double x, y;
         if (row.b >= 0) {
-          x = z[Index(row.b, 0)];
-          y = z[Index(row.b, 1)];
+          const double x = z[Index(row.b, 0)], y = z[Index(row.b, 1)];
+          g[r] = (x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y());
         } else {
-          const int i = -row.b - 1;
-          x = 0.5 * (z[Index(i, 0)] + z[Index(i + 1, 0)]);
-          y = 0.5 * (z[Index(i, 1)] + z[Index(i + 1, 1)]);
+          const MidpointClearance m = Midpoint(z, -row.b - 1, row.a);
+          g[r] = m.d.squaredNorm() - m.q * m.q;
         }
-        g[r] = (x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y());
         break;
       }
       case Kind::kDuration: {
@@ -460,12 +477,15 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
           J.Add(r, Index(row.b, 0), 2.0 * (z[Index(row.b, 0)] - c.x()));
           J.Add(r, Index(row.b, 1), 2.0 * (z[Index(row.b, 1)] - c.y()));
         } else {
+          // g = |m − c|² − q², q = ρ + κ|u|², m = (p_i + p_{i+1})/2, u = p_{i+1} − p_i:
+          // ∂g/∂p_i = d + 4κq u, ∂g/∂p_{i+1} = d − 4κq u.
           const int i = -row.b - 1;
-          const double x = 0.5 * (z[Index(i, 0)] + z[Index(i + 1, 0)]);
-          const double y = 0.5 * (z[Index(i, 1)] + z[Index(i + 1, 1)]);
-          for (int node : {i, i + 1}) {
-            J.Add(r, Index(node, 0), x - c.x());
-            J.Add(r, Index(node, 1), y - c.y());
+          const MidpointClearance m = Midpoint(z, i, row.a);
+          const Eigen::Vector2d ga = m.d + 4.0 * sagitta_coefficient_ * m.q * m.u;
+          const Eigen::Vector2d gb = m.d - 4.0 * sagitta_coefficient_ * m.q * m.u;
+          for (int c2 : {0, 1}) {
+            J.Add(r, Index(i, c2), ga[c2]);
+            J.Add(r, Index(i + 1, c2), gb[c2]);
           }
         }
         break;
@@ -565,11 +585,21 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
           H.Add(Index(row.b, 0), Index(row.b, 0), 2.0 * l, true);
           H.Add(Index(row.b, 1), Index(row.b, 1), 2.0 * l, true);
         } else {
+          // With M = ∇²_u(−q²) = −4κq I − 8κ² u uᵀ: H_aa = H_bb = I/2 + M, H_ba = I/2 − M.
           const int i = -row.b - 1;
-          for (int c : {0, 1}) {
-            H.Add(Index(i, c), Index(i, c), 0.5 * l, true);
-            H.Add(Index(i + 1, c), Index(i + 1, c), 0.5 * l, true);
-            H.Add(Index(i + 1, c), Index(i, c), 0.5 * l, true);
+          const MidpointClearance m = Midpoint(z, i, row.a);
+          const double k = sagitta_coefficient_;
+          const Eigen::Matrix2d M =
+              -4.0 * k * m.q * Eigen::Matrix2d::Identity() - 8.0 * k * k * m.u * m.u.transpose();
+          for (int a = 0; a < 2; ++a) {
+            for (int b = 0; b < 2; ++b) {
+              const double half = a == b ? 0.5 : 0.0;
+              if (b <= a) {
+                H.Add(Index(i, a), Index(i, b), l * (half + M(a, b)), true);
+                H.Add(Index(i + 1, a), Index(i + 1, b), l * (half + M(a, b)), true);
+              }
+              H.Add(Index(i + 1, a), Index(i, b), l * (half - M(a, b)), true);
+            }
           }
         }
         break;

@@ -102,6 +102,13 @@ class Transcription {
                        // waypoint (node b); obstacle: obstacle a at node b (or midpoint if
                        // b < 0: interval −b−1); duration: —
   };
+  // The chord midpoint of an interval against an obstacle: d = m − c, u = p_{i+1} − p_i and the
+  // clearance it needs, q = radius + margin + κ|u|² (κ|u|² the sagitta bound).
+  struct MidpointClearance {
+    Eigen::Vector2d d, u;
+    double q = 0.0;
+  };
+  MidpointClearance Midpoint(const Eigen::VectorXd& z, int interval, int obstacle) const;
   void AddRow(Kind kind, int a, int b, double lower, double upper);
   void EmitJacobian(const Eigen::VectorXd& z) const;
   void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
@@ -112,7 +119,8 @@ class Transcription {
   CollocationSolver::Options options_;
   model::OverdampedDynamics dynamics_;
   int legs_, n_;
-  double rate_limit_ = 0.0;  // V/cm/s; 0 = unlimited
+  double rate_limit_ = 0.0;           // V/cm/s; 0 = unlimited
+  double sagitta_coefficient_ = 0.0;  // κ = 1 / (8 R_min) [1/mm]
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;
   mutable SparseAccumulator jacobian_, hessian_;
