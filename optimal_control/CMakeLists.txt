@@ -5,6 +5,7 @@ add_library(galvaplan_optimal_control
   src/collocation.cpp
   src/initial_guess.cpp
   src/guess_path.cpp
+  src/mesh_refinement.cpp
   src/ipopt_problem.cpp
   src/transcription.cpp
 )

@@ -17,6 +17,7 @@
 #include "galvaplan/model/scenario_reader.hpp"
 #include "guess_path.hpp"
 #include "initial_guess.hpp"
+#include "mesh_refinement.hpp"
 #include "test_support.hpp"
 #include "transcription.hpp"
 
@@ -67,67 +68,73 @@ TEST_P(Derivatives, JacobianAndHessianMatchFiniteDifferences) {
   Options o;
   o.scheme = std::get<0>(GetParam());
   const model::Scenario s = Rich(std::get<1>(GetParam()));
-  const detail::Transcription t(s, o, 4);
-  const int n = t.num_variables(), m = t.num_constraints();
-  for (unsigned seed : {1u, 2u}) {
-    const Eigen::VectorXd z = RandomPoint(t, seed);
-    // Dense analytic Jacobian and Lagrangian Hessian from the sparse values.
-    Eigen::VectorXd jv, hv, grad;
-    t.JacobianValues(z, jv);
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
-    for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
-      J(t.JacobianStructure()[k].first, t.JacobianStructure()[k].second) +=
-          jv[static_cast<Eigen::Index>(k)];
-    }
-    std::mt19937 rng(seed + 10);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    Eigen::VectorXd lambda(m);
-    for (int r = 0; r < m; ++r)
-      lambda[r] = u(rng);
-    const double sigma = 0.7;
-    t.HessianValues(z, sigma, lambda, hv);
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-    for (std::size_t k = 0; k < t.HessianStructure().size(); ++k) {
-      const auto [r, c] = t.HessianStructure()[k];
-      ASSERT_GE(r, c);
-      H(r, c) += hv[static_cast<Eigen::Index>(k)];
-      if (r != c) H(c, r) += hv[static_cast<Eigen::Index>(k)];
-    }
-    t.ObjectiveGradient(z, grad);
-    for (int i = 0; i < n; ++i) {
-      // ∂g/∂z_i and ∂f/∂z_i by differences of the values.
-      const Eigen::VectorXd dg = RichardsonDifference(
-          [&](const Eigen::VectorXd& v) {
-            Eigen::VectorXd g;
-            t.Constraints(v, g);
-            return g;
-          },
-          z, i, 1.0);
-      for (int r = 0; r < m; ++r) {
-        ASSERT_NEAR(J(r, i), dg[r], kRichardsonRelTol * (1.0 + std::abs(dg[r])))
-            << "Jacobian row " << r << " column " << i;
+  // A uniform mesh and a refined, non-uniform one (h = T · fraction per interval).
+  const detail::Transcription uniform(s, o, 4);
+  const detail::Transcription refined(s, o, {{0.1, 0.2, 0.3, 0.4}, {0.5, 0.25, 0.125, 0.125}});
+  for (const detail::Transcription* mesh : {&uniform, &refined}) {
+    const detail::Transcription& t = *mesh;
+    const int n = t.num_variables(), m = t.num_constraints();
+    for (unsigned seed : {1u, 2u}) {
+      const Eigen::VectorXd z = RandomPoint(t, seed);
+      // Dense analytic Jacobian and Lagrangian Hessian from the sparse values.
+      Eigen::VectorXd jv, hv, grad;
+      t.JacobianValues(z, jv);
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+      for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
+        J(t.JacobianStructure()[k].first, t.JacobianStructure()[k].second) +=
+            jv[static_cast<Eigen::Index>(k)];
       }
-      const auto df = RichardsonDifference(
-          [&](const Eigen::VectorXd& v) { return Eigen::VectorXd::Constant(1, t.Objective(v)); }, z,
-          i, 1.0);
-      ASSERT_NEAR(grad[i], df[0], kRichardsonRelTol * (1.0 + std::abs(df[0]))) << "gradient " << i;
-      // Column i of the Hessian: differences of σ∇f + Jᵀλ (both analytic, checked above).
-      const Eigen::VectorXd dl = RichardsonDifference(
-          [&](const Eigen::VectorXd& v) {
-            Eigen::VectorXd gf, values;
-            t.ObjectiveGradient(v, gf);
-            t.JacobianValues(v, values);
-            Eigen::VectorXd out = sigma * gf;
-            for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
-              const auto [r, c] = t.JacobianStructure()[k];
-              out[c] += lambda[r] * values[static_cast<Eigen::Index>(k)];
-            }
-            return out;
-          },
-          z, i, 1.0);
-      for (int r = 0; r < n; ++r) {
-        ASSERT_NEAR(H(r, i), dl[r], kRichardsonRelTol * (1.0 + std::abs(dl[r])))
-            << "Hessian row " << r << " column " << i;
+      std::mt19937 rng(seed + 10);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      Eigen::VectorXd lambda(m);
+      for (int r = 0; r < m; ++r)
+        lambda[r] = u(rng);
+      const double sigma = 0.7;
+      t.HessianValues(z, sigma, lambda, hv);
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+      for (std::size_t k = 0; k < t.HessianStructure().size(); ++k) {
+        const auto [r, c] = t.HessianStructure()[k];
+        ASSERT_GE(r, c);
+        H(r, c) += hv[static_cast<Eigen::Index>(k)];
+        if (r != c) H(c, r) += hv[static_cast<Eigen::Index>(k)];
+      }
+      t.ObjectiveGradient(z, grad);
+      for (int i = 0; i < n; ++i) {
+        // ∂g/∂z_i and ∂f/∂z_i by differences of the values.
+        const Eigen::VectorXd dg = RichardsonDifference(
+            [&](const Eigen::VectorXd& v) {
+              Eigen::VectorXd g;
+              t.Constraints(v, g);
+              return g;
+            },
+            z, i, 1.0);
+        for (int r = 0; r < m; ++r) {
+          ASSERT_NEAR(J(r, i), dg[r], kRichardsonRelTol * (1.0 + std::abs(dg[r])))
+              << "Jacobian row " << r << " column " << i;
+        }
+        const auto df = RichardsonDifference(
+            [&](const Eigen::VectorXd& v) { return Eigen::VectorXd::Constant(1, t.Objective(v)); },
+            z, i, 1.0);
+        ASSERT_NEAR(grad[i], df[0], kRichardsonRelTol * (1.0 + std::abs(df[0])))
+            << "gradient " << i;
+        // Column i of the Hessian: differences of σ∇f + Jᵀλ (both analytic, checked above).
+        const Eigen::VectorXd dl = RichardsonDifference(
+            [&](const Eigen::VectorXd& v) {
+              Eigen::VectorXd gf, values;
+              t.ObjectiveGradient(v, gf);
+              t.JacobianValues(v, values);
+              Eigen::VectorXd out = sigma * gf;
+              for (std::size_t k = 0; k < t.JacobianStructure().size(); ++k) {
+                const auto [r, c] = t.JacobianStructure()[k];
+                out[c] += lambda[r] * values[static_cast<Eigen::Index>(k)];
+              }
+              return out;
+            },
+            z, i, 1.0);
+        for (int r = 0; r < n; ++r) {
+          ASSERT_NEAR(H(r, i), dl[r], kRichardsonRelTol * (1.0 + std::abs(dl[r])))
+              << "Hessian row " << r << " column " << i;
+        }
       }
     }
   }
@@ -282,6 +289,97 @@ TEST(CollocationSolver, PathBetweenNodesClearsTheObstacle) {
     closest = std::min(closest, (x.head<2>() - ob.centre).norm());
   }
   EXPECT_GT(closest, ob.radius);
+}
+
+// The local error estimate: ~0 on nodes taken from an accurate simulation, and a node moved by
+// δ shows up as δ in the two intervals that touch it and nowhere else.
+TEST(MeshRefinement, IntervalErrorsLocateAnInconsistentNode) {
+  const model::Scenario s = Example("uturn.yaml");
+  const Options o;
+  const detail::Transcription t20(s, o, 20);
+  // Exact nodes: integrate accurately under a rotating field and sample at the nodes.
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(t20.num_variables());
+  z[t20.DurationIndex(0)] = 1.0;
+  const model::OverdampedDynamics dyn(s.cell, o.kink_smoothing);
+  model::OverdampedDynamics::State x(0, 0, 0);
+  const model::OverdampedStepper stepper(dyn);
+  auto field_at = [](double t) {
+    return model::FieldVector(500.0 * std::cos(2.0 * t + 1.0), 500.0 * std::sin(2.0 * t + 1.0));
+  };
+  for (int j = 0; j < t20.nodes(); ++j) {
+    const double tj = j / 20.0;
+    if (j > 0) {
+      for (int k = 0; k < 100; ++k) {  // 0.5 ms steps: far below the estimate's own 5 ms
+        const double a = tj - 0.05 + k * 5e-4;
+        x = stepper.Step(x, field_at(a), field_at(a + 5e-4), 5e-4);
+      }
+    }
+    z[detail::Transcription::Index(j, 0)] = x[0] / detail::kMetresPerUnit;
+    z[detail::Transcription::Index(j, 1)] = x[1] / detail::kMetresPerUnit;
+    z[detail::Transcription::Index(j, 2)] = x[2];
+    z[detail::Transcription::Index(j, 3)] = field_at(tj).x() / detail::kVoltsPerMetrePerUnit;
+    z[detail::Transcription::Index(j, 4)] = field_at(tj).y() / detail::kVoltsPerMetrePerUnit;
+  }
+  // The reference used a rotating field; the estimate a linear one between nodes: their gap is
+  // the chord's, |E| lower by 1 − cos(0.05) ≈ 1.2e-3 over 50 ms — well under 0.1 µm.
+  for (double e : detail::IntervalErrors(t20, z, s, o.kink_smoothing))
+    EXPECT_LT(e, 0.1e-6);
+  constexpr double kShift = 3e-6;  // m
+  z[detail::Transcription::Index(7, 1)] += kShift / detail::kMetresPerUnit;
+  const std::vector<double> e = detail::IntervalErrors(t20, z, s, o.kink_smoothing);
+  for (int i = 0; i < 20; ++i) {
+    if (i == 6) {
+      EXPECT_NEAR(e[6], kShift, 0.1e-6);  // its end moved
+    } else if (i == 7) {
+      EXPECT_NEAR(e[7], kShift, 0.1e-6);  // its start moved (f does not depend on X, Y)
+    } else {
+      EXPECT_LT(e[static_cast<std::size_t>(i)], 0.1e-6) << i;
+    }
+  }
+}
+
+TEST(MeshRefinement, HalvesTheIntervalsAboveTheTolerance) {
+  const model::Scenario s = Example("zigzag5.yaml");
+  const detail::Transcription t(s, Options{}, 4);  // 5 legs of 4
+  std::vector<double> errors(20, 1e-9);
+  errors[1] = errors[13] = 1e-6;
+  int split = 0;
+  const auto f = detail::RefinedFractions(t, errors, 1e-7, &split);
+  EXPECT_EQ(split, 2);
+  ASSERT_EQ(f.size(), 5u);
+  EXPECT_EQ(f[0], (std::vector<double>{0.25, 0.125, 0.125, 0.25, 0.25}));
+  EXPECT_EQ(f[3], (std::vector<double>{0.25, 0.125, 0.125, 0.25, 0.25}));
+  EXPECT_EQ(f[1], (std::vector<double>{0.25, 0.25, 0.25, 0.25}));
+  // None above the tolerance: everything halves (the failure lies elsewhere).
+  const auto all = detail::RefinedFractions(t, std::vector<double>(20, 1e-9), 1e-7, &split);
+  EXPECT_EQ(split, 20);
+  EXPECT_EQ(all[2], std::vector<double>(8, 0.125));
+  // Interpolation onto the refined mesh keeps a path that is linear in time exactly.
+  const detail::Transcription fine(s, Options{}, f);
+  Eigen::VectorXd z(t.num_variables());
+  for (int k = 0; k < 5; ++k)
+    z[t.DurationIndex(k)] = 1.0 + k;
+  for (int j = 0; j < t.nodes(); ++j) {
+    for (int c = 0; c < 5; ++c)
+      z[detail::Transcription::Index(j, c)] = 2.0 * t.NodeTime(z, j) + c;
+  }
+  const Eigen::VectorXd out = detail::Refine(t, z, fine);
+  for (int j = 0; j < fine.nodes(); ++j) {
+    for (int c = 0; c < 5; ++c) {
+      EXPECT_NEAR(out[detail::Transcription::Index(j, c)], 2.0 * fine.NodeTime(out, j) + c, 1e-12);
+    }
+  }
+}
+
+// Refinement halves only where the error is: the obstacle example's second mesh is smaller than
+// the doubled one (40 intervals) and passes verification.
+TEST(MeshRefinement, RefinesTheObstacleExampleLocally) {
+  const model::Scenario s = Example("obstacle.yaml");
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  EXPECT_EQ(r.summary.solves, 2);
+  EXPECT_GT(r.summary.intervals, 20);
+  EXPECT_LT(r.summary.intervals, 40);
 }
 
 TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {

@@ -15,6 +15,7 @@
 
 #include "initial_guess.hpp"
 #include "ipopt_problem.hpp"
+#include "mesh_refinement.hpp"
 #include "transcription.hpp"
 
 namespace galvaplan::optimal_control {
@@ -120,7 +121,7 @@ std::string CollocationSolver::Summary::FullReport() const {
      << "  message:              " << message << "\n"
      << "  objective:            " << objective << "\n"
      << "  schedule duration:    " << duration << " s\n"
-     << "  intervals per leg:    " << intervals_per_leg << " (last solve)\n"
+     << "  mesh intervals:       " << intervals << " (last solve, all legs)\n"
      << "  constraint violation: " << constraint_violation << " (scaled)\n";
   if (derivative_check_passed) {
     os << "  derivative checker:   " << (*derivative_check_passed ? "clean" : "ERRORS") << "\n";
@@ -147,8 +148,8 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     return finish();
   }
 
-  int n = options_.intervals_per_leg;
-  auto transcription = std::make_unique<detail::Transcription>(scenario, options_, n);
+  auto transcription =
+      std::make_unique<detail::Transcription>(scenario, options_, options_.intervals_per_leg);
   Eigen::VectorXd z;
   if (!(warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z))) {
     z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
@@ -228,7 +229,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       std::filesystem::remove(check_file);
     }
     ++summary.solves;
-    summary.intervals_per_leg = n;
+    summary.intervals = transcription->intervals();
     if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats)) {
       summary.iterations += stats->IterationCount();
       Ipopt::Number dual_inf, constr_viol, complementarity, kkt;
@@ -261,10 +262,16 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     summary.termination = Termination::kVerificationFailed;
     summary.message = "converged, but " + result.verification.BriefReport();
     if (attempt < options_.max_refinements) {
-      auto finer = std::make_unique<detail::Transcription>(scenario, options_, 2 * n);
+      // Halve the intervals whose local error exceeds the tolerance (mesh_refinement.hpp).
+      const std::vector<double> errors =
+          detail::IntervalErrors(*transcription, z, scenario, options_.kink_smoothing);
+      const double tolerance =
+          detail::IntervalErrorTolerance(scenario, options_, transcription->MaxIntervalsPerLeg());
+      int split = 0;
+      auto finer = std::make_unique<detail::Transcription>(
+          scenario, options_, detail::RefinedFractions(*transcription, errors, tolerance, &split));
       z = detail::Refine(*transcription, z, *finer);
       transcription = std::move(finer);
-      n *= 2;
     }
   }
   return finish();

@@ -22,15 +22,16 @@ struct Track {
   std::vector<FieldVector> e;
 };
 
-// Writes leg k of the guess from `track` (which starts at the leg's start), resampled at N+1
-// evenly spaced times over [track.t.front(), track.t.back()].
+// Writes leg k of the guess from `track` (which starts at the leg's start), resampled at the
+// leg's node times over [track.t.front(), track.t.back()].
 void FillLeg(const Transcription& tr, int leg, const Track& track, Eigen::VectorXd& z) {
-  const int n = tr.intervals_per_leg();
   const double t0 = track.t.front(), t1 = track.t.back();
   z[tr.DurationIndex(leg)] = std::max(t1 - t0, 1e-2);
   std::size_t k = 0;
-  for (int j = 0; j <= n; ++j) {
-    const double t = t0 + (t1 - t0) * j / n;
+  const int n = tr.UniformIntervals(leg);
+  for (int node = tr.LegFirstNode(leg); node <= tr.LegEndNode(leg); ++node) {
+    const int j = node - tr.LegFirstNode(leg);
+    const double t = n > 0 ? t0 + (t1 - t0) * j / n : t0 + (t1 - t0) * tr.NodePosition(leg, node);
     while (k + 2 < track.t.size() && track.t[k + 1] < t)
       ++k;
     const double span = track.t[std::min(k + 1, track.t.size() - 1)] - track.t[k];
@@ -38,7 +39,6 @@ void FillLeg(const Transcription& tr, int leg, const Track& track, Eigen::Vector
     const std::size_t k1 = std::min(k + 1, track.t.size() - 1);
     const OverdampedDynamics::State x = track.x[k] + s * (track.x[k1] - track.x[k]);
     const FieldVector e = track.e[k] + s * (track.e[k1] - track.e[k]);
-    const int node = leg * n + j;
     z[Transcription::Index(node, 0)] = x[0] / kMetresPerUnit;
     z[Transcription::Index(node, 1)] = x[1] / kMetresPerUnit;
     z[Transcription::Index(node, 2)] = x[2];
@@ -216,16 +216,30 @@ bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
 Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,
                        const Transcription& fine) {
   Eigen::VectorXd out = Eigen::VectorXd::Zero(fine.num_variables());
-  const int ratio = fine.intervals_per_leg() / coarse.intervals_per_leg();
-  for (int k = 0; k < coarse.legs(); ++k)
-    out[fine.DurationIndex(k)] = z[coarse.DurationIndex(k)];
-  for (int j = 0; j < fine.nodes(); ++j) {
-    const int a = j / ratio, rem = j % ratio;
+  auto set = [&](int j, int a, double s) {
     const int b = std::min(a + 1, coarse.nodes() - 1);
-    const double s = static_cast<double>(rem) / ratio;
     for (int c = 0; c < 5; ++c) {
       out[Transcription::Index(j, c)] =
           (1 - s) * z[Transcription::Index(a, c)] + s * z[Transcription::Index(b, c)];
+    }
+  };
+  for (int k = 0; k < coarse.legs(); ++k) {
+    out[fine.DurationIndex(k)] = z[coarse.DurationIndex(k)];
+    const int nc = coarse.UniformIntervals(k), nf = fine.UniformIntervals(k);
+    const int first_c = coarse.LegFirstNode(k), first_f = fine.LegFirstNode(k);
+    if (nc > 0 && nf > 0) {  // uniform to uniform: exact positions
+      for (int j = 0; j <= nf; ++j)
+        set(first_f + j, first_c + j * nc / nf, static_cast<double>(j * nc % nf) / nf);
+      continue;
+    }
+    // Otherwise locate each fine node in the coarse mesh by its position in the leg.
+    int a = first_c;
+    for (int j = first_f; j <= fine.LegEndNode(k); ++j) {
+      const double at = fine.NodePosition(k, j);
+      while (a + 1 < coarse.LegEndNode(k) && coarse.NodePosition(k, a + 1) <= at)
+        ++a;
+      const double lo = coarse.NodePosition(k, a), hi = coarse.NodePosition(k, a + 1);
+      set(j, a, std::clamp((at - lo) / (hi - lo), 0.0, 1.0));
     }
   }
   return out;

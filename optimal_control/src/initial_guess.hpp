@@ -19,8 +19,8 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
 bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
                    const model::FieldSchedule& schedule, Eigen::VectorXd& guess);
 
-/// The solution `z` of `coarse` on the mesh of `fine` (twice the intervals), by linear
-/// interpolation of states and fields.
+/// The solution `z` of `coarse` on the mesh of `fine` (any mesh of the same legs), by linear
+/// interpolation of states and fields at the fine nodes' places in their legs.
 Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,
                        const Transcription& fine);
 

@@ -2,6 +2,7 @@
 
 #include "galvaplan/model/analysis.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -20,19 +21,50 @@ using Jet = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNonlinear, 1>>;
 
 Transcription::Transcription(const model::Scenario& scenario,
                              const CollocationSolver::Options& options, int intervals_per_leg)
+    : Transcription(
+          scenario, options,
+          std::vector<std::vector<double>>(
+              scenario.waypoints.size(),
+              std::vector<double>(static_cast<std::size_t>(std::max(intervals_per_leg, 0)),
+                                  1.0 / std::max(intervals_per_leg, 1)))) {}
+
+Transcription::Transcription(const model::Scenario& scenario,
+                             const CollocationSolver::Options& options,
+                             std::vector<std::vector<double>> leg_fractions)
     : scenario_(scenario),
       options_(options),
       dynamics_(scenario.cell, options.kink_smoothing),
       legs_(static_cast<int>(scenario.waypoints.size())),
-      n_(intervals_per_leg) {
-  if (n_ < 2) throw std::invalid_argument("collocation needs at least 2 intervals per leg");
+      leg_fractions_(std::move(leg_fractions)) {
+  if (static_cast<int>(leg_fractions_.size()) != legs_) {
+    throw std::invalid_argument("collocation needs one mesh per leg");
+  }
+  for (int k = 0; k < legs_; ++k) {
+    const std::vector<double>& f = leg_fractions_[static_cast<std::size_t>(k)];
+    if (f.size() < 2) throw std::invalid_argument("collocation needs at least 2 intervals per leg");
+    double sum = 0.0;
+    for (double x : f) {
+      if (!(x > 0.0)) throw std::invalid_argument("collocation: interval fractions must be > 0");
+      sum += x;
+      fraction_.push_back(x);
+      leg_of_interval_.push_back(k);
+    }
+    if (std::abs(sum - 1.0) > 1e-9) {
+      throw std::invalid_argument("collocation: a leg's interval fractions must sum to 1");
+    }
+    const bool uniform = std::all_of(f.begin(), f.end(), [&](double x) { return x == f[0]; });
+    uniform_n_.push_back(uniform ? static_cast<int>(f.size()) : 0);
+    for (double x : f)
+      divisor_.push_back(uniform ? static_cast<double>(f.size()) : 1.0 / x);
+    leg_end_node_.push_back(static_cast<int>(fraction_.size()));
+  }
   if (scenario.field.max_rate) rate_limit_ = *scenario.field.max_rate / kVoltsPerMetrePerUnit;
   // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
   // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
   sagitta_coefficient_ =
       kMetresPerUnit /
       (8.0 * model::TightestLeftTurn(scenario.cell, scenario.field.max_magnitude).radius);
-  const int intervals = legs_ * n_;
+  const int intervals = this->intervals();
   for (int i = 0; i < intervals; ++i) {
     for (int r = 0; r < 3; ++r)
       AddRow(Kind::kDefect, i, r, 0.0, 0.0);
@@ -58,9 +90,9 @@ Transcription::Transcription(const model::Scenario& scenario,
   for (int k = 0; k < legs_; ++k) {
     const model::Waypoint& w = scenario.waypoints[static_cast<std::size_t>(k)];
     const double r = shrink * w.radius / kMetresPerUnit;
-    AddRow(Kind::kWaypoint, k, (k + 1) * n_, -kInfinity, r * r);
+    AddRow(Kind::kWaypoint, k, LegEndNode(k), -kInfinity, r * r);
     if (w.heading) {
-      AddRow(Kind::kHeading, k, (k + 1) * n_, std::cos(shrink * w.heading_tolerance), kInfinity);
+      AddRow(Kind::kHeading, k, LegEndNode(k), std::cos(shrink * w.heading_tolerance), kInfinity);
     }
   }
   for (std::size_t o = 0; o < scenario.obstacles.size(); ++o) {
@@ -99,14 +131,14 @@ namespace {
 // Written component by component: Eigen's matrix expressions do not mix nested AutoDiff
 // scalars with doubles.
 template <typename T>
-std::array<T, 3> DefectPart(const model::OverdampedDynamics& dyn, bool hermite_simpson, int n,
-                            const T* w) {
+std::array<T, 3> DefectPart(const model::OverdampedDynamics& dyn, bool hermite_simpson,
+                            double divisor, const T* w) {
   auto f = [&](const T& phi, const T& ex, const T& ey) {
     const Eigen::Matrix<T, 3, 1> r =
         dyn.RatesT<T>(phi, T(kVoltsPerMetrePerUnit * ex), T(kVoltsPerMetrePerUnit * ey));
     return std::array<T, 3>{T(r[0] / kMetresPerUnit), T(r[1] / kMetresPerUnit), r[2]};
   };
-  const T h = w[6] / static_cast<double>(n);
+  const T h = w[6] / divisor;
   const std::array<T, 3> fa = f(w[0], w[1], w[2]);
   const std::array<T, 3> fb = f(w[3], w[4], w[5]);
   std::array<T, 3> out;
@@ -163,14 +195,16 @@ LocalRates Local(const model::OverdampedDynamics& dyn, double phi, double ex, do
 }  // namespace
 
 // ∇²(Σ_c λ_c D_c) over w = (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T), by the chain rule from the
-// second derivatives of f at the interval's points (three variables each). D = −(T/(κN)) S with
-// S = f_a + f_b (trapezoidal, κ = 2) or f_a + 4 f_m + f_b (Hermite–Simpson, κ = 6), where
-// v_m = (φ_m, u_m), φ_m = (φ_a + φ_b)/2 + (T/8N)(f_φ(v_a) − f_φ(v_b)), u_m = (u_a + u_b)/2.
-Eigen::Matrix<double, 7, 7> Transcription::DefectHessian(bool hermite_simpson, const double* w,
+// second derivatives of f at the interval's points (three variables each). D = −(T/(κn)) S with
+// h = T/n (n = N on a uniform leg, 1/fraction otherwise), S = f_a + f_b (trapezoidal, κ = 2) or
+// f_a + 4 f_m + f_b (Hermite–Simpson, κ = 6), where v_m = (φ_m, u_m),
+// φ_m = (φ_a + φ_b)/2 + (T/8n)(f_φ(v_a) − f_φ(v_b)), u_m = (u_a + u_b)/2.
+Eigen::Matrix<double, 7, 7> Transcription::DefectHessian(bool hermite_simpson, double divisor,
+                                                         const double* w,
                                                          const Eigen::Vector3d& lambda) const {
   using Mat7 = Eigen::Matrix<double, 7, 7>;
   using Row7 = Eigen::Matrix<double, 1, 7>;
-  const double n = static_cast<double>(n_), T = w[6];
+  const double n = divisor, T = w[6];
   const LocalRates a = Local(dynamics_, w[0], w[1], w[2]);
   const LocalRates b = Local(dynamics_, w[3], w[4], w[5]);
   const double kappa = hermite_simpson ? 6.0 : 2.0;
@@ -264,12 +298,42 @@ Transcription::MidpointClearance Transcription::Midpoint(const Eigen::VectorXd& 
   return m;
 }
 
+double Transcription::NodePosition(int leg, int node) const {
+  const int first = LegFirstNode(leg);
+  if (uniform_n_[leg] > 0) return static_cast<double>(node - first) / uniform_n_[leg];
+  double at = 0.0;
+  for (int i = first; i < node; ++i)
+    at += fraction_[i];
+  return std::min(at, 1.0);
+}
+
+std::array<int, 7> Transcription::DefectColumns(int i) const {
+  return {Index(i, 2),
+          Index(i, 3),
+          Index(i, 4),
+          Index(i + 1, 2),
+          Index(i + 1, 3),
+          Index(i + 1, 4),
+          DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)])};
+}
+
+int Transcription::MaxIntervalsPerLeg() const {
+  std::size_t most = 0;
+  for (const auto& f : leg_fractions_)
+    most = std::max(most, f.size());
+  return static_cast<int>(most);
+}
+
 double Transcription::NodeTime(const Eigen::VectorXd& z, int node) const {
   double t = 0.0;
-  for (int k = 0; k < legs_ && node > 0; ++k) {
-    const int steps = std::min(node, n_);
-    t += z[DurationIndex(k)] * steps / n_;
-    node -= steps;
+  for (int k = 0; k < legs_ && node > LegFirstNode(k); ++k) {
+    const int last = std::min(node, LegEndNode(k));
+    if (uniform_n_[k] > 0) {
+      t += z[DurationIndex(k)] * (last - LegFirstNode(k)) / uniform_n_[k];
+    } else {
+      for (int i = LegFirstNode(k); i < last; ++i)
+        t += z[DurationIndex(k)] / divisor_[i];
+    }
   }
   return t;
 }
@@ -277,11 +341,11 @@ double Transcription::NodeTime(const Eigen::VectorXd& z, int node) const {
 double Transcription::Objective(const Eigen::VectorXd& z) const {
   double value = 0.0;
   const bool energy = scenario_.objective == model::Objective::kMinEnergy;
-  for (int i = 0; i < legs_ * n_; ++i) {
+  for (int i = 0; i < intervals(); ++i) {
     const double dx = z[Index(i + 1, 3)] - z[Index(i, 3)], dy = z[Index(i + 1, 4)] - z[Index(i, 4)];
     value += options_.rate_penalty * (dx * dx + dy * dy);
     if (energy) {
-      const double h = z[DurationIndex(i / n_)] / n_;
+      const double h = z[DurationIndex(leg_of_interval_[i])] / divisor_[i];
       const double ea = z[Index(i, 3)] * z[Index(i, 3)] + z[Index(i, 4)] * z[Index(i, 4)];
       const double eb =
           z[Index(i + 1, 3)] * z[Index(i + 1, 3)] + z[Index(i + 1, 4)] * z[Index(i + 1, 4)];
@@ -298,15 +362,15 @@ double Transcription::Objective(const Eigen::VectorXd& z) const {
 void Transcription::ObjectiveGradient(const Eigen::VectorXd& z, Eigen::VectorXd& grad) const {
   grad.setZero(num_variables());
   const bool energy = scenario_.objective == model::Objective::kMinEnergy;
-  for (int i = 0; i < legs_ * n_; ++i) {
+  for (int i = 0; i < intervals(); ++i) {
     for (int c : {3, 4}) {
       const double d = z[Index(i + 1, c)] - z[Index(i, c)];
       grad[Index(i + 1, c)] += 2.0 * options_.rate_penalty * d;
       grad[Index(i, c)] -= 2.0 * options_.rate_penalty * d;
     }
     if (energy) {
-      const int t = DurationIndex(i / n_);
-      const double h = z[t] / n_;
+      const int t = DurationIndex(leg_of_interval_[i]);
+      const double h = z[t] / divisor_[i];
       double sum = 0.0;
       for (int node : {i, i + 1}) {
         for (int c : {3, 4}) {
@@ -314,7 +378,7 @@ void Transcription::ObjectiveGradient(const Eigen::VectorXd& z, Eigen::VectorXd&
           sum += z[Index(node, c)] * z[Index(node, c)];
         }
       }
-      grad[t] += 0.5 * sum / n_;
+      grad[t] += 0.5 * sum / divisor_[i];
     }
   }
   if (!energy) {
@@ -334,10 +398,11 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
       case Kind::kDefect: {
         const int i = row.a;
         if (i != defect_interval) {
-          const double w[kNonlinear] = {
-              z[Index(i, 2)],     z[Index(i, 3)],     z[Index(i, 4)],          z[Index(i + 1, 2)],
-              z[Index(i + 1, 3)], z[Index(i + 1, 4)], z[DurationIndex(i / n_)]};
-          const std::array<double, 3> d = DefectPart<double>(dynamics_, hs, n_, w);
+          const std::array<int, kNonlinear> cols = DefectColumns(i);
+          double w[kNonlinear];
+          for (int v = 0; v < kNonlinear; ++v)
+            w[v] = z[cols[v]];
+          const std::array<double, 3> d = DefectPart<double>(dynamics_, hs, divisor_[i], w);
           for (int c = 0; c < 3; ++c)
             defect[c] = d[c] + z[Index(i + 1, c)] - z[Index(i, c)];
           defect_interval = i;
@@ -357,7 +422,7 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
         const int i = row.a;
         const double dx = z[Index(i + 1, 3)] - z[Index(i, 3)];
         const double dy = z[Index(i + 1, 4)] - z[Index(i, 4)];
-        const double h = z[DurationIndex(i / n_)] / n_;
+        const double h = z[DurationIndex(leg_of_interval_[i])] / divisor_[i];
         g[r] = dx * dx + dy * dy - rate_limit_ * rate_limit_ * h * h;
         break;
       }
@@ -411,14 +476,12 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
     switch (row.kind) {
       case Kind::kDefect: {
         const int i = row.a;
-        const int cols[kNonlinear] = {Index(i, 2),          Index(i, 3),     Index(i, 4),
-                                      Index(i + 1, 2),      Index(i + 1, 3), Index(i + 1, 4),
-                                      DurationIndex(i / n_)};
+        const std::array<int, kNonlinear> cols = DefectColumns(i);
         if (i != defect_interval) {
           Jet w[kNonlinear];
           for (int v = 0; v < kNonlinear; ++v)
             w[v] = Jet(z[cols[v]], kNonlinear, v);
-          const auto D = DefectPart<Jet>(dynamics_, hs, n_, w);
+          const auto D = DefectPart<Jet>(dynamics_, hs, divisor_[i], w);
           for (int c = 0; c < 3; ++c)
             dD.row(c) = D[c].derivatives().transpose();
           defect_interval = i;
@@ -455,8 +518,8 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
           J.Add(r, Index(i, c), -2.0 * d);
           J.Add(r, Index(i + 1, c), 2.0 * d);
         }
-        const int t = DurationIndex(i / n_);
-        J.Add(r, t, -2.0 * rate_limit_ * rate_limit_ * z[t] / (double(n_) * n_));
+        const int t = DurationIndex(leg_of_interval_[i]);
+        J.Add(r, t, -2.0 * rate_limit_ * rate_limit_ * z[t] / (divisor_[i] * divisor_[i]));
         break;
       }
       case Kind::kWaypoint: {
@@ -511,7 +574,7 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
   const bool hs = options_.scheme == CollocationSolver::Options::Scheme::kHermiteSimpson;
   const bool energy = scenario_.objective == model::Objective::kMinEnergy;
   // Objective: the rate penalty and, for min_energy, ∫|E|².
-  for (int i = 0; i < legs_ * n_; ++i) {
+  for (int i = 0; i < intervals(); ++i) {
     const double p = 2.0 * sigma * options_.rate_penalty;
     for (int c : {3, 4}) {
       H.Add(Index(i, c), Index(i, c), p, true);
@@ -519,11 +582,11 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
       H.Add(Index(i + 1, c), Index(i, c), -p, true);
     }
     if (energy) {
-      const int t = DurationIndex(i / n_);
+      const int t = DurationIndex(leg_of_interval_[i]);
       for (int node : {i, i + 1}) {
         for (int c : {3, 4}) {
-          H.Add(Index(node, c), Index(node, c), sigma * z[t] / n_, true);
-          H.Add(t, Index(node, c), sigma * z[Index(node, c)] / n_, true);
+          H.Add(Index(node, c), Index(node, c), sigma * z[t] / divisor_[i], true);
+          H.Add(t, Index(node, c), sigma * z[Index(node, c)] / divisor_[i], true);
         }
       }
     }
@@ -535,14 +598,12 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
       case Kind::kDefect: {
         if (row.b != 0) break;  // one pass per interval, for its three rows together
         const int i = row.a;
-        const int cols[kNonlinear] = {Index(i, 2),          Index(i, 3),     Index(i, 4),
-                                      Index(i + 1, 2),      Index(i + 1, 3), Index(i + 1, 4),
-                                      DurationIndex(i / n_)};
+        const std::array<int, kNonlinear> cols = DefectColumns(i);
         double w[kNonlinear];
         for (int v = 0; v < kNonlinear; ++v)
           w[v] = z[cols[v]];
-        const Eigen::Matrix<double, kNonlinear, kNonlinear> M =
-            DefectHessian(hs, w, Eigen::Vector3d(lambda[r], lambda[r + 1], lambda[r + 2]));
+        const Eigen::Matrix<double, kNonlinear, kNonlinear> M = DefectHessian(
+            hs, divisor_[i], w, Eigen::Vector3d(lambda[r], lambda[r + 1], lambda[r + 2]));
         for (int a = 0; a < kNonlinear; ++a) {
           for (int b = 0; b <= a; ++b)
             H.Add(cols[a], cols[b], M(a, b), true);
@@ -566,8 +627,8 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
           H.Add(Index(i + 1, c), Index(i + 1, c), 2.0 * l, true);
           H.Add(Index(i + 1, c), Index(i, c), -2.0 * l, true);
         }
-        const int t = DurationIndex(i / n_);
-        H.Add(t, t, -2.0 * l * rate_limit_ * rate_limit_ / (double(n_) * n_), true);
+        const int t = DurationIndex(leg_of_interval_[i]);
+        H.Add(t, t, -2.0 * l * rate_limit_ * rate_limit_ / (divisor_[i] * divisor_[i]), true);
         break;
       }
       case Kind::kWaypoint:

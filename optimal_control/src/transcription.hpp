@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <map>
 #include <utility>
 #include <vector>
@@ -55,13 +56,32 @@ class SparseAccumulator {
 
 class Transcription {
  public:
+  /// A uniform mesh: `intervals_per_leg` equal intervals in every leg.
   Transcription(const model::Scenario& scenario, const CollocationSolver::Options& options,
                 int intervals_per_leg);
+  /// Any mesh: leg k has intervals of h = T_k · leg_fractions[k][i] (each leg's fractions > 0,
+  /// summing to 1).
+  Transcription(const model::Scenario& scenario, const CollocationSolver::Options& options,
+                std::vector<std::vector<double>> leg_fractions);
 
-  // Layout: node j (0 … M) holds (X, Y, φ, ex, ey) at 5j; the leg durations T_k follow.
+  // Layout: node j (0 … M) holds (X, Y, φ, ex, ey) at 5j; the leg durations T_k follow. Leg k
+  // runs from node LegFirstNode(k) to LegEndNode(k) (shared with the next leg).
   int legs() const { return legs_; }
-  int intervals_per_leg() const { return n_; }
-  int nodes() const { return legs_ * n_ + 1; }
+  int intervals() const { return static_cast<int>(fraction_.size()); }
+  int nodes() const { return intervals() + 1; }
+  int LegOfInterval(int interval) const { return leg_of_interval_[interval]; }
+  /// h_i = T_leg / Divisor(i) (N on a uniform leg).
+  double Divisor(int interval) const { return divisor_[interval]; }
+  /// Where node `node` of leg `leg` lies in the leg, as a fraction of T_leg in [0, 1] (on a
+  /// uniform leg exactly (node − first) / N, as the arithmetic of the uniform mesh always was).
+  double NodePosition(int leg, int node) const;
+  /// N when leg `leg` is uniform, else 0.
+  int UniformIntervals(int leg) const { return uniform_n_[leg]; }
+  int LegFirstNode(int leg) const { return leg == 0 ? 0 : leg_end_node_[leg - 1]; }
+  int LegEndNode(int leg) const { return leg_end_node_[leg]; }
+  const std::vector<std::vector<double>>& leg_fractions() const { return leg_fractions_; }
+  /// Largest number of intervals in a leg.
+  int MaxIntervalsPerLeg() const;
   int num_variables() const { return 5 * nodes() + legs_; }
   int num_constraints() const { return static_cast<int>(lower_.size()); }
   int DurationIndex(int leg) const { return 5 * nodes() + leg; }
@@ -109,16 +129,25 @@ class Transcription {
     double q = 0.0;
   };
   MidpointClearance Midpoint(const Eigen::VectorXd& z, int interval, int obstacle) const;
+  // Columns of the variables interval i's defect depends on nonlinearly:
+  // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T_leg).
+  std::array<int, 7> DefectColumns(int interval) const;
   void AddRow(Kind kind, int a, int b, double lower, double upper);
   void EmitJacobian(const Eigen::VectorXd& z) const;
   void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
-  Eigen::Matrix<double, 7, 7> DefectHessian(bool hermite_simpson, const double* w,
+  Eigen::Matrix<double, 7, 7> DefectHessian(bool hermite_simpson, double fraction, const double* w,
                                             const Eigen::Vector3d& lambda) const;
 
   model::Scenario scenario_;
   CollocationSolver::Options options_;
   model::OverdampedDynamics dynamics_;
-  int legs_, n_;
+  int legs_;
+  std::vector<std::vector<double>> leg_fractions_;
+  std::vector<double> fraction_;      // per interval, of its leg
+  std::vector<double> divisor_;       // per interval: h_i = T_leg / divisor_i
+  std::vector<int> uniform_n_;        // per leg: N if uniform, else 0
+  std::vector<int> leg_of_interval_;  // per interval
+  std::vector<int> leg_end_node_;     // per leg
   double rate_limit_ = 0.0;           // V/cm/s; 0 = unlimited
   double sagitta_coefficient_ = 0.0;  // κ = 1 / (8 R_min) [1/mm]
   std::vector<Row> rows_;

@@ -13,7 +13,9 @@
 // interval: Bernstein form); |E_{i+1} − E_i|² ≤ (rate · h)² on every interval; the last node of leg
 // k within (1 − waypoint_margin) of waypoint k's radius, and cos(φ − φ_k) ≥ cos((1 −
 // waypoint_margin) tol_k) when a heading is given; every obstacle cleared by its radius +
-// obstacle_margin at every node and at every interval's chord midpoint; the chamber, shrunk by
+// obstacle_margin at every node, and at every interval's chord midpoint by that plus the sagitta
+// bound κ|p_{i+1} − p_i|², κ = 1/(8 R_min) (the path's curvature is at most 1/R_min, R_min the
+// tightest turn, so it leaves the chord by at most about that); the chamber, shrunk by
 // chamber_margin, as bounds on X and Y; Σ T_k ≤ max_duration_s when given. Objectives: min_time Σ
 // T_k; min_energy ∫|E|² dt (trapezoidal; needs max_duration_s); both plus rate_penalty · Σ_i
 // |E_{i+1} − E_i|² (V/cm)² so schedules do not chatter where the objective is flat. Scaling: mm,
@@ -22,10 +24,12 @@
 // forward-mode automatic differentiation (nested for second order), with the sparsity computed
 // once. The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ (a
 // C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
-// guess: straight legs at cruise speed with the field along each leg (a leg that crosses an
-// obstacle bends around its left side), or any schedule (warm start). Mesh refinement: after each
-// solve the schedule is verified on the full model; if it fails, N doubles and the solver restarts
-// from the interpolated solution, up to max_refinements.
+// guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
+// than 135° off the heading starts on the tightest turn; a leg that crosses an obstacle bends
+// round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
+// or any schedule (warm start). Mesh refinement: after each solve the schedule is verified on the
+// full model; if it fails, N doubles and the solver restarts from the interpolated solution (with
+// a small fixed barrier), up to max_refinements.
 #pragma once
 
 #include <optional>
@@ -49,7 +53,9 @@ class CollocationSolver {
     Scheme scheme = Scheme::kHermiteSimpson;
     /// Intervals per leg on the first solve (≥ 2).
     int intervals_per_leg = 20;
-    /// Times the mesh is doubled when verification fails (≥ 0).
+    /// Times the mesh is refined when verification fails (≥ 0): the intervals whose local error
+    /// (against an accurate integration) exceeds a tolerance derived from the margins are
+    /// halved; all of them when none does.
     int max_refinements = 2;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
     Hessian hessian = Hessian::kExact;
@@ -96,11 +102,11 @@ class CollocationSolver {
     };
     Termination termination = Termination::kSolverFailure;
     std::string message;
-    int iterations = 0;         ///< Ipopt iterations, all solves
-    int solves = 0;             ///< solves (1 + mesh refinements done)
-    int intervals_per_leg = 0;  ///< of the last solve
-    double objective = 0.0;     ///< final objective (s for min_time, (V/cm)²·s for min_energy)
-    double duration = 0.0;      ///< schedule length [s]
+    int iterations = 0;      ///< Ipopt iterations, all solves
+    int solves = 0;          ///< solves (1 + mesh refinements done)
+    int intervals = 0;       ///< mesh intervals of the last solve, all legs
+    double objective = 0.0;  ///< final objective (s for min_time, (V/cm)²·s for min_energy)
+    double duration = 0.0;   ///< schedule length [s]
     double constraint_violation = 0.0;  ///< Ipopt's final infeasibility (scaled units)
     double solve_time = 0.0;            ///< wall time of the whole solve, verification included [s]
     std::optional<bool> derivative_check_passed;  ///< when check_derivatives was set
