@@ -27,6 +27,8 @@ void Run(benchmark::State& state, const galvaplan::model::Scenario& scenario, co
     benchmark::DoNotOptimize(r.summary.objective);
   }
   state.counters["iterations"] = r.summary.iterations;
+  state.counters["ms_per_iteration"] =
+      r.summary.iterations > 0 ? 1e3 * r.summary.solve_time / r.summary.iterations : 0.0;
   state.counters["solves"] = r.summary.solves;
   state.counters["duration_s"] = r.summary.duration;
   state.counters["verified"] = r.verification.passed ? 1 : 0;
@@ -57,6 +59,18 @@ void BM_Hessian(benchmark::State& state, const char* scenario, bool exact) {
   o.max_iterations = 3000;
   Run(state, Example(scenario), o);
 }
+BENCHMARK_CAPTURE(BM_Hessian, straight_exact, "straight.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, straight_lbfgs, "straight.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, turn90_exact, "turn90.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, turn90_lbfgs, "turn90.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(BM_Hessian, uturn_exact, "uturn.yaml", true)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
@@ -67,6 +81,24 @@ BENCHMARK_CAPTURE(BM_Hessian, zigzag5_exact, "zigzag5.yaml", true)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK_CAPTURE(BM_Hessian, zigzag5_lbfgs, "zigzag5.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, obstacle_exact, "obstacle.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, obstacle_lbfgs, "obstacle.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, narrow_chamber_exact, "narrow_chamber.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, narrow_chamber_lbfgs, "narrow_chamber.yaml", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, wall_exact, "wall.yaml", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Hessian, wall_lbfgs, "wall.yaml", false)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
@@ -108,6 +140,7 @@ BENCHMARK_CAPTURE(BM_Example, obstacle, "obstacle.yaml")
 BENCHMARK_CAPTURE(BM_Example, narrow_chamber, "narrow_chamber.yaml")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+BENCHMARK_CAPTURE(BM_Example, wall, "wall.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // The price of the field-rate limit: minimum-time durations at 5, 25, 100 V/cm/s and unlimited.
 void BM_RateLimit(benchmark::State& state, const char* scenario) {

@@ -1,7 +1,7 @@
 # A wall of five discs across the chamber, open only above y = 730 µm: the cell has to swim up
-# to the gap and back down. Collocation from its default guess (straight legs bent round the
-# first obstacle) stops at Ipopt's iteration limit; the OMPL planner finds a way through the gap
-# in tens of milliseconds, and collocation warm-started from it converges:
+# to the gap and back down. No straight line or single detour gets through; the default guess
+# of collocation follows a grid shortest path through the gap (2.278 s, one solve). The OMPL
+# planner finds a way too, in tens of milliseconds:
 #   galvaplan plan examples/scenarios/wall.yaml --method ompl+collocation --out DIR
 start: {x_um: 0, y_um: 0, heading_deg: 0}
 field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5}

@@ -28,8 +28,10 @@
 // than 135° off the heading starts on the tightest turn; a leg that crosses an obstacle bends
 // round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
 // or any schedule (warm start). Mesh refinement: after each solve the schedule is verified on the
-// full model; if it fails, N doubles and the solver restarts from the interpolated solution (with
-// a small fixed barrier), up to max_refinements.
+// full model; if it fails, every interval whose local error (the node against an accurate
+// integration from the previous node) exceeds a tolerance from the margins is halved, and the
+// solver restarts from the interpolated solution (with a small fixed barrier), up to
+// max_refinements.
 #pragma once
 
 #include <optional>
