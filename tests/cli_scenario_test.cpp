@@ -208,4 +208,23 @@ TEST_F(CliScenario, PlanWithOmplWritesAVerifiedScheduleOrFailsCleanly) {
   EXPECT_FALSE(fs::exists(Out("plan2")));
 }
 
+TEST_F(CliScenario, PlanPassesIpoptOptionsAndRejectsBadOnes) {
+  const std::string straight = kExamples + "/scenarios/straight.yaml";
+  // A valid option takes effect: one iteration is too few, the job fails and writes nothing.
+  const Result few = RunCli("plan " + straight + " --ipopt-option max_iter=1 --out " + Out("few"));
+  EXPECT_EQ(few.status, 1) << few.output;
+  EXPECT_NE(few.output.find("iteration_limit"), std::string::npos) << few.output;
+  EXPECT_FALSE(fs::exists(Out("few")));
+  // Not NAME=VALUE, an unknown name, a value of the wrong type: exit 2, named, nothing written.
+  for (const char* option : {"max_iter", "no_such_option=1", "max_iter=many"}) {
+    const Result bad =
+        RunCli("plan " + straight + " --ipopt-option " + option + " --out " + Out("bad"));
+    EXPECT_EQ(bad.status, 2) << option << ": " << bad.output;
+    EXPECT_NE(bad.output.find(std::string(option).substr(0, std::string(option).find('='))),
+              std::string::npos)
+        << bad.output;
+    EXPECT_FALSE(fs::exists(Out("bad")));
+  }
+}
+
 }  // namespace
