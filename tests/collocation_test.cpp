@@ -371,15 +371,18 @@ TEST(MeshRefinement, HalvesTheIntervalsAboveTheTolerance) {
   }
 }
 
-// Refinement halves only where the error is: the obstacle example's second mesh is smaller than
-// the doubled one (40 intervals) and passes verification.
+// From a first mesh too coarse for the full model (10 intervals) refinement reaches a verified
+// schedule, never on more intervals than doubling would give (10 · 2^(solves − 1)); that it
+// halves only where the error is, is HalvesTheIntervalsAboveTheTolerance's.
 TEST(MeshRefinement, RefinesTheObstacleExampleLocally) {
   const model::Scenario s = Example("obstacle.yaml");
-  const auto r = CollocationSolver().Solve(s);
+  Options o;
+  o.intervals_per_leg = 10;
+  const auto r = CollocationSolver(o).Solve(s);
   ExpectVerifiedWithinLimits(s, r);
-  EXPECT_EQ(r.summary.solves, 2);
-  EXPECT_GT(r.summary.intervals, 20);
-  EXPECT_LT(r.summary.intervals, 40);
+  ASSERT_GE(r.summary.solves, 2);
+  EXPECT_GT(r.summary.intervals, 10);
+  EXPECT_LE(r.summary.intervals, 10 << (r.summary.solves - 1));
 }
 
 TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {

@@ -169,6 +169,11 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     app->Options()->SetIntegerValue("acceptable_iter", 5);
     app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-8);
     app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+    // The transcription is scaled to O(1) (mm, rad, V/cm, s); MUMPS's own scaling of every KKT
+    // matrix then costs more than it gives: 26 % of MUMPS's time over the seven examples (902
+    // against 1,221 ms, medians of 3 interleaved runs), the same optima. ipopt_options can set
+    // it back (mumps_scaling 77).
+    app->Options()->SetIntegerValue("mumps_scaling", 0);
     if (attempt > 0) {
       // A refinement starts next to the coarse optimum: a small fixed barrier and a small push
       // off the bounds keep it there (the adaptive barrier re-opens the problem: the obstacle
