@@ -1,5 +1,7 @@
 // galvaplan SUBCOMMAND [options] — see `galvaplan --help` and design.md §4.
 // Exit status: 0 success, 1 the job ran but failed, 2 bad input or usage.
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
@@ -11,6 +13,13 @@
 
 int main(int argc, char** argv) {
   using namespace galvaplan::cli;
+  // MUMPS (Ipopt's linear solver) allocates and frees its workspaces at every factorization;
+  // with glibc's default, adaptive thresholds they go back to the kernel each time and come back
+  // as page faults — a quarter to a third of a collocation solve (docs/performance.md). The
+  // command-line tool owns its process, so it keeps freed memory (library users can do the same
+  // with mallopt or GLIBC_TUNABLES).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{
       "galvaplan: electric-field schedules that steer a Paramecium cell (model of "
       "Ogawa et al. 2006)"};
