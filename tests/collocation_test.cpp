@@ -385,6 +385,21 @@ TEST(MeshRefinement, RefinesTheObstacleExampleLocally) {
   EXPECT_LE(r.summary.intervals, 10 << (r.summary.solves - 1));
 }
 
+// After a turn the guess's heading is unwrapped (220° after the U-turn's arc): the next leg's
+// direction is taken on the nearest branch, not atan2's (which would jump by almost 2π).
+TEST(CollocationSolver, GuessHeadingsDoNotJumpByTurns) {
+  model::Scenario s = Example("uturn.yaml");
+  s.waypoints.push_back({Eigen::Vector2d(-1600e-6, -200e-6), 30e-6, std::nullopt, 0.0});
+  const detail::Transcription t(s, Options{}, 20);
+  const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
+  for (int j = 0; j + 1 < t.nodes(); ++j) {
+    EXPECT_LE(
+        std::abs(z[detail::Transcription::Index(j + 1, 2)] - z[detail::Transcription::Index(j, 2)]),
+        std::numbers::pi)
+        << "node " << j;
+  }
+}
+
 TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {
   const model::Scenario s = Example("straight.yaml");
   Options o;

@@ -101,7 +101,11 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
   } else {
     // The heading and field jump to the segment's at its start (at a leg's first point, in
     // place; at a corner, a second point at the same time).
-    heading = std::atan2(d.y(), d.x());
+    // The direction of the segment on the branch nearest the current (unwrapped) heading.
+    const double direction = std::atan2(d.y(), d.x());
+    heading = std::abs(direction - heading) <= std::numbers::pi
+                  ? direction
+                  : heading + std::remainder(direction - heading, 2.0 * std::numbers::pi);
     if (track.t.size() > 1) {
       track.t.push_back(time);
       track.x.push_back(track.x.back());

@@ -64,9 +64,7 @@ std::vector<std::vector<double>> RefinedFractions(const Transcription& t,
   *split = 0;
   for (int i = 0; i < t.intervals(); ++i) {
     auto& leg = out[static_cast<std::size_t>(t.LegOfInterval(i))];
-    const double f =
-        t.leg_fractions()[static_cast<std::size_t>(t.LegOfInterval(i))]
-                         [static_cast<std::size_t>(i - t.LegFirstNode(t.LegOfInterval(i)))];
+    const double f = t.Fraction(i);
     if (!any || errors[static_cast<std::size_t>(i)] > tolerance) {
       leg.push_back(0.5 * f);
       leg.push_back(0.5 * f);

@@ -57,6 +57,15 @@ Transcription::Transcription(const model::Scenario& scenario,
     for (double x : f)
       divisor_.push_back(uniform ? static_cast<double>(f.size()) : 1.0 / x);
     leg_end_node_.push_back(static_cast<int>(fraction_.size()));
+    // Where each node lies in its leg (a node shared by two legs: its place in the earlier one,
+    // exactly 1; NodePosition gives 0 for a leg's first node).
+    if (node_position_.empty()) node_position_.push_back(0.0);
+    double at = 0.0;
+    for (double x : f) {
+      at += x;
+      node_position_.push_back(std::min(at, 1.0));
+    }
+    node_position_.back() = 1.0;
   }
   if (scenario.field.max_rate) rate_limit_ = *scenario.field.max_rate / kVoltsPerMetrePerUnit;
   // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
@@ -300,11 +309,10 @@ Transcription::MidpointClearance Transcription::Midpoint(const Eigen::VectorXd& 
 
 double Transcription::NodePosition(int leg, int node) const {
   const int first = LegFirstNode(leg);
-  if (uniform_n_[leg] > 0) return static_cast<double>(node - first) / uniform_n_[leg];
-  double at = 0.0;
-  for (int i = first; i < node; ++i)
-    at += fraction_[i];
-  return std::min(at, 1.0);
+  if (uniform_n_[static_cast<std::size_t>(leg)] > 0) {
+    return static_cast<double>(node - first) / uniform_n_[static_cast<std::size_t>(leg)];
+  }
+  return node == first ? 0.0 : node_position_[static_cast<std::size_t>(node)];
 }
 
 std::array<int, 7> Transcription::DefectColumns(int i) const {

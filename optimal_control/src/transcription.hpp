@@ -70,6 +70,8 @@ class Transcription {
   int intervals() const { return static_cast<int>(fraction_.size()); }
   int nodes() const { return intervals() + 1; }
   int LegOfInterval(int interval) const { return leg_of_interval_[interval]; }
+  /// Interval i's share of its leg's duration.
+  double Fraction(int interval) const { return fraction_[static_cast<std::size_t>(interval)]; }
   /// h_i = T_leg / Divisor(i) (N on a uniform leg).
   double Divisor(int interval) const { return divisor_[interval]; }
   /// Where node `node` of leg `leg` lies in the leg, as a fraction of T_leg in [0, 1] (on a
@@ -143,13 +145,14 @@ class Transcription {
   model::OverdampedDynamics dynamics_;
   int legs_;
   std::vector<std::vector<double>> leg_fractions_;
-  std::vector<double> fraction_;      // per interval, of its leg
-  std::vector<double> divisor_;       // per interval: h_i = T_leg / divisor_i
-  std::vector<int> uniform_n_;        // per leg: N if uniform, else 0
-  std::vector<int> leg_of_interval_;  // per interval
-  std::vector<int> leg_end_node_;     // per leg
-  double rate_limit_ = 0.0;           // V/cm/s; 0 = unlimited
-  double sagitta_coefficient_ = 0.0;  // κ = 1 / (8 R_min) [1/mm]
+  std::vector<double> fraction_;       // per interval, of its leg
+  std::vector<double> divisor_;        // per interval: h_i = T_leg / divisor_i
+  std::vector<int> uniform_n_;         // per leg: N if uniform, else 0
+  std::vector<double> node_position_;  // per node: its place in its leg (shared nodes: 1)
+  std::vector<int> leg_of_interval_;   // per interval
+  std::vector<int> leg_end_node_;      // per leg
+  double rate_limit_ = 0.0;            // V/cm/s; 0 = unlimited
+  double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;
   mutable SparseAccumulator jacobian_, hessian_;
