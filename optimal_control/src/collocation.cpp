@@ -171,13 +171,13 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     app->Options()->SetNumericValue("bound_relax_factor", 0.0);
     // The transcription is scaled to O(1) (mm, rad, V/cm, s); MUMPS's own scaling of every KKT
     // matrix then costs more than it gives: 26 % of MUMPS's time over the seven examples (902
-    // against 1,221 ms, medians of 3 interleaved runs), the same optima. ipopt_options can set
-    // it back (mumps_scaling 77).
+    // against 1,221 ms, medians of 3 interleaved runs), optima equal or better. ipopt_options
+    // can set it back (mumps_scaling 77).
     app->Options()->SetIntegerValue("mumps_scaling", 0);
     if (attempt > 0) {
       // A refinement starts next to the coarse optimum: a small fixed barrier and a small push
       // off the bounds keep it there (the adaptive barrier re-opens the problem: the obstacle
-      // example's second solve took 41 iterations with it, 17 so).
+      // example's second solve on the doubled mesh took 41 iterations with it, 18 so).
       app->Options()->SetStringValue("mu_strategy", "monotone");
       app->Options()->SetNumericValue("mu_init", kRefinementBarrier);
       for (const char* push :
