@@ -252,6 +252,52 @@ TEST(GuessPath, GoesThroughTheWallsGapNearlyAsShortAsTheTangents) {
   EXPECT_LE(length, shortest * (1 + kGridRelTol));
 }
 
+model::Scenario Enclosed() {
+  // A waypoint in a ring of twelve discs (radius 120 µm on a 300 µm circle: they overlap).
+  model::Scenario s = Example("obstacle.yaml");
+  s.obstacles.clear();
+  for (int a = 0; a < 12; ++a) {
+    const double angle = a * std::numbers::pi / 6.0;
+    s.obstacles.push_back(
+        {Eigen::Vector2d(1000e-6 + 300e-6 * std::cos(angle), 300e-6 * std::sin(angle)), 120e-6});
+  }
+  model::Waypoint inside;
+  inside.position = Eigen::Vector2d(1000e-6, 0.0);
+  inside.radius = 20e-6;
+  s.waypoints = {inside};
+  return s;
+}
+
+// The separation proof: a closed ring and a wall that meets the chamber's walls are proved
+// closed; the wall example's gap, a ring with one disc missing and a lone obstacle are not.
+TEST(GuessPath, ProvesOnlyWhatIsClosed) {
+  const model::Scenario ring = Enclosed();
+  const Eigen::Vector2d start(ring.start.x, ring.start.y);
+  EXPECT_TRUE(detail::ProvablySeparated(ring, start, ring.waypoints[0].position, 0.0));
+  model::Scenario open_ring = ring;
+  open_ring.obstacles.erase(open_ring.obstacles.begin() + 6);  // the disc facing the start
+  EXPECT_FALSE(detail::ProvablySeparated(open_ring, start, ring.waypoints[0].position, 0.0));
+  model::Scenario wall = Example("wall.yaml");
+  EXPECT_FALSE(detail::ProvablySeparated(wall, start, wall.waypoints[0].position, 0.0));
+  wall.obstacles.push_back({Eigen::Vector2d(1000e-6, 960e-6), 250e-6});  // up to the chamber
+  wall.obstacles.push_back({Eigen::Vector2d(1000e-6, 1440e-6), 250e-6});
+  EXPECT_TRUE(detail::ProvablySeparated(wall, start, wall.waypoints[0].position, 0.0));
+  const model::Scenario one = Example("obstacle.yaml");
+  EXPECT_FALSE(detail::ProvablySeparated(one, start, one.waypoints[0].position, 0.0));
+}
+
+// An enclosed waypoint is a clear status, not an iteration limit: infeasible, naming it.
+TEST(CollocationSolver, EnclosedWaypointIsInfeasibleAndNamed) {
+  const model::Scenario s = Enclosed();
+  Options o;
+  o.max_iterations = 50;  // the proof runs after Ipopt gives up
+  const auto r = CollocationSolver(o).Solve(s);
+  EXPECT_EQ(r.summary.termination, Termination::kInfeasible) << r.summary.message;
+  EXPECT_NE(r.summary.message.find("waypoint 0 cannot be reached"), std::string::npos)
+      << r.summary.message;
+  EXPECT_FALSE(r.verification.passed);
+}
+
 // A waypoint behind the cell: the default guess turns on the tightest circle first instead of
 // pointing the cell backwards (a jump of π in φ at the first node, where Ipopt spent 111
 // iterations; 51 now).
@@ -389,7 +435,10 @@ TEST(MeshRefinement, RefinesTheObstacleExampleLocally) {
 // direction is taken on the nearest branch, not atan2's (which would jump by almost 2π).
 TEST(CollocationSolver, GuessHeadingsDoNotJumpByTurns) {
   model::Scenario s = Example("uturn.yaml");
-  s.waypoints.push_back({Eigen::Vector2d(-1600e-6, -200e-6), 30e-6, std::nullopt, 0.0});
+  model::Waypoint next;
+  next.position = Eigen::Vector2d(-1600e-6, -200e-6);
+  next.radius = 30e-6;
+  s.waypoints.push_back(next);
   const detail::Transcription t(s, Options{}, 20);
   const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
   for (int j = 0; j + 1 < t.nodes(); ++j) {

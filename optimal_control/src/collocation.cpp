@@ -13,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "guess_path.hpp"
 #include "initial_guess.hpp"
 #include "ipopt_problem.hpp"
 #include "mesh_refinement.hpp"
@@ -40,6 +41,21 @@ Termination FromIpopt(Ipopt::SolverReturn status) {
     default:
       return Termination::kSolverFailure;
   }
+}
+
+// "waypoint k cannot be reached: …" when the obstacles provably separate a leg's ends, else "".
+std::string EnclosedWaypoint(const model::Scenario& s) {
+  Eigen::Vector2d from(s.start.x, s.start.y);
+  for (std::size_t k = 0; k < s.waypoints.size(); ++k) {
+    const Eigen::Vector2d to = s.waypoints[k].position;
+    if (detail::ProvablySeparated(s, from, to, 0.0)) {
+      return "waypoint " + std::to_string(k) + " cannot be reached: the obstacles (and the " +
+             "chamber) separate it from " +
+             (k == 0 ? std::string("the start") : "waypoint " + std::to_string(k - 1));
+    }
+    from = to;
+  }
+  return {};
 }
 
 model::FieldSchedule ToSchedule(const detail::Transcription& t, const Eigen::VectorXd& z) {
@@ -255,6 +271,11 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       summary.termination = t;
       summary.message = std::string("Ipopt: ") + TerminationName(t) + " (application status " +
                         std::to_string(status) + ")";
+      // Say why when the obstacles wall a waypoint off (checked only now: it costs a grid).
+      if (const std::string why = EnclosedWaypoint(scenario); !why.empty()) {
+        summary.termination = Termination::kInfeasible;
+        summary.message = why + "; " + summary.message;
+      }
       result.verification = model::VerifySchedule(scenario, result.schedule);
       return finish();
     }

@@ -13,6 +13,10 @@ namespace {
 // Cells along the longer side of the grid: 4 mm / 200 = 20 µm, finer than any clearance that
 // matters here and ≲ 1 ms of search.
 constexpr int kCellsAlongLongerSide = 200;
+// Finer for the separation proof. The proof is sound at any resolution (a cell that holds a free
+// point is never wholly covered, so every free path crosses free cells only); the resolution
+// decides how narrow a closed ring can be and still be found closed.
+constexpr int kCellsForSeparation = 400;
 
 double SegmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                        const Eigen::Vector2d& p) {
@@ -33,11 +37,24 @@ bool SegmentClear(const model::Scenario& s, const Eigen::Vector2d& a, const Eige
   return true;
 }
 
-std::optional<std::vector<Eigen::Vector2d>> GridPolyline(const model::Scenario& s,
-                                                         const Eigen::Vector2d& from,
-                                                         const Eigen::Vector2d& to,
-                                                         double clearance) {
-  // The grid: the chamber, or without one the box round the ends and the obstacles plus 1 mm.
+namespace {
+
+// A grid over the chamber, or without one over the box round the ends and the obstacles plus
+// `pad`; `cells` along its longer side. Nodes at lo + (i, j) · cell.
+struct Grid {
+  Eigen::Vector2d lo;
+  double cell = 0.0;
+  int nx = 0, ny = 0;
+  Eigen::Vector2d Centre(int i, int j) const { return lo + cell * Eigen::Vector2d(i, j); }
+  int Nearest(const Eigen::Vector2d& p) const {
+    const int i = std::clamp(static_cast<int>(std::lround((p.x() - lo.x()) / cell)), 0, nx - 1);
+    const int j = std::clamp(static_cast<int>(std::lround((p.y() - lo.y()) / cell)), 0, ny - 1);
+    return j * nx + i;
+  }
+};
+
+std::optional<Grid> MakeGrid(const model::Scenario& s, const Eigen::Vector2d& from,
+                             const Eigen::Vector2d& to, int cells, double pad) {
   Eigen::Vector2d lo = from.cwiseMin(to), hi = from.cwiseMax(to);
   if (s.chamber) {
     lo = {s.chamber->x_min, s.chamber->y_min};
@@ -47,55 +64,43 @@ std::optional<std::vector<Eigen::Vector2d>> GridPolyline(const model::Scenario& 
       lo = lo.cwiseMin(o.centre - Eigen::Vector2d::Constant(o.radius));
       hi = hi.cwiseMax(o.centre + Eigen::Vector2d::Constant(o.radius));
     }
-    lo -= Eigen::Vector2d::Constant(1e-3);
-    hi += Eigen::Vector2d::Constant(1e-3);
+    lo -= Eigen::Vector2d::Constant(pad);
+    hi += Eigen::Vector2d::Constant(pad);
   }
   const Eigen::Vector2d extent = hi - lo;
-  const double cell = extent.maxCoeff() / kCellsAlongLongerSide;
-  if (!(cell > 0.0) || !std::isfinite(cell)) return std::nullopt;
-  const int nx = std::max(2, static_cast<int>(std::ceil(extent.x() / cell)) + 1);
-  const int ny = std::max(2, static_cast<int>(std::ceil(extent.y() / cell)) + 1);
-  auto centre = [&](int i, int j) { return Eigen::Vector2d(lo.x() + i * cell, lo.y() + j * cell); };
-  auto nearest = [&](const Eigen::Vector2d& p) {
-    const int i = std::clamp(static_cast<int>(std::lround((p.x() - lo.x()) / cell)), 0, nx - 1);
-    const int j = std::clamp(static_cast<int>(std::lround((p.y() - lo.y()) / cell)), 0, ny - 1);
-    return j * nx + i;
-  };
-  std::vector<char> blocked(static_cast<std::size_t>(nx) * ny, 0);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const Eigen::Vector2d p = centre(i, j);
-      bool b = s.chamber && !s.chamber->Contains(p);
-      for (const model::Obstacle& o : s.obstacles) {
-        b = b || (p - o.centre).norm() < o.radius + clearance;
-      }
-      blocked[static_cast<std::size_t>(j * nx + i)] = b;
-    }
-  }
-  const int source = nearest(from), target = nearest(to);
-  if (source == target) return std::vector<Eigen::Vector2d>{from, to};
-  blocked[static_cast<std::size_t>(source)] = blocked[static_cast<std::size_t>(target)] = 0;
+  Grid g;
+  g.lo = lo;
+  g.cell = extent.maxCoeff() / cells;
+  if (!(g.cell > 0.0) || !std::isfinite(g.cell)) return std::nullopt;
+  g.nx = std::max(2, static_cast<int>(std::ceil(extent.x() / g.cell)) + 1);
+  g.ny = std::max(2, static_cast<int>(std::ceil(extent.y() / g.cell)) + 1);
+  return g;
+}
 
-  // Dijkstra, 8-connected; ties broken by cell index, so the path is deterministic.
+// 8-connected shortest paths from `source` over the cells not blocked (Dijkstra; ties broken by
+// cell index, so the result is deterministic). Returns each cell's parent (−1: not reached).
+std::vector<int> ShortestPaths(const Grid& g, const std::vector<char>& blocked, int source,
+                               int target) {
   std::vector<double> dist(blocked.size(), std::numeric_limits<double>::infinity());
   std::vector<int> parent(blocked.size(), -1);
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
   dist[static_cast<std::size_t>(source)] = 0.0;
+  parent[static_cast<std::size_t>(source)] = source;
   open.push({0.0, source});
   while (!open.empty()) {
     const auto [d, c] = open.top();
     open.pop();
     if (d > dist[static_cast<std::size_t>(c)]) continue;
     if (c == target) break;
-    const int ci = c % nx, cj = c / nx;
+    const int ci = c % g.nx, cj = c / g.nx;
     for (int dj = -1; dj <= 1; ++dj) {
       for (int di = -1; di <= 1; ++di) {
         const int i = ci + di, j = cj + dj;
-        if ((di == 0 && dj == 0) || i < 0 || j < 0 || i >= nx || j >= ny) continue;
-        const int n = j * nx + i;
+        if ((di == 0 && dj == 0) || i < 0 || j < 0 || i >= g.nx || j >= g.ny) continue;
+        const int n = j * g.nx + i;
         if (blocked[static_cast<std::size_t>(n)]) continue;
-        const double nd = d + cell * std::hypot(di, dj);
+        const double nd = d + g.cell * std::hypot(di, dj);
         if (nd < dist[static_cast<std::size_t>(n)]) {
           dist[static_cast<std::size_t>(n)] = nd;
           parent[static_cast<std::size_t>(n)] = c;
@@ -104,10 +109,61 @@ std::optional<std::vector<Eigen::Vector2d>> GridPolyline(const model::Scenario& 
       }
     }
   }
-  if (!std::isfinite(dist[static_cast<std::size_t>(target)])) return std::nullopt;
+  return parent;
+}
+
+}  // namespace
+
+bool ProvablySeparated(const model::Scenario& s, const Eigen::Vector2d& from,
+                       const Eigen::Vector2d& to, double margin) {
+  const std::optional<Grid> grid = MakeGrid(s, from, to, kCellsForSeparation, 1e-3 + margin);
+  if (!grid || s.obstacles.empty()) return false;
+  const Grid& g = *grid;
+  // Blocked only when one grown disc covers the whole cell (its farthest corner inside).
+  const double half_diagonal = g.cell * std::sqrt(0.5);
+  std::vector<char> blocked(static_cast<std::size_t>(g.nx) * g.ny, 0);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      const Eigen::Vector2d p = g.Centre(i, j);
+      for (const model::Obstacle& o : s.obstacles) {
+        if ((p - o.centre).norm() + half_diagonal < o.radius + margin) {
+          blocked[static_cast<std::size_t>(j * g.nx + i)] = 1;
+          break;
+        }
+      }
+    }
+  }
+  const int source = g.Nearest(from), target = g.Nearest(to);
+  blocked[static_cast<std::size_t>(source)] = blocked[static_cast<std::size_t>(target)] = 0;
+  return ShortestPaths(g, blocked, source, target)[static_cast<std::size_t>(target)] < 0;
+}
+
+std::optional<std::vector<Eigen::Vector2d>> GridPolyline(const model::Scenario& s,
+                                                         const Eigen::Vector2d& from,
+                                                         const Eigen::Vector2d& to,
+                                                         double clearance) {
+  const std::optional<Grid> grid = MakeGrid(s, from, to, kCellsAlongLongerSide, 1e-3 + clearance);
+  if (!grid) return std::nullopt;
+  const Grid& g = *grid;
+  std::vector<char> blocked(static_cast<std::size_t>(g.nx) * g.ny, 0);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      const Eigen::Vector2d p = g.Centre(i, j);
+      bool b = s.chamber && !s.chamber->Contains(p);
+      for (const model::Obstacle& o : s.obstacles) {
+        b = b || (p - o.centre).norm() < o.radius + clearance;
+      }
+      blocked[static_cast<std::size_t>(j * g.nx + i)] = b;
+    }
+  }
+  const int source = g.Nearest(from), target = g.Nearest(to);
+  if (source == target) return std::vector<Eigen::Vector2d>{from, to};
+  blocked[static_cast<std::size_t>(source)] = blocked[static_cast<std::size_t>(target)] = 0;
+  const std::vector<int> parent = ShortestPaths(g, blocked, source, target);
+  if (parent[static_cast<std::size_t>(target)] < 0) return std::nullopt;
   std::vector<Eigen::Vector2d> cells;
   for (int c = target; c != source; c = parent[static_cast<std::size_t>(c)]) {
-    cells.push_back(centre(c % nx, c / nx));
+    cells.push_back(g.Centre(c % g.nx, c / g.nx));
   }
   std::reverse(cells.begin(), cells.end());
   cells.back() = to;

@@ -27,4 +27,12 @@ std::optional<std::vector<Eigen::Vector2d>> GridPolyline(const model::Scenario& 
                                                          const Eigen::Vector2d& to,
                                                          double clearance);
 
+/// True when no path from `from` to `to` (both outside the discs grown by `margin`) can keep
+/// `margin` from every obstacle's edge and stay in the chamber: on a grid over the chamber (or
+/// the obstacles' box plus 1 mm and the margin), a cell counts as blocked only if one grown disc
+/// covers it entirely, so every free path crosses free cells only and "no way on the grid"
+/// proves "no way at all". A way on the grid proves nothing.
+bool ProvablySeparated(const model::Scenario& s, const Eigen::Vector2d& from,
+                       const Eigen::Vector2d& to, double margin);
+
 }  // namespace galvaplan::optimal_control::detail

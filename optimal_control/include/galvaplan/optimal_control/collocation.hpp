@@ -97,7 +97,8 @@ class CollocationSolver {
     enum class Termination {
       kSuccess,             ///< converged and the schedule passed verification
       kVerificationFailed,  ///< converged, but the full model misses a waypoint or a bound
-      kInfeasible,          ///< Ipopt found the constraints locally infeasible
+      kInfeasible,          ///< Ipopt found the constraints locally infeasible, or Ipopt
+                            ///< failed and the obstacles provably wall a waypoint off
       kIterationLimit,      ///< Ipopt stopped at max_iterations
       kSolverFailure,       ///< any other Ipopt failure (restoration, evaluation errors, …)
       kInvalidProblem,      ///< e.g. min_energy without max_duration_s
