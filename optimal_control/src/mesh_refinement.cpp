@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/integrators.hpp"
 
 namespace galvaplan::optimal_control::detail {
@@ -19,7 +18,7 @@ std::vector<double> IntervalErrors(const Transcription& t, const Eigen::VectorXd
                                    const model::Scenario& s, double kink_smoothing) {
   const model::OverdampedDynamics dynamics(s.cell, kink_smoothing);
   const model::OverdampedStepper stepper(dynamics);
-  const double r_min = model::TightestLeftTurn(s.cell, s.field.max_magnitude).radius;
+  const double r_min = t.turning_radius();
   auto state = [&](int node) -> model::OverdampedDynamics::State {
     return model::OverdampedDynamics::State(z[Transcription::Index(node, 0)] * kMetresPerUnit,
                                             z[Transcription::Index(node, 1)] * kMetresPerUnit,

@@ -70,9 +70,8 @@ Transcription::Transcription(const model::Scenario& scenario,
   if (scenario.field.max_rate) rate_limit_ = *scenario.field.max_rate / kVoltsPerMetrePerUnit;
   // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
   // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
-  sagitta_coefficient_ =
-      kMetresPerUnit /
-      (8.0 * model::TightestLeftTurn(scenario.cell, scenario.field.max_magnitude).radius);
+  turning_radius_ = model::TightestLeftTurn(scenario.cell, scenario.field.max_magnitude).radius;
+  sagitta_coefficient_ = kMetresPerUnit / (8.0 * turning_radius_);
   const int intervals = this->intervals();
   for (int i = 0; i < intervals; ++i) {
     for (int r = 0; r < 3; ++r)

@@ -81,7 +81,8 @@ class Transcription {
   int UniformIntervals(int leg) const { return uniform_n_[leg]; }
   int LegFirstNode(int leg) const { return leg == 0 ? 0 : leg_end_node_[leg - 1]; }
   int LegEndNode(int leg) const { return leg_end_node_[leg]; }
-  const std::vector<std::vector<double>>& leg_fractions() const { return leg_fractions_; }
+  /// The tightest turn's radius at E_max [m] (model::TightestLeftTurn; the same at every |E|).
+  double turning_radius() const { return turning_radius_; }
   /// Largest number of intervals in a leg.
   int MaxIntervalsPerLeg() const;
   int num_variables() const { return 5 * nodes() + legs_; }
@@ -152,6 +153,7 @@ class Transcription {
   std::vector<int> leg_of_interval_;   // per interval
   std::vector<int> leg_end_node_;      // per leg
   double rate_limit_ = 0.0;            // V/cm/s; 0 = unlimited
+  double turning_radius_ = 0.0;        // [m]
   double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;
