@@ -29,6 +29,11 @@ target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
 target_include_directories(collocation_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)
 target_compile_definitions(collocation_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+galvaplan_add_test(kkt_ldlt_test kkt_ldlt_test.cpp)
+target_link_libraries(kkt_ldlt_test PRIVATE galvaplan::optimal_control)
+target_include_directories(kkt_ldlt_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)
+target_compile_definitions(kkt_ldlt_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 galvaplan_add_test(planner_test planner_test.cpp)
 target_link_libraries(planner_test PRIVATE galvaplan::planners)
 target_include_directories(planner_test PRIVATE ${PROJECT_SOURCE_DIR}/planners/src)

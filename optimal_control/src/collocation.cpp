@@ -16,6 +16,7 @@
 #include "guess_path.hpp"
 #include "initial_guess.hpp"
 #include "ipopt_problem.hpp"
+#include "kkt_ldlt.hpp"
 #include "mesh_refinement.hpp"
 #include "transcription.hpp"
 
@@ -190,6 +191,12 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     // against 1,221 ms, medians of 3 interleaved runs), optima equal or better. ipopt_options
     // can set it back (mumps_scaling 77).
     app->Options()->SetIntegerValue("mumps_scaling", 0);
+    if (options_.linear_solver == Options::LinearSolver::kSparseLdlt) {
+      detail::InstallKktLdltAsMa27();
+      app->Options()->SetStringValue("linear_solver", "ma27");
+      // MC19 (HSL) is not there to scale the system, and the NLP is scaled already.
+      app->Options()->SetStringValue("linear_system_scaling", "none");
+    }
     if (attempt > 0) {
       // A refinement starts next to the coarse optimum: a small fixed barrier and a small push
       // off the bounds keep it there (the adaptive barrier re-opens the problem: the obstacle

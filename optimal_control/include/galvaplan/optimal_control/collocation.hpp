@@ -50,6 +50,7 @@ class CollocationSolver {
   struct Options {
     enum class Scheme { kTrapezoidal, kHermiteSimpson };
     enum class Hessian { kExact, kLimitedMemory };
+    enum class LinearSolver { kSparseLdlt, kMumps };
 
     /// Collocation scheme. Hermite–Simpson is fourth order in h (trapezoidal: second).
     Scheme scheme = Scheme::kHermiteSimpson;
@@ -61,6 +62,12 @@ class CollocationSolver {
     int max_refinements = 2;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
     Hessian hessian = Hessian::kExact;
+    /// Solver of Ipopt's KKT systems. kSparseLdlt: galvaplan's own sparse LDLᵀ (fill-reducing
+    /// order, 1×1 pivots, a 1e-9 static regularization; handed to Ipopt in MA27's calling
+    /// convention, see docs/optimal_control.md), a few microseconds per factorization on these
+    /// problems. kMumps: Debian's Ipopt's MUMPS (≈ 1.3–2.9 ms per factorization here), for
+    /// comparison or when kSparseLdlt's inertia is in doubt.
+    LinearSolver linear_solver = LinearSolver::kSparseLdlt;
     /// Ipopt's convergence tolerance (on the scaled problem).
     double tolerance = 1e-7;
     /// Ipopt's iteration limit per solve.
