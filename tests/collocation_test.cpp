@@ -457,7 +457,12 @@ TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {
   EXPECT_EQ(r.summary.termination, Termination::kIterationLimit);
   EXPECT_EQ(r.summary.iterations, 3);
   o.ipopt_options = {{"mu_strategy", "monotone"}, {"mu_init", "1e-2"}};
+  // Typed setters only: trying the string setter on a number made Ipopt print a complaint.
+  ::testing::internal::CaptureStdout();
   EXPECT_TRUE(CollocationSolver(o).Solve(s).summary.IsSuccess());
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), "");
+  o.ipopt_options = {{"max_iter", "2.5"}};
+  EXPECT_THROW((void)CollocationSolver(o).Solve(s), std::invalid_argument);
   o.ipopt_options = {{"no_such_option", "1"}};
   EXPECT_THROW((void)CollocationSolver(o).Solve(s), std::invalid_argument);
   o.ipopt_options = {{"max_iter", "many"}};

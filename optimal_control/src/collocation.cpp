@@ -1,10 +1,12 @@
 #include "galvaplan/optimal_control/collocation.hpp"
 
 #include <IpIpoptApplication.hpp>
+#include <IpRegOptions.hpp>
 #include <IpSolveStatistics.hpp>
 
 #include <unistd.h>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -212,20 +214,37 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
         "hessian_approximation",
         options_.hessian == Options::Hessian::kExact ? "exact" : "limited-memory");
     for (const auto& [name, value] : options_.ipopt_options) {
-      // Ipopt's options are typed; the first setter that accepts the text wins.
+      // Ipopt's options are typed: ask its registry for the type and call that setter only (a
+      // setter of the wrong type prints a complaint to stdout before failing).
       Ipopt::OptionsList& list = *app->Options();
-      char* end = nullptr;
-      const long as_integer = std::strtol(value.c_str(), &end, 10);
-      const bool is_integer = !value.empty() && *end == '\0';
-      const double as_number = std::strtod(value.c_str(), &end);
-      const bool is_number = !value.empty() && *end == '\0';
-      const bool accepted =
-          list.SetStringValue(name, value, true, true) ||
-          (is_integer && list.SetIntegerValue(name, static_cast<int>(as_integer), true, true)) ||
-          (is_number && list.SetNumericValue(name, as_number, true, true));
+      const Ipopt::SmartPtr<const Ipopt::RegisteredOption> registered =
+          app->RegOptions()->GetOption(name);
+      bool accepted = false;
+      if (Ipopt::IsValid(registered)) {
+        char* end = nullptr;
+        switch (registered->Type()) {
+          case Ipopt::OT_Number: {
+            const double v = std::strtod(value.c_str(), &end);
+            accepted = !value.empty() && *end == '\0' && list.SetNumericValue(name, v, true, true);
+            break;
+          }
+          case Ipopt::OT_Integer: {
+            const long v = std::strtol(value.c_str(), &end, 10);
+            accepted = !value.empty() && *end == '\0' && v >= INT_MIN && v <= INT_MAX &&
+                       list.SetIntegerValue(name, static_cast<int>(v), true, true);
+            break;
+          }
+          case Ipopt::OT_String:
+            accepted = list.SetStringValue(name, value, true, true);
+            break;
+          default:
+            break;
+        }
+      }
       if (!accepted) {
         throw std::invalid_argument("CollocationSolver::Options::ipopt_options: Ipopt rejects " +
-                                    name + " = \"" + value + "\"");
+                                    name + " = \"" + value + "\"" +
+                                    (Ipopt::IsValid(registered) ? "" : " (no such option)"));
       }
     }
     std::string check_file;
