@@ -4,7 +4,12 @@
 // Run: build/bench/collocation_bench
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
@@ -141,6 +146,98 @@ BENCHMARK_CAPTURE(BM_Example, narrow_chamber, "narrow_chamber.yaml")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK_CAPTURE(BM_Example, wall, "wall.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The same with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems: the
+// baseline of the linear-solver comparison, in the same process (docs/performance.md).
+void BM_ExampleMumps(benchmark::State& state, const char* scenario) {
+  Options o;
+  o.linear_solver = Options::LinearSolver::kMumps;
+  Run(state, Example(scenario), o);
+}
+BENCHMARK_CAPTURE(BM_ExampleMumps, straight, "straight.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, turn90, "turn90.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, uturn, "uturn.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, zigzag5, "zigzag5.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, obstacle, "obstacle.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, narrow_chamber, "narrow_chamber.yaml")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExampleMumps, wall, "wall.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Ipopt's barrier strategy on scenarios no one tuned for: 20 seeded random three-waypoint chains
+// in the zigzag's chamber (legs 0.5–1.2 mm, bearings within ±115° of the previous leg, discs of
+// 40 µm). Arg 0: Ipopt's adaptive barrier (the default until the LDLᵀ); arg k > 0: monotone from
+// mu_init = 10^−k. Counters: verified of 20, total and largest iterations, total solve time,
+// the sum of the schedules' durations.
+void BM_Strategy(benchmark::State& state) {
+  constexpr int kScenarios = 20;
+  std::vector<galvaplan::model::Scenario> scenarios;
+  for (unsigned seed = 1; seed <= kScenarios; ++seed) {
+    galvaplan::model::Scenario s = Example("zigzag5.yaml");
+    s.waypoints.clear();
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> length(500e-6, 1200e-6), turn(-2.0, 2.0);
+    Eigen::Vector2d at(0.0, 0.0);
+    double direction = 0.0;
+    while (s.waypoints.size() < 3) {
+      const double bearing = direction + turn(rng);
+      const Eigen::Vector2d next =
+          at + length(rng) * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
+      if (next.x() < -700e-6 || next.x() > 4700e-6 || std::abs(next.y()) > 1700e-6) continue;
+      galvaplan::model::Waypoint w;
+      w.position = next;
+      w.radius = 40e-6;
+      s.waypoints.push_back(w);
+      at = next;
+      direction = bearing;
+    }
+    scenarios.push_back(s);
+  }
+  Options o;
+  if (state.range(0) > 0) {
+    o.ipopt_options = {{"mu_strategy", "monotone"},
+                       {"mu_init", "1e-" + std::to_string(state.range(0))}};
+  } else {
+    o.ipopt_options = {{"mu_strategy", "adaptive"}};
+  }
+  const CollocationSolver solver(o);
+  int verified = 0, iterations = 0, largest = 0;
+  double seconds = 0.0, durations = 0.0;
+  for (auto _ : state) {
+    verified = iterations = largest = 0;
+    seconds = durations = 0.0;
+    for (const auto& s : scenarios) {
+      const CollocationSolver::Result r = solver.Solve(s);
+      verified += r.summary.IsSuccess() ? 1 : 0;
+      iterations += r.summary.iterations;
+      largest = std::max(largest, r.summary.iterations);
+      seconds += r.summary.solve_time;
+      durations += r.summary.IsSuccess() ? r.summary.duration : 0.0;
+    }
+  }
+  state.counters["verified"] = verified;
+  state.counters["iterations"] = iterations;
+  state.counters["largest_iterations"] = largest;
+  state.counters["solve_ms"] = 1e3 * seconds;
+  state.counters["sum_duration_s"] = durations;
+}
+BENCHMARK(BM_Strategy)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 // The price of the field-rate limit: minimum-time durations at 5, 25, 100 V/cm/s and unlimited.
 void BM_RateLimit(benchmark::State& state, const char* scenario) {

@@ -417,18 +417,20 @@ TEST(MeshRefinement, HalvesTheIntervalsAboveTheTolerance) {
   }
 }
 
-// From a first mesh too coarse for the full model (10 intervals) refinement reaches a verified
-// schedule, never on more intervals than doubling would give (10 · 2^(solves − 1)); that it
+// From a first mesh too coarse for the full model (4 intervals per leg of the zigzag, about
+// 0.25 s each; 10 on the obstacle example used to fail verification, but since the monotone
+// barrier its first solve lands on an optimum that verifies) refinement reaches a verified
+// schedule, never on more intervals than doubling would give (20 · 2^(solves − 1)); that it
 // halves only where the error is, is HalvesTheIntervalsAboveTheTolerance's.
-TEST(MeshRefinement, RefinesTheObstacleExampleLocally) {
-  const model::Scenario s = Example("obstacle.yaml");
+TEST(MeshRefinement, RefinesACoarseFirstMeshLocally) {
+  const model::Scenario s = Example("zigzag5.yaml");
   Options o;
-  o.intervals_per_leg = 10;
+  o.intervals_per_leg = 4;
   const auto r = CollocationSolver(o).Solve(s);
   ExpectVerifiedWithinLimits(s, r);
   ASSERT_GE(r.summary.solves, 2);
-  EXPECT_GT(r.summary.intervals, 10);
-  EXPECT_LE(r.summary.intervals, 10 << (r.summary.solves - 1));
+  EXPECT_GT(r.summary.intervals, 20);
+  EXPECT_LE(r.summary.intervals, 20 << (r.summary.solves - 1));
 }
 
 // After a turn the guess's heading is unwrapped (220° after the U-turn's arc): the next leg's

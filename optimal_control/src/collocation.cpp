@@ -29,6 +29,12 @@ using Termination = CollocationSolver::Summary::Termination;
 
 // Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
 // from the interpolated coarse optimum (docs/optimal_control.md).
+constexpr double kFirstBarrier = 1e-2;
+// From a given schedule (which already reaches the waypoints) a smaller first barrier keeps the
+// solve near it: from the re-simulated optimum of each example 14–33 iterations at 1e-4, 22–83 at
+// 1e-2. From RRT's schedules (the ompl+collocation pipeline, 50 seeds × 7 examples) both verify
+// about as often (336 against 338 of 350).
+constexpr double kWarmStartBarrier = 1e-4;
 constexpr double kRefinementBarrier = 1e-6;
 constexpr double kRefinementBoundPush = 1e-5;
 
@@ -170,9 +176,8 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   auto transcription =
       std::make_unique<detail::Transcription>(scenario, options_, options_.intervals_per_leg);
   Eigen::VectorXd z;
-  if (!(warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z))) {
-    z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
-  }
+  const bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
+  if (!warm) z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
 
   for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -180,7 +185,12 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     app->Options()->SetStringValue("sb", "yes");
     app->Options()->SetNumericValue("tol", options_.tolerance);
     app->Options()->SetIntegerValue("max_iter", options_.max_iterations);
-    app->Options()->SetStringValue("mu_strategy", "adaptive");
+    // A monotone barrier from μ = 1e-2 (docs/optimal_control.md, "Barrier strategy"): with the
+    // LDLᵀ, on the seven examples 470 iterations against 667 for Ipopt's adaptive strategy, on 60
+    // random three-waypoint chains 7,102 against 8,364 (57 of 60 verified either way) in 5.6 s
+    // against 12.0 s; the quality-function oracle also costs extra solves per iteration.
+    app->Options()->SetStringValue("mu_strategy", "monotone");
+    app->Options()->SetNumericValue("mu_init", warm ? kWarmStartBarrier : kFirstBarrier);
     app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
     // Minimum-time problems are flat along the weave directions; accept a point that stays
     // near-optimal for a few iterations (it is verified on the full model anyway).
