@@ -127,52 +127,29 @@ BENCHMARK_CAPTURE(BM_Scheme, zigzag5_hermite_simpson_10, "zigzag5.yaml", true, 1
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
-// Every example from the default guess with the default options.
-void BM_Example(benchmark::State& state, const char* scenario) {
-  Run(state, Example(scenario), Options{});
-}
-BENCHMARK_CAPTURE(BM_Example, straight, "straight.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, turn90, "turn90.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, uturn, "uturn.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, zigzag5, "zigzag5.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, obstacle, "obstacle.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, narrow_chamber, "narrow_chamber.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_Example, wall, "wall.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
-
-// The same with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems: the
-// baseline of the linear-solver comparison, in the same process (docs/performance.md).
-void BM_ExampleMumps(benchmark::State& state, const char* scenario) {
+// Every example from the default guess with the default options (BM_Example/<name>), and the
+// same with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems
+// (BM_ExampleMumps/<name>): the baseline of the linear-solver comparison, in the same process
+// (docs/performance.md).
+void BM_Example(benchmark::State& state, const std::string& file, Options::LinearSolver solver) {
   Options o;
-  o.linear_solver = Options::LinearSolver::kMumps;
-  Run(state, Example(scenario), o);
+  o.linear_solver = solver;
+  Run(state, Example(file), o);
 }
-BENCHMARK_CAPTURE(BM_ExampleMumps, straight, "straight.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, turn90, "turn90.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, uturn, "uturn.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, zigzag5, "zigzag5.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, obstacle, "obstacle.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, narrow_chamber, "narrow_chamber.yaml")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
-BENCHMARK_CAPTURE(BM_ExampleMumps, wall, "wall.yaml")->Unit(benchmark::kMillisecond)->Iterations(3);
+const bool kExamplesRegistered = [] {
+  for (const char* name :
+       {"straight", "turn90", "uturn", "zigzag5", "obstacle", "narrow_chamber", "wall"}) {
+    const std::string file = std::string(name) + ".yaml";
+    for (const auto& [prefix, solver] :
+         {std::pair{"BM_Example/", Options::LinearSolver::kSparseLdlt},
+          std::pair{"BM_ExampleMumps/", Options::LinearSolver::kMumps}}) {
+      benchmark::RegisterBenchmark((prefix + std::string(name)).c_str(), BM_Example, file, solver)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(3);
+    }
+  }
+  return true;
+}();
 
 // Ipopt's barrier strategy on scenarios no one tuned for: 20 seeded random three-waypoint chains
 // in the zigzag's chamber (legs 0.5–1.2 mm, bearings within ±115° of the previous leg, discs of
