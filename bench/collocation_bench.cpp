@@ -40,11 +40,13 @@ void Run(benchmark::State& state, const galvaplan::model::Scenario& scenario, co
   state.counters["max_miss_um"] = r.verification.max_miss * 1e6;
 }
 
-// Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement.
+// Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement, up to 1000 iterations.
 void BM_MeshSize(benchmark::State& state) {
   Options o;
   o.intervals_per_leg = static_cast<int>(state.range(0));
   o.max_refinements = 0;
+  // From the default guess N ≥ 400 needs more than the default 300 iterations (383 and 516).
+  o.max_iterations = 1000;
   Run(state, Example("uturn.yaml"), o);
 }
 BENCHMARK(BM_MeshSize)
