@@ -319,6 +319,50 @@ TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
   EXPECT_NEAR(std::abs(z[detail::Transcription::Index(t.nodes() - 1, 2)]), turn, 1e-9);
 }
 
+// A waypoint 500 µm away, 70° to the right, lies inside the tightest right turning circle
+// (centre 290 µm to the right of the start: 249 µm from the waypoint). From the default guess
+// (straight at it) Ipopt stops at its iteration limit; the fallback guess turns left round the
+// other side, and the second solve succeeds (measured: 300 + 66 iterations, 1.595 s).
+model::Scenario InsideTheRightTurningCircle() {
+  model::Scenario s = Example("zigzag5.yaml");
+  s.waypoints.resize(1);
+  s.waypoints[0].position = Eigen::Vector2d(170e-6, -472e-6);
+  s.waypoints[0].heading.reset();
+  return s;
+}
+
+TEST(CollocationSolver, FallbackGuessGoesRoundAWaypointInsideTheTurningCircle) {
+  const model::Scenario s = InsideTheRightTurningCircle();
+  const detail::Transcription t(s, Options{}, 20);
+  int rounded = -1;
+  const Eigen::VectorXd plain =
+      detail::StraightLegsGuess(t, s, Options{}.obstacle_margin, false, &rounded);
+  EXPECT_EQ(rounded, 0);
+  const Eigen::VectorXd round =
+      detail::StraightLegsGuess(t, s, Options{}.obstacle_margin, true, &rounded);
+  EXPECT_EQ(rounded, 1);
+  // The plain guess points straight at the waypoint (heading −70°); the fallback turns left,
+  // the long way round, and arrives heading more than π/2 to the left of −70°.
+  const double last_plain = plain[detail::Transcription::Index(t.nodes() - 1, 2)];
+  const double last_round = round[detail::Transcription::Index(t.nodes() - 1, 2)];
+  EXPECT_NEAR(last_plain, std::atan2(-472.0, 170.0), 1e-9);
+  EXPECT_GT(round[detail::Transcription::Index(1, 2)], 0.0);
+  EXPECT_GT(last_round, last_plain + std::numbers::pi / 2);
+  // Waypoints outside their turning circles (every example) get no fallback.
+  for (const char* name : {"straight.yaml", "turn90.yaml", "uturn.yaml", "zigzag5.yaml"}) {
+    const model::Scenario e = Example(name);
+    const detail::Transcription te(e, Options{}, 20);
+    (void)detail::StraightLegsGuess(te, e, Options{}.obstacle_margin, true, &rounded);
+    EXPECT_EQ(rounded, 0) << name;
+  }
+}
+
+TEST(CollocationSolver, ReachesAWaypointInsideTheTurningCircle) {
+  const model::Scenario s = InsideTheRightTurningCircle();
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+}
+
 // Between two nodes the path bulges from the chord by up to L²/(8 R_min) (9.7 µm for the
 // obstacle example's 150 µm intervals at N = 20, against a 5 µm margin); the midpoint constraint
 // allows for it. With the bare chord midpoint the first solve's path entered the obstacle by

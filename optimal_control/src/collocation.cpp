@@ -160,7 +160,9 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   const auto start_time = std::chrono::steady_clock::now();
   Result result;
   Summary& summary = result.summary;
+  std::string fallback_note;  // prefixed to the final message when the fallback guess ran
   auto finish = [&]() -> Result& {
+    summary.message = fallback_note + summary.message;
     summary.solve_time =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
     return result;
@@ -179,6 +181,9 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   const bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
   if (!warm) z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
 
+  // The fallback guess, tried once when the first solve from the default guess fails: legs to a
+  // waypoint inside the tightest turning circle on its side go round the other side first.
+  bool fallback_tried = false;
   for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
     app->Options()->SetIntegerValue("print_level", options_.verbose ? 5 : 0);
@@ -303,6 +308,23 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     summary.objective = problem->objective();
     result.schedule = ToSchedule(*transcription, z);
     summary.duration = result.schedule.Duration();
+    if (t != Termination::kSuccess && attempt == 0 && !warm && !fallback_tried &&
+        EnclosedWaypoint(scenario).empty()) {
+      fallback_tried = true;
+      int rounded = 0;
+      Eigen::VectorXd round = detail::StraightLegsGuess(*transcription, scenario,
+                                                        options_.obstacle_margin, true, &rounded);
+      if (rounded > 0) {
+        // On 100 random three-waypoint chains: 4 failures from the default guess, all four
+        // solved from this one (docs/optimal_control.md).
+        z = std::move(round);
+        fallback_note = std::string("the default guess ended in ") + TerminationName(t) +
+                        "; from the guess round the far side of " + std::to_string(rounded) +
+                        " waypoint(s) inside the turning circle: ";
+        --attempt;  // the same first mesh and settings again
+        continue;
+      }
+    }
     if (t != Termination::kSuccess) {
       summary.termination = t;
       summary.message = std::string("Ipopt: ") + TerminationName(t) + " (application status " +

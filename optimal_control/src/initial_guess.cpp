@@ -71,7 +71,8 @@ FieldVector AlongHeading(const model::Scenario& s, double heading) {
 // shorter, then straight at cruise speed. When `to` is inside both turning circles, straight.
 // Updates `heading` (unwrapped) to the arrival heading.
 void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn& turn,
-                            const Eigen::Vector2d& to, Track& track, double& heading) {
+                            const Eigen::Vector2d& to, bool direct, bool round_inside, int* rounded,
+                            Track& track, double& heading) {
   const Eigen::Vector2d p = track.x.back().head<2>();
   const Eigen::Vector2d d = to - p;
   const Eigen::Vector2d forward(std::cos(heading), std::sin(heading));
@@ -82,7 +83,13 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
   const double via_left = model::TurnThenStraight(x, y, r, &left_angle);
   const double via_right = model::TurnThenStraight(x, -y, r, &right_angle);
   double time = track.t.back();
-  const bool behind = std::abs(std::atan2(y, x)) > kTurnFirstBearing;
+  // Inside the tightest turning circle on its own side the waypoint cannot be reached by turning
+  // toward it. With `round_inside` such a leg goes round the other side (see StraightLegsGuess).
+  const bool inside_own_circle = !std::isfinite(y >= 0.0 ? via_left : via_right);
+  const bool round =
+      round_inside && direct && inside_own_circle && std::isfinite(y >= 0.0 ? via_right : via_left);
+  if (round) ++*rounded;
+  const bool behind = std::abs(std::atan2(y, x)) > kTurnFirstBearing || round;
   if (behind && (std::isfinite(via_left) || std::isfinite(via_right))) {
     const double sign = via_left <= via_right ? 1.0 : -1.0;
     const double angle = sign > 0 ? left_angle : right_angle;
@@ -124,7 +131,8 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
 }  // namespace
 
 Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
-                                  double obstacle_margin) {
+                                  double obstacle_margin, bool round_inside, int* legs_rounded) {
+  int rounded = 0;
   Eigen::VectorXd z = Eigen::VectorXd::Zero(t.num_variables());
   Eigen::Vector2d from(s.start.x, s.start.y);
   double heading = s.start.heading;  // unwrapped: φ is a real variable of the NLP
@@ -177,12 +185,14 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
     track.x.push_back({from.x(), from.y(), heading});
     track.e.push_back(AlongHeading(s, heading));
     for (std::size_t c = 1; c < corners.size(); ++c) {
-      AppendTurnThenStraight(s, turn, corners[c], track, heading);
+      AppendTurnThenStraight(s, turn, corners[c], corners.size() == 2, round_inside, &rounded,
+                             track, heading);
     }
     FillLeg(t, k, track, z);
     from = to;
   }
   z[Transcription::Index(0, 2)] = s.start.heading;
+  if (legs_rounded) *legs_rounded = rounded;
   return z;
 }
 
