@@ -27,14 +27,16 @@ namespace {
 
 using Termination = CollocationSolver::Summary::Termination;
 
-// Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
-// from the interpolated coarse optimum (docs/optimal_control.md).
+// The first barrier parameter of a solve from the default guess (docs/optimal_control.md,
+// "Barrier strategy").
 constexpr double kFirstBarrier = 1e-2;
 // From a given schedule (which already reaches the waypoints) a smaller first barrier keeps the
 // solve near it: from the re-simulated optimum of each example 14–33 iterations at 1e-4, 22–83 at
 // 1e-2. From RRT's schedules (the ompl+collocation pipeline, 50 seeds × 7 examples) both verify
 // about as often (336 against 338 of 350).
 constexpr double kWarmStartBarrier = 1e-4;
+// Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
+// from the interpolated coarse optimum (docs/optimal_control.md).
 constexpr double kRefinementBarrier = 1e-6;
 constexpr double kRefinementBoundPush = 1e-5;
 
@@ -308,31 +310,31 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     summary.objective = problem->objective();
     result.schedule = ToSchedule(*transcription, z);
     summary.duration = result.schedule.Duration();
-    if (t != Termination::kSuccess && attempt == 0 && !warm && !fallback_tried &&
-        EnclosedWaypoint(scenario).empty()) {
-      fallback_tried = true;
-      int rounded = 0;
-      Eigen::VectorXd round = detail::StraightLegsGuess(*transcription, scenario,
-                                                        options_.obstacle_margin, true, &rounded);
-      if (rounded > 0) {
-        // On 100 random three-waypoint chains: 4 failures from the default guess, all four
-        // solved from this one (docs/optimal_control.md).
-        z = std::move(round);
-        fallback_note = std::string("the default guess ended in ") + TerminationName(t) +
-                        "; from the guess round the far side of " + std::to_string(rounded) +
-                        " waypoint(s) inside the turning circle: ";
-        --attempt;  // the same first mesh and settings again
-        continue;
-      }
-    }
     if (t != Termination::kSuccess) {
+      // Say why when the obstacles wall a waypoint off (checked only now: it costs a grid).
+      const std::string enclosed = EnclosedWaypoint(scenario);
+      if (attempt == 0 && !warm && !fallback_tried && enclosed.empty()) {
+        fallback_tried = true;
+        int rounded = 0;
+        Eigen::VectorXd round = detail::StraightLegsGuess(*transcription, scenario,
+                                                          options_.obstacle_margin, true, &rounded);
+        if (rounded > 0) {
+          // On 100 random three-waypoint chains: 4 failures from the default guess, all four
+          // solved from this one (docs/optimal_control.md).
+          z = std::move(round);
+          fallback_note = std::string("the default guess ended in ") + TerminationName(t) +
+                          "; from the guess round the far side of " + std::to_string(rounded) +
+                          " waypoint(s) inside the turning circle: ";
+          --attempt;  // the same first mesh and settings again
+          continue;
+        }
+      }
       summary.termination = t;
       summary.message = std::string("Ipopt: ") + TerminationName(t) + " (application status " +
                         std::to_string(status) + ")";
-      // Say why when the obstacles wall a waypoint off (checked only now: it costs a grid).
-      if (const std::string why = EnclosedWaypoint(scenario); !why.empty()) {
+      if (!enclosed.empty()) {
         summary.termination = Termination::kInfeasible;
-        summary.message = why + "; " + summary.message;
+        summary.message = enclosed + "; " + summary.message;
       }
       result.verification = model::VerifySchedule(scenario, result.schedule);
       return finish();
