@@ -133,12 +133,13 @@ void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int
     perm[k] = order.indices()[k];
   for (int k = 0; k < n; ++k)
     pinv[perm[k]] = k;
-  std::fill(ikeep + 2 * n, ikeep + 3 * n, 0);
 
   std::vector<int> ap(n + 1), ai(nz), lp(n + 1), work(3 * static_cast<std::size_t>(n));
   UpperCsc(n, nz, irn, icn, pinv, ap.data(), ai.data(), work.data());
   const int nnz_l = Symbolic(n, ap.data(), ai.data(), lp.data(), work.data(), work.data() + n,
                              work.data() + 2 * n);
+  std::fill(ikeep + 2 * n, ikeep + 3 * n, 0);
+  ikeep[2 * n] = nnz_l;  // for the factorization
   info[kInfoRealNeeded] = ClampToInt(RealSpace(n, nz, nnz_l));
   info[kInfoIntNeeded] = ClampToInt(IntSpace(n, nz, nnz_l));
   for (int k = 0; k < n; ++k) {
@@ -159,31 +160,10 @@ void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, dou
   }
   const int* perm = ikeep;
   const int* pinv = ikeep + n;
-  // The structure first, in IW's tail, to learn nnz(L) (the same as the analysis found).
-  if (*liw < kHeader + 6L * n + 2 + nz) {
-    info[kInfoFlag] = kFlagIntSpace;
-    info[kInfoError] = ClampToInt(kHeader + 6L * n + 2 + nz);
-    return;
-  }
-  int* ap = iw + (*liw - nz - (n + 1));
-  int* ai = ap + (n + 1);
-  int* parent = ap - 4 * n;
-  int* lnz = parent + n;
-  int* flag = lnz + n;
-  int* pattern = flag + n;
-  // Lp goes to its final place; Symbolic writes n+1 entries there. Make sure the head part
-  // (header, Lp) does not overlap the tail scratch.
-  int* lp = iw + kHeader;
-  if (lp + n + 1 > parent) {
-    info[kInfoFlag] = kFlagIntSpace;
-    info[kInfoError] = ClampToInt(IntSpace(n, nz, 0));
-    return;
-  }
-  UpperCsc(n, nz, irn, icn, pinv, ap, ai, parent);
-  const int nnz_l = Symbolic(n, ap, ai, lp, parent, lnz, flag);
+  const int nnz_l = ikeep[2 * n];  // found by the analysis
   const long int_needed = IntSpace(n, nz, nnz_l);
   const long real_needed = RealSpace(n, nz, nnz_l);
-  if (*liw < int_needed) {
+  if (nnz_l < 0 || *liw < int_needed) {
     info[kInfoFlag] = kFlagIntSpace;
     info[kInfoError] = ClampToInt(int_needed);
     return;
@@ -193,21 +173,31 @@ void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, dou
     info[kInfoError] = ClampToInt(real_needed);
     return;
   }
+  // IW: the head (header, Lp, Li, perm) and, from liw − nz − (n+1) − 4n on, the scratch;
+  // int_needed ≤ liw keeps them apart.
+  int* lp = iw + kHeader;
   int* li = lp + (n + 1);
   int* perm_copy = li + nnz_l;  // for the solve, which is not given IKEEP
+  int* ap = iw + (*liw - nz - (n + 1));
+  int* ai = ap + (n + 1);
+  int* parent = ap - 4 * n;
+  int* lnz = parent + n;
+  int* flag = lnz + n;
+  int* pattern = flag + n;
   std::copy(perm, perm + n, perm_copy);
-  // The scratch (parent … ai) starts at liw − nz − (n+1) − 4n ≥ kHeader + (n+1) + nnz L + n:
-  // int_needed ≤ liw guarantees Li and the copied perm end before it.
-
+  // A: Lx, D, then the values of P K Pᵀ (from max(nz, nnz L + n) on, beyond the input entries
+  // A[0, nz), so none is overwritten before it is read), then y.
   double* lx = a;
   double* d = a + nnz_l;
   const long values_at = std::max<long>(nz, static_cast<long>(nnz_l) + n);
   double* ax = a + values_at;
   double* y = ax + nz;
-  // Values move to their CSC places (beyond A[0, nz), so no input is overwritten unread). The
-  // first UpperCsc call borrowed `parent` as work space before Symbolic filled it; this one
-  // borrows `pattern`, so the elimination tree in parent survives.
   UpperCsc(n, nz, irn, icn, pinv, ap, ai, pattern, a, ax);
+  if (Symbolic(n, ap, ai, lp, parent, lnz, flag) != nnz_l) {
+    // The structure differs from the analysed one: the caller broke MA27's contract.
+    info[kInfoFlag] = kFlagIndexOutOfRange;
+    return;
+  }
   std::fill(y, y + n, 0.0);
 
   int negative = 0, zero = 0;

@@ -29,10 +29,11 @@
 // state lives in the arrays Ipopt owns (IKEEP, IW, A), as with MA27, so concurrent solves in
 // different threads share nothing.
 //
-// Layout. IKEEP: [perm (new → old) | inverse perm | unused]. IW: [header (kHeader) | Lp (n+1) |
-// Li (nnz L) | perm (n) | parent, Lnz, flag, pattern (4n) | Ap (n+1) | Ai (nz)]. A: [Lx (nnz L) |
-// D (n) | … | values of P K Pᵀ's upper triangle in CSC (nz) | y (n)], the values starting at
-// max(nz, nnz L + n) so that they never overwrite the input entries A[0, nz) before reading them.
+// Layout. IKEEP: [perm (new → old) | inverse perm | nnz L, unused]. IW: [header (kHeader) | Lp
+// (n+1) | Li (nnz L) | perm (n) | parent, Lnz, flag, pattern (4n) | Ap (n+1) | Ai (nz)]. A: [Lx
+// (nnz L) | D (n) | … | values of P K Pᵀ's upper triangle in CSC (nz) | y (n)], the values starting
+// at max(nz, nnz L + n) so that they never overwrite the input entries A[0, nz) before reading
+// them.
 #pragma once
 
 namespace galvaplan::optimal_control::detail {
