@@ -27,11 +27,14 @@
 // guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
 // than 135° off the heading starts on the tightest turn; a leg that crosses an obstacle bends
 // round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
-// or any schedule (warm start). Mesh refinement: after each solve the schedule is verified on the
+// or any schedule (warm start). When the first solve from the default guess fails, legs to a
+// waypoint inside the tightest turning circle on its side are rebuilt round the other side and
+// the solve is repeated once. Mesh refinement: after each solve the schedule is verified on the
 // full model; if it fails, every interval whose local error (the node against an accurate
 // integration from the previous node) exceeds a tolerance from the margins is halved, and the
 // solver restarts from the interpolated solution (with a small fixed barrier), up to
-// max_refinements.
+// max_refinements. Ipopt runs a monotone barrier (μ₀ = 1e-2; 1e-4 from a warm start) and solves
+// its KKT systems with galvaplan's sparse LDLᵀ (linear_solver).
 #pragma once
 
 #include <optional>
@@ -64,9 +67,9 @@ class CollocationSolver {
     Hessian hessian = Hessian::kExact;
     /// Solver of Ipopt's KKT systems. kSparseLdlt: galvaplan's own sparse LDLᵀ (fill-reducing
     /// order, 1×1 pivots, a 1e-9 static regularization; handed to Ipopt in MA27's calling
-    /// convention, see docs/optimal_control.md), a few microseconds per factorization on these
-    /// problems. kMumps: Debian's Ipopt's MUMPS (≈ 1.3–2.9 ms per factorization here), for
-    /// comparison or when kSparseLdlt's inertia is in doubt.
+    /// convention, see docs/optimal_control.md): ~0.05 ms of CPU per factorization on the
+    /// zigzag. kMumps: Debian's Ipopt's MUMPS (1.3–2.9 ms per factorization there), for
+    /// comparison or for NLPs whose KKT matrices are badly scaled (the LDLᵀ does not pivot).
     LinearSolver linear_solver = LinearSolver::kSparseLdlt;
     /// Ipopt's convergence tolerance (on the scaled problem).
     double tolerance = 1e-7;
