@@ -149,6 +149,25 @@ TEST(KktLdlt, SolvesRandomKktMatricesAndCountsTheirNegativeEigenvalues) {
   EXPECT_GE(checked, 20) << "too few well-conditioned draws to mean anything";
 }
 
+// An arrow pointing the wrong way: row and column 0 full, the rest diagonal. Eliminated in the
+// given order L is full (n(n−1)/2 entries); a minimum-degree order takes the dense node last and
+// L has n − 1. (Eigen's AMD returned the identity when the diagonal was not in its pattern.)
+TEST(KktLdlt, OrdersToAvoidFill) {
+  Triplets k;
+  k.n = 200;
+  for (int i = 0; i < k.n; ++i)
+    k.Add(i, i, 4.0 + i);
+  for (int i = 1; i < k.n; ++i)
+    k.Add(i, 0, 1.0);
+  Factorization f(k);
+  ASSERT_EQ(f.iflag, 0);
+  const int nnz_l = f.ikeep[2 * k.n];  // where the analysis leaves it
+  EXPECT_EQ(nnz_l, k.n - 1);
+  const Eigen::VectorXd b = Eigen::VectorXd::Ones(k.n);
+  const Eigen::MatrixXd dense = k.Dense();
+  EXPECT_LT((dense * f.Solve(b) - b).norm(), kRawSolveRelTol * b.norm());
+}
+
 TEST(KktLdlt, SumsDuplicatesAndReadsEitherTriangle) {
   const Triplets k = RandomKkt(25, 10, 7);
   Triplets split;  // every entry in the other triangle, off-diagonals in two halves
