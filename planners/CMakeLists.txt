@@ -5,6 +5,7 @@ find_package(ompl REQUIRED)
 add_library(galvaplan_planners
   src/field_ramp.cpp
   src/kinodynamic_planner.cpp
+  src/ompl_messages.cpp
   src/pipeline.cpp
   src/planning_space.cpp
   src/samplers.cpp

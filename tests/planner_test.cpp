@@ -6,13 +6,17 @@
 
 #include <gtest/gtest.h>
 
+#include <ompl/util/Console.h>
+
 #include <cmath>
 #include <string>
+#include <thread>
 
 #include "field_ramp.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/model/verification.hpp"
 #include "galvaplan/planners/pipeline.hpp"
+#include "ompl_messages.hpp"
 #include "planning_space.hpp"
 
 namespace galvaplan::planners {
@@ -305,6 +309,38 @@ TEST(Pipeline, ObjectiveOfASchedule) {
   s.objective = model::Objective::kMinEnergy;
   // ∫₀² (5 (1 − t/2))² dt = 25 · 2/3 (V/cm)²·s.
   EXPECT_NEAR(ScheduleObjective(s, ramp), 25.0 * 2.0 / 3.0, 1e-12);
+}
+
+// OMPL's output is chosen per thread: a verbose plan in one thread does not switch on another
+// thread's messages (OMPL has one global log level; setting it per plan was a data race).
+TEST(OmplMessages, FollowTheVerboseOptionOfTheLoggingThreadOnly) {
+  ::testing::internal::CaptureStdout();
+  {
+    const detail::OmplMessagesForThisThread verbose(true);
+    OMPL_INFORM("from the verbose thread");
+    std::thread quiet([] { OMPL_INFORM("from another thread"); });
+    quiet.join();
+    {
+      const detail::OmplMessagesForThisThread nested(false);
+      OMPL_INFORM("from a quiet scope");
+    }
+    OMPL_INFORM("verbose again");
+  }
+  OMPL_INFORM("after the scope");
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_NE(out.find("Info:    from the verbose thread"), std::string::npos) << out;
+  EXPECT_NE(out.find("verbose again"), std::string::npos) << out;
+  EXPECT_EQ(out.find("from another thread"), std::string::npos) << out;
+  EXPECT_EQ(out.find("from a quiet scope"), std::string::npos) << out;
+  EXPECT_EQ(out.find("after the scope"), std::string::npos) << out;
+}
+
+TEST(OmplMessages, AQuietPlanPrintsNothing) {
+  KinodynamicPlanner::Options o;
+  o.verbose = false;
+  ::testing::internal::CaptureStdout();
+  (void)KinodynamicPlanner(o).Plan(Example("straight"));
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), "");
 }
 
 }  // namespace

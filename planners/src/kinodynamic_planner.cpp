@@ -18,10 +18,10 @@
 #include <ompl/control/planners/rrt/RRT.h>
 #include <ompl/control/planners/sst/SST.h>
 #include <ompl/datastructures/NearestNeighborsLinear.h>
-#include <ompl/util/Console.h>
 
 #include "field_ramp.hpp"
 #include "galvaplan/model/units.hpp"
+#include "ompl_messages.hpp"
 #include "planning_space.hpp"
 
 namespace galvaplan::planners {
@@ -351,7 +351,7 @@ KinodynamicPlanner::Result KinodynamicPlanner::Plan(const model::Scenario& scena
   const auto start_time = Clock::now();
   const auto deadline = start_time + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double>(options_.time_limit));
-  ompl::msg::setLogLevel(options_.verbose ? ompl::msg::LOG_INFO : ompl::msg::LOG_NONE);
+  const detail::OmplMessagesForThisThread messages(options_.verbose);
 
   Result result;
   Summary& summary = result.summary;
