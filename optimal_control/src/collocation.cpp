@@ -20,6 +20,7 @@
 #include "ipopt_problem.hpp"
 #include "kkt_ldlt.hpp"
 #include "mesh_refinement.hpp"
+#include "steered_guess.hpp"
 #include "transcription.hpp"
 
 namespace galvaplan::optimal_control {
@@ -117,6 +118,8 @@ std::string CollocationSolver::Options::ValidationError() const {
   if (!(chamber_margin >= 0.0 && chamber_margin < 1e-3))
     return "chamber_margin must be in [0, 1 mm)";
   if (!(rate_penalty >= 0.0 && std::isfinite(rate_penalty))) return "rate_penalty must be >= 0";
+  if (initial_guess != InitialGuess::kStraightLegs && initial_guess != InitialGuess::kSteered)
+    return "initial_guess must be kStraightLegs or kSteered";
   return {};
 }
 
@@ -180,7 +183,23 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   auto transcription =
       std::make_unique<detail::Transcription>(scenario, options_, options_.intervals_per_leg);
   Eigen::VectorXd z;
-  const bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
+  bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
+  // The steered guess is a simulated schedule like a warm start (the same small barrier); when
+  // the law misses a waypoint, or the first solve from it fails, the straight legs take over.
+  bool steered = false;
+  if (!warm && options_.initial_guess == Options::InitialGuess::kSteered) {
+    std::string why;
+    const std::optional<model::FieldSchedule> law =
+        detail::SteeredSchedule(scenario, options_.waypoint_margin, options_.obstacle_margin,
+                                options_.chamber_margin, &why);
+    steered = law && detail::ScheduleGuess(*transcription, scenario, *law, z);
+    warm = steered;
+    if (!steered) {
+      fallback_note = "no steered guess (" +
+                      (law ? std::string("its re-simulation misses a waypoint") : why) +
+                      "); from the straight legs: ";
+    }
+  }
   if (!warm) z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
 
   // The fallback guess, tried once when the first solve from the default guess fails: legs to a
@@ -313,6 +332,14 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     if (t != Termination::kSuccess) {
       // Say why when the obstacles wall a waypoint off (checked only now: it costs a grid).
       const std::string enclosed = EnclosedWaypoint(scenario);
+      if (attempt == 0 && steered) {
+        steered = warm = false;
+        z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
+        fallback_note = std::string("the steered guess ended in ") + TerminationName(t) +
+                        "; from the straight legs: ";
+        --attempt;  // the same first mesh, with the straight legs' settings
+        continue;
+      }
       if (attempt == 0 && !warm && !fallback_tried && enclosed.empty()) {
         fallback_tried = true;
         int rounded = 0;
@@ -322,9 +349,9 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
           // On 100 random three-waypoint chains: 4 failures from the default guess, all four
           // solved from this one (docs/optimal_control.md).
           z = std::move(round);
-          fallback_note = std::string("the default guess ended in ") + TerminationName(t) +
-                          "; from the guess round the far side of " + std::to_string(rounded) +
-                          " waypoint(s) inside the turning circle: ";
+          fallback_note += std::string("the default guess ended in ") + TerminationName(t) +
+                           "; from the guess round the far side of " + std::to_string(rounded) +
+                           " waypoint(s) inside the turning circle: ";
           --attempt;  // the same first mesh and settings again
           continue;
         }

@@ -1,0 +1,146 @@
+// The steered initial guess: a feedback law's schedule, checked on the full model by the
+// scenario's verification (field bounds, rate limit, waypoints), and its use by the solver.
+#include "steered_guess.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "galvaplan/model/analysis.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/model/verification.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
+
+namespace galvaplan::optimal_control {
+namespace {
+
+using Options = CollocationSolver::Options;
+using Termination = CollocationSolver::Summary::Termination;
+
+model::Scenario Example(const std::string& name) {
+  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name);
+}
+
+// A mean speed above 1.3 × the aligned cruise is out of reach for a law that swims aligned
+// (1.0 ×) and well within one on the 70° arcs (1.99 ×) with a few slow swings.
+constexpr double kOffAxisGain = 1.3;
+
+// The solver's defaults, which the law is called with.
+const Options kDefaults{};
+
+std::optional<model::FieldSchedule> Steer(const model::Scenario& s, std::string* why = nullptr) {
+  return detail::SteeredSchedule(s, kDefaults.waypoint_margin, kDefaults.obstacle_margin,
+                                 kDefaults.chamber_margin, why);
+}
+
+// The law aims at discs shrunk by waypoint_margin on the overdamped model; the full model lags
+// it by ≲ 0.5 µm (Sec. 2.5), well inside that margin, so the full-model verification — an
+// independent integrator and model — must pass, rate limit and field bounds included.
+class SteeredGuessOnExample : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SteeredGuessOnExample, ReachesEveryWaypointWithinTheFieldLimits) {
+  model::Scenario s = Example(GetParam());
+  for (model::Waypoint& w : s.waypoints)
+    w.heading.reset();  // the law ignores heading windows
+  const auto schedule = Steer(s);
+  ASSERT_TRUE(schedule.has_value());
+  const model::VerificationReport report = model::VerifySchedule(s, *schedule);
+  EXPECT_TRUE(report.passed) << report.FullReport();
+  ASSERT_TRUE(s.field.max_rate.has_value());
+  EXPECT_LE(report.peak_rate, *s.field.max_rate * (1.0 + 1e-9));
+  // The law's point: the field well off the heading, where the cell swims up to twice as fast
+  // as aligned (Fig. 5: 1,588 against 800 µm/s at 5 V/cm). Its mean speed over the path, swings
+  // included, must beat the aligned cruise clearly.
+  const auto& traj = report.trajectory;
+  double length = 0.0;
+  for (std::size_t i = 1; i < traj.states.size(); ++i)
+    length += (traj.states[i].head<2>() - traj.states[i - 1].head<2>()).norm();
+  const double cruise = model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
+  EXPECT_GT(length / traj.times.back(), kOffAxisGain * cruise);
+}
+
+INSTANTIATE_TEST_SUITE_P(FreeSpace, SteeredGuessOnExample,
+                         ::testing::Values("straight.yaml", "turn90.yaml", "uturn.yaml",
+                                           "zigzag5.yaml"));
+
+TEST(SteeredGuess, WithoutARateLimitTheFieldMayJump) {
+  model::Scenario s = Example("turn90.yaml");
+  s.field.max_rate.reset();
+  const auto schedule = Steer(s);
+  ASSERT_TRUE(schedule.has_value());
+  EXPECT_TRUE(model::VerifySchedule(s, *schedule).passed);
+}
+
+TEST(SteeredGuess, GivesWayAtWallsAndObstaclesAndSaysWhere) {
+  std::string why;
+  EXPECT_FALSE(Steer(Example("narrow_chamber.yaml"), &why).has_value());
+  EXPECT_NE(why.find("leaves the chamber"), std::string::npos) << why;
+  EXPECT_FALSE(Steer(Example("obstacle.yaml"), &why).has_value());
+  EXPECT_NE(why.find("enters obstacle 0"), std::string::npos) << why;
+}
+
+TEST(SteeredGuess, MissesAWaypointBeyondTheTimeBound) {
+  model::Scenario s = Example("straight.yaml");
+  s.max_duration = 0.3;  // 1 mm in 0.3 s: beyond even the off-axis speed (~1.6 mm/s)
+  std::string why;
+  EXPECT_FALSE(Steer(s, &why).has_value());
+  EXPECT_EQ(why, "it misses waypoint 0");
+}
+
+TEST(CollocationSolver, SteeredGuessSolvesTheZigzagAndIsReported) {
+  const model::Scenario s = Example("zigzag5.yaml");
+  Options o;
+  o.initial_guess = Options::InitialGuess::kSteered;
+  const auto r = CollocationSolver(o).Solve(s);
+  EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
+  EXPECT_TRUE(r.verification.passed);
+  EXPECT_EQ(r.summary.message.find("steered"), std::string::npos) << r.summary.message;
+}
+
+// Deterministic (same inputs, same iterations); the margin is wide (24 against 56 when written).
+TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
+  const model::Scenario s = Example("straight.yaml");
+  Options o;
+  const auto straight = CollocationSolver(o).Solve(s);
+  o.initial_guess = Options::InitialGuess::kSteered;
+  const auto steered = CollocationSolver(o).Solve(s);
+  ASSERT_TRUE(straight.summary.IsSuccess());
+  ASSERT_TRUE(steered.summary.IsSuccess());
+  EXPECT_LT(steered.summary.iterations, straight.summary.iterations * 3 / 4);
+  // The same optimum, not a slower one (1 % tolerance: the objective is flat near it).
+  EXPECT_LT(steered.summary.duration, straight.summary.duration * 1.01);
+}
+
+TEST(CollocationSolver, SteeredGuessGivesWayToTheStraightLegs) {
+  Options o;
+  o.initial_guess = Options::InitialGuess::kSteered;
+  const auto r = CollocationSolver(o).Solve(Example("obstacle.yaml"));
+  EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
+  EXPECT_NE(r.summary.message.find("no steered guess (its path enters obstacle 0"),
+            std::string::npos)
+      << r.summary.message;
+}
+
+TEST(CollocationSolver, FailedSolveFromTheSteeredGuessRetriesFromTheStraightLegs) {
+  Options o;
+  o.initial_guess = Options::InitialGuess::kSteered;
+  o.max_iterations = 5;  // neither guess converges in 5 iterations
+  const auto r = CollocationSolver(o).Solve(Example("straight.yaml"));
+  EXPECT_EQ(r.summary.termination, Termination::kIterationLimit);
+  EXPECT_EQ(r.summary.solves, 2);
+  EXPECT_EQ(r.summary.iterations, 10);
+  EXPECT_EQ(r.summary.message.rfind("the steered guess ended in iteration_limit; from the "
+                                    "straight legs: ",
+                                    0),
+            0u)
+      << r.summary.message;
+}
+
+TEST(CollocationSolver, InitialGuessOptionIsValidated) {
+  Options o;
+  o.initial_guess = static_cast<Options::InitialGuess>(7);
+  EXPECT_NE(o.ValidationError().find("initial_guess"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace galvaplan::optimal_control
