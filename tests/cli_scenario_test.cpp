@@ -205,7 +205,21 @@ TEST_F(CliScenario, PlanWithOmplWritesAVerifiedScheduleOrFailsCleanly) {
              Out("plan2"));
   EXPECT_EQ(bad_planner.status, 2);
   EXPECT_NE(bad_planner.output.find("--planner"), std::string::npos);
+  const Result bad_guess =
+      RunCli("plan " + kExamples + "/scenarios/zigzag5.yaml --guess curved --out " + Out("plan2"));
+  EXPECT_EQ(bad_guess.status, 2);
+  EXPECT_NE(bad_guess.output.find("--guess must be straight or steered"), std::string::npos)
+      << bad_guess.output;
   EXPECT_FALSE(fs::exists(Out("plan2")));
+}
+
+TEST_F(CliScenario, PlanFromTheSteeredGuessWritesAVerifiedSchedule) {
+  const std::string turn = kExamples + "/scenarios/turn90.yaml";
+  const Result r = RunCli("plan " + turn + " --guess steered --out " + Out("steered"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("no steered guess"), std::string::npos) << r.output;
+  const Result v = RunCli("verify " + turn + " --schedule " + Out("steered") + "/schedule.csv");
+  EXPECT_EQ(v.status, 0) << v.output;
 }
 
 TEST_F(CliScenario, PlanPassesIpoptOptionsAndRejectsBadOnes) {

@@ -22,6 +22,7 @@ struct PlanFlags {
   std::string out;
   std::string method = planners::MethodName(planners::PlanOptions{}.method);
   std::string scheme = "hermite-simpson";
+  std::string guess = "straight";
   std::string planner = "rrt";
   int intervals = 0;
   double time_limit = 10.0;
@@ -39,6 +40,9 @@ int RunPlan(const PlanFlags& o) {
   if (o.scheme != "hermite-simpson" && o.scheme != "trapezoidal") {
     throw UsageError("--scheme must be hermite-simpson or trapezoidal, got '" + o.scheme + "'");
   }
+  if (o.guess != "straight" && o.guess != "steered") {
+    throw UsageError("--guess must be straight or steered, got '" + o.guess + "'");
+  }
   if (!planners::ParseAlgorithm(o.planner, &options.kinodynamic.algorithm)) {
     throw UsageError("--planner must be rrt, kpiece1, sst, est or pdst, got '" + o.planner + "'");
   }
@@ -53,6 +57,10 @@ int RunPlan(const PlanFlags& o) {
       o.scheme == "trapezoidal"
           ? optimal_control::CollocationSolver::Options::Scheme::kTrapezoidal
           : optimal_control::CollocationSolver::Options::Scheme::kHermiteSimpson;
+  options.collocation.initial_guess =
+      o.guess == "steered"
+          ? optimal_control::CollocationSolver::Options::InitialGuess::kSteered
+          : optimal_control::CollocationSolver::Options::InitialGuess::kStraightLegs;
   if (o.intervals > 0) options.collocation.intervals_per_leg = o.intervals;
   for (const std::string& option : o.ipopt_options) {
     const std::size_t eq = option.find('=');
@@ -96,6 +104,10 @@ Command AddPlanCommand(CLI::App& parent) {
   app->add_option("--time-limit", o->time_limit, "OMPL planning budget, all legs [s]")
       ->capture_default_str();
   app->add_option("--scheme", o->scheme, "collocation scheme: hermite-simpson or trapezoidal")
+      ->capture_default_str();
+  app->add_option("--guess", o->guess,
+                  "collocation's initial guess: straight (legs) or steered (a simulated feedback "
+                  "law; ignores obstacles and walls; ompl+collocation starts from OMPL's schedule)")
       ->capture_default_str();
   app->add_option("--intervals-per-leg", o->intervals, "mesh intervals per leg (default 20)");
   app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();
