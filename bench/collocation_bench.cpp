@@ -132,20 +132,32 @@ BENCHMARK_CAPTURE(BM_Scheme, zigzag5_hermite_simpson_10, "zigzag5.yaml", true, 1
 // Every example from the default guess with the default options (BM_Example/<name>), and the
 // same with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems
 // (BM_ExampleMumps/<name>): the baseline of the linear-solver comparison, in the same process
-// (docs/performance.md).
-void BM_Example(benchmark::State& state, const std::string& file, Options::LinearSolver solver) {
+// (docs/performance.md); BM_ExampleSteered/<name>: from the steered guess
+// (Options::initial_guess; at walls and obstacles it gives way to the straight legs).
+void BM_Example(benchmark::State& state, const std::string& file, Options::LinearSolver solver,
+                Options::InitialGuess guess) {
   Options o;
   o.linear_solver = solver;
+  o.initial_guess = guess;
   Run(state, Example(file), o);
 }
 const bool kExamplesRegistered = [] {
   for (const char* name :
        {"straight", "turn90", "uturn", "zigzag5", "obstacle", "narrow_chamber", "wall"}) {
     const std::string file = std::string(name) + ".yaml";
-    for (const auto& [prefix, solver] :
-         {std::pair{"BM_Example/", Options::LinearSolver::kSparseLdlt},
-          std::pair{"BM_ExampleMumps/", Options::LinearSolver::kMumps}}) {
-      benchmark::RegisterBenchmark((prefix + std::string(name)).c_str(), BM_Example, file, solver)
+    struct Variant {
+      const char* prefix;
+      Options::LinearSolver solver;
+      Options::InitialGuess guess;
+    };
+    for (const Variant& v : {Variant{"BM_Example/", Options::LinearSolver::kSparseLdlt,
+                                     Options::InitialGuess::kStraightLegs},
+                             Variant{"BM_ExampleMumps/", Options::LinearSolver::kMumps,
+                                     Options::InitialGuess::kStraightLegs},
+                             Variant{"BM_ExampleSteered/", Options::LinearSolver::kSparseLdlt,
+                                     Options::InitialGuess::kSteered}}) {
+      benchmark::RegisterBenchmark((v.prefix + std::string(name)).c_str(), BM_Example, file,
+                                   v.solver, v.guess)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(3);
     }
@@ -158,10 +170,9 @@ const bool kExamplesRegistered = [] {
 // 40 µm). Arg 0: Ipopt's adaptive barrier (the default until the LDLᵀ); arg k > 0: monotone from
 // mu_init = 10^−k. Counters: verified of 20, total and largest iterations, total solve time,
 // the sum of the schedules' durations.
-void BM_Strategy(benchmark::State& state) {
-  constexpr int kScenarios = 20;
+std::vector<galvaplan::model::Scenario> RandomChains(int count) {
   std::vector<galvaplan::model::Scenario> scenarios;
-  for (unsigned seed = 1; seed <= kScenarios; ++seed) {
+  for (unsigned seed = 1; seed <= static_cast<unsigned>(count); ++seed) {
     galvaplan::model::Scenario s = Example("zigzag5.yaml");
     s.waypoints.clear();
     std::mt19937 rng(seed);
@@ -182,13 +193,13 @@ void BM_Strategy(benchmark::State& state) {
     }
     scenarios.push_back(s);
   }
-  Options o;
-  if (state.range(0) > 0) {
-    o.ipopt_options = {{"mu_strategy", "monotone"},
-                       {"mu_init", "1e-" + std::to_string(state.range(0))}};
-  } else {
-    o.ipopt_options = {{"mu_strategy", "adaptive"}};
-  }
+  return scenarios;
+}
+
+// Solves every scenario; counters: verified, total and largest iterations, total solve time,
+// the sum of the verified schedules' durations.
+void RunAll(benchmark::State& state, const std::vector<galvaplan::model::Scenario>& scenarios,
+            const Options& o) {
   const CollocationSolver solver(o);
   int verified = 0, iterations = 0, largest = 0;
   double seconds = 0.0, durations = 0.0;
@@ -210,11 +221,50 @@ void BM_Strategy(benchmark::State& state) {
   state.counters["solve_ms"] = 1e3 * seconds;
   state.counters["sum_duration_s"] = durations;
 }
+
+void BM_Strategy(benchmark::State& state) {
+  const std::vector<galvaplan::model::Scenario> scenarios = RandomChains(20);
+  Options o;
+  if (state.range(0) > 0) {
+    o.ipopt_options = {{"mu_strategy", "monotone"},
+                       {"mu_init", "1e-" + std::to_string(state.range(0))}};
+  } else {
+    o.ipopt_options = {{"mu_strategy", "adaptive"}};
+  }
+  RunAll(state, scenarios, o);
+}
 BENCHMARK(BM_Strategy)
     ->Arg(0)
     ->Arg(1)
     ->Arg(2)
     ->Arg(3)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// The initial guess: straight legs (arg 0) against the steered law (arg 1), on the seven
+// examples' free-space four (straight, turn90, uturn, zigzag5; the law gives way to the straight
+// legs at walls and obstacles) and on 40 random chains as BM_Strategy's. Counters as BM_Strategy.
+void BM_Guess(benchmark::State& state, bool chains) {
+  std::vector<galvaplan::model::Scenario> scenarios;
+  if (chains) {
+    scenarios = RandomChains(40);
+  } else {
+    for (const char* name : {"straight.yaml", "turn90.yaml", "uturn.yaml", "zigzag5.yaml"})
+      scenarios.push_back(Example(name));
+  }
+  Options o;
+  o.initial_guess =
+      state.range(0) == 1 ? Options::InitialGuess::kSteered : Options::InitialGuess::kStraightLegs;
+  RunAll(state, scenarios, o);
+}
+BENCHMARK_CAPTURE(BM_Guess, free_examples, false)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Guess, random_chains, true)
+    ->Arg(0)
+    ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
