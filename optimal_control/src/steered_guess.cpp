@@ -10,6 +10,7 @@
 
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/dynamics.hpp"
+#include "galvaplan/model/integrators.hpp"
 
 namespace galvaplan::optimal_control::detail {
 namespace {
@@ -24,16 +25,19 @@ constexpr double kArcFieldAngle = 70.0 * std::numbers::pi / 180.0;
 constexpr double kWeaveOvershoot = 60.0 * std::numbers::pi / 180.0;
 // While the field swings to the other side (more than kSwingAngle from its target) its
 // magnitude heads for this fraction of E_max, so the swing is shorter than a rotation at E_max
-// and faster than the chord through E ≈ 0 (on the examples 26–55 iterations after it against
-// 16–32 at full magnitude, whose straight leg ends on an optimum 1.7 % slower).
+// and faster than the chord through E ≈ 0 (in the prototype, on the four free-space examples:
+// 26–55 iterations after it against 16–32 at full magnitude, whose straight leg ends on an
+// optimum 1.7 % slower).
 constexpr double kSwingMagnitude = 0.4;
 constexpr double kSwingAngle = 0.5;  // rad
-// Integration step of the law (RK4, field constant over a step) and of its predictions [s];
+// Integration step of the law (one Dormand–Prince step of model::OverdampedStepper, the field
+// linear across it) and of its predictions [s];
 // the predictions run every kPredictEvery steps, at most kPredictHorizon ahead and at most
 // kPredictTurn of heading change (an arc that hits only after a full circle is no way there).
 constexpr double kStep = 2e-3;
-constexpr double kPredictStep = 5e-3;
+constexpr double kPredictStep = 1e-2;
 constexpr int kPredictEvery = 5;
+constexpr double kCommitSlack = 0.1;  // s
 constexpr double kPredictHorizon = 3.0;
 constexpr double kPredictTurn = 3.2;
 // Schedule rows every kRowInterval (the field is piecewise linear between them).
@@ -47,7 +51,7 @@ constexpr double kLegTimeFactor = 3.0;
 class SteeringLaw {
  public:
   SteeringLaw(const model::Scenario& s, double step)
-      : dynamics_(s.cell),
+      : stepper_(OverdampedDynamics(s.cell)),
         e_max_(s.field.max_magnitude),
         e_min_(s.field.min_magnitude),
         // A hair under the limit, so rows 10 ms apart in floating point stay within it.
@@ -61,9 +65,10 @@ class SteeringLaw {
     return e_max_ * FieldVector(std::cos(psi), std::sin(psi));
   }
 
-  // One step: the field toward its target within the rate limit, then the state (RK4).
+  // One step: the field toward its target within the rate limit, then the state.
   void Step(OverdampedDynamics::State& x, FieldVector& e, int side) const {
     const FieldVector target = Target(x[2], side);
+    const FieldVector before_step = e;
     if (!std::isfinite(max_step_)) {
       e = target;
     } else {
@@ -83,10 +88,8 @@ class SteeringLaw {
       const double psi = angle + std::clamp(turn, -reach, reach);
       e = magnitude * FieldVector(std::cos(psi), std::sin(psi));
     }
-    const auto f = [&](const OverdampedDynamics::State& y) { return dynamics_.Derivative(y, e); };
-    const OverdampedDynamics::State k1 = f(x), k2 = f(x + 0.5 * step_ * k1),
-                                    k3 = f(x + 0.5 * step_ * k2), k4 = f(x + step_ * k3);
-    x += step_ / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    // The field linear across the step, as the schedule written from these rows has it.
+    x = stepper_.Step(x, before_step, e, step_);
   }
 
   // Time until the disc (centre, radius) is hit holding `side`; +∞ if not within the horizon.
@@ -102,7 +105,7 @@ class SteeringLaw {
   }
 
  private:
-  OverdampedDynamics dynamics_;
+  model::OverdampedStepper stepper_;
   double e_max_, e_min_, max_step_, step_;
 };
 
@@ -144,7 +147,9 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
     const double leg_budget =
         kLegTimeBase + kLegTimeFactor * (w.position - x.head<2>()).norm() / cruise;
     const double leg_start = t;
-    bool committed = false;  // a prediction hit: hold the side to the disc
+    // After a predicted hit the side is held until then (plus kCommitSlack); should the law's own
+    // path miss after all, predictions resume.
+    double committed_until = -1.0;
     // Holding the side continues the last hold prediction, which missed: it needs predicting
     // again only after the side changed (or at a leg's start).
     bool predict_hold = true;
@@ -156,16 +161,18 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
         side = bearing_error >= 0.0 ? 1 : -1;
         e = law.Target(x[2], side);
       }
-      if (!committed && step % kPredictEvery == 0) {
+      if (t > committed_until && step % kPredictEvery == 0) {
         const double hold = predict_hold ? prediction.HitTime(x, e, side, w.position, radius)
                                          : std::numeric_limits<double>::infinity();
         const double flip = prediction.HitTime(x, e, -side, w.position, radius);
         predict_hold = false;
         if (std::isfinite(flip) && flip < hold) {
           side = -side;
-          committed = true;
+          committed_until = t + flip + kCommitSlack;
+          predict_hold = true;
         } else if (std::isfinite(hold)) {
-          committed = true;
+          committed_until = t + hold + kCommitSlack;
+          predict_hold = true;
         } else if (side * bearing_error < -kWeaveOvershoot) {
           side = -side;
           predict_hold = true;

@@ -8,9 +8,10 @@
 //   E = E_max at ψ = φ + σ α (α = kArcFieldAngle, σ = ±1 the side), the field moved toward that
 //   target within the rate limit (rotating at full magnitude when the target is near, dipping
 //   toward kSwingMagnitude · E_max while the field swings to the other side);
-//   every 10 ms, a 5 ms prediction of holding σ and of switching now: if either hits the
-//   waypoint's shrunk disc, the earlier one is taken and kept; else σ flips when the heading
-//   has overshot the bearing to the waypoint by kWeaveOvershoot (a weave).
+//   every 10 ms, a prediction (10 ms steps) of holding σ and of switching now: if either hits
+//   the waypoint's shrunk disc, the earlier one is taken and held until the predicted hit
+//   (predictions resume should the law's own path miss); else σ flips when the heading has
+//   overshot the bearing to the waypoint by kWeaveOvershoot (a weave).
 // The schedule is then re-simulated by ScheduleGuess (initial_guess.hpp), so the guess is
 // consistent with the dynamics and within the field's bounds and rate limit. It ignores
 // obstacles, walls and heading windows. Measured (docs/optimal_control.md): on the four examples
