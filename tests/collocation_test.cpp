@@ -470,6 +470,9 @@ TEST(MeshRefinement, RefinesACoarseFirstMeshLocally) {
   const model::Scenario s = Example("zigzag5.yaml");
   Options o;
   o.intervals_per_leg = 4;
+  // From the straight legs 4 intervals per leg fail verification; from the steered guess the
+  // first mesh verifies at once, which tests nothing here.
+  o.initial_guess = Options::InitialGuess::kStraightLegs;
   const auto r = CollocationSolver(o).Solve(s);
   ExpectVerifiedWithinLimits(s, r);
   ASSERT_GE(r.summary.solves, 2);
@@ -498,6 +501,8 @@ TEST(CollocationSolver, GuessHeadingsDoNotJumpByTurns) {
 TEST(CollocationSolver, PassesIpoptOptionsThroughAndRejectsUnknownOnes) {
   const model::Scenario s = Example("straight.yaml");
   Options o;
+  // One guess: a failed solve from the steered guess is repeated from the straight legs.
+  o.initial_guess = Options::InitialGuess::kStraightLegs;
   o.ipopt_options = {{"max_iter", "3"}};
   const auto r = CollocationSolver(o).Solve(s);
   EXPECT_EQ(r.summary.termination, Termination::kIterationLimit);

@@ -21,9 +21,10 @@ model::Scenario Example(const std::string& name) {
   return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name);
 }
 
-// A mean speed above 1.3 × the aligned cruise is out of reach for a law that swims aligned
-// (1.0 ×) and well within one on the 70° arcs (1.99 ×) with a few slow swings.
-constexpr double kOffAxisGain = 1.3;
+// A mean speed above 1.1 × the aligned cruise is out of reach for a law that swims aligned
+// (1.0 ×); on the 70° arcs the cell makes 1.99 ×, less in the swings between them (1.18–1.65 ×
+// on the four examples when written).
+constexpr double kOffAxisGain = 1.1;
 
 // The solver's defaults, which the law is called with.
 const Options kDefaults{};
@@ -75,8 +76,27 @@ TEST(SteeredGuess, GivesWayAtWallsAndObstaclesAndSaysWhere) {
   std::string why;
   EXPECT_FALSE(Steer(Example("narrow_chamber.yaml"), &why).has_value());
   EXPECT_NE(why.find("leaves the chamber"), std::string::npos) << why;
-  EXPECT_FALSE(Steer(Example("obstacle.yaml"), &why).has_value());
+  // A disc 20 µm ahead of the start: the first step (~30 µm) runs into it.
+  model::Scenario s = Example("straight.yaml");
+  s.obstacles.push_back({Eigen::Vector2d(60e-6, 0.0), 40e-6});
+  EXPECT_FALSE(Steer(s, &why).has_value());
   EXPECT_NE(why.find("enters obstacle 0"), std::string::npos) << why;
+}
+
+TEST(SteeredGuess, RefusesALoop) {
+  // 621 µm away, 92° to the left: inside the circle of the 70° arcs (radius ~370 µm), so the law
+  // reaches it only the long way round — a loop, which leads Ipopt to slower optima.
+  model::Scenario s = Example("straight.yaml");
+  s.waypoints[0].position = {-20e-6, 621e-6};
+  s.waypoints[0].radius = 40e-6;
+  std::string why;
+  EXPECT_FALSE(Steer(s, &why).has_value());
+  EXPECT_EQ(why, "it loops on leg 0");
+  // Still solved, from the straight legs.
+  const auto r = CollocationSolver().Solve(s);
+  EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
+  EXPECT_NE(r.summary.message.find("no steered guess (it loops on leg 0)"), std::string::npos)
+      << r.summary.message;
 }
 
 TEST(SteeredGuess, MissesAWaypointBeyondTheTimeBound) {
@@ -87,20 +107,20 @@ TEST(SteeredGuess, MissesAWaypointBeyondTheTimeBound) {
   EXPECT_EQ(why, "it misses waypoint 0");
 }
 
-TEST(CollocationSolver, SteeredGuessSolvesTheZigzagAndIsReported) {
+TEST(CollocationSolver, SteeredGuessIsTheDefaultAndSolvesTheZigzag) {
   const model::Scenario s = Example("zigzag5.yaml");
-  Options o;
-  o.initial_guess = Options::InitialGuess::kSteered;
-  const auto r = CollocationSolver(o).Solve(s);
+  EXPECT_EQ(Options{}.initial_guess, Options::InitialGuess::kSteered);
+  const auto r = CollocationSolver().Solve(s);
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
   EXPECT_TRUE(r.verification.passed);
   EXPECT_EQ(r.summary.message.find("steered"), std::string::npos) << r.summary.message;
 }
 
-// Deterministic (same inputs, same iterations); the margin is wide (24 against 56 when written).
+// Deterministic (same inputs, same iterations); the margin is wide (35 against 56 when written).
 TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
   const model::Scenario s = Example("straight.yaml");
   Options o;
+  o.initial_guess = Options::InitialGuess::kStraightLegs;
   const auto straight = CollocationSolver(o).Solve(s);
   o.initial_guess = Options::InitialGuess::kSteered;
   const auto steered = CollocationSolver(o).Solve(s);
@@ -116,8 +136,7 @@ TEST(CollocationSolver, SteeredGuessGivesWayToTheStraightLegs) {
   o.initial_guess = Options::InitialGuess::kSteered;
   const auto r = CollocationSolver(o).Solve(Example("obstacle.yaml"));
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
-  EXPECT_NE(r.summary.message.find("no steered guess (its path enters obstacle 0"),
-            std::string::npos)
+  EXPECT_EQ(r.summary.message.rfind("no steered guess (", 0), 0u)
       << r.summary.message;
 }
 

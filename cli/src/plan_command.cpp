@@ -22,7 +22,7 @@ struct PlanFlags {
   std::string out;
   std::string method = planners::MethodName(planners::PlanOptions{}.method);
   std::string scheme = "hermite-simpson";
-  std::string guess = "straight";
+  std::string guess = "steered";
   std::string planner = "rrt";
   int intervals = 0;
   double time_limit = 10.0;
@@ -106,8 +106,8 @@ Command AddPlanCommand(CLI::App& parent) {
   app->add_option("--scheme", o->scheme, "collocation scheme: hermite-simpson or trapezoidal")
       ->capture_default_str();
   app->add_option("--guess", o->guess,
-                  "collocation's initial guess: straight (legs) or steered (a simulated feedback "
-                  "law; ignores obstacles and walls; ompl+collocation starts from OMPL's schedule)")
+                  "collocation's initial guess: steered (a simulated steering law; straight legs "
+                  "where it meets a wall or an obstacle) or straight (legs)")
       ->capture_default_str();
   app->add_option("--intervals-per-leg", o->intervals, "mesh intervals per leg (default 20)");
   app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();

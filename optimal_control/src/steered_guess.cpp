@@ -1,6 +1,7 @@
 #include "steered_guess.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -18,30 +19,49 @@ namespace {
 using model::FieldVector;
 using model::OverdampedDynamics;
 
-// The field's angle from the heading on the arcs: the examples' minimum-time optima hold 62–72°
+// The field's angle from the heading on the arcs: the examples' minimum-time optima hold 61–74°
 // (the terminal speed peaks near there: 1,588 µm/s at 70°, 1,555 at 80° past the kink).
 constexpr double kArcFieldAngle = 70.0 * std::numbers::pi / 180.0;
-// The weave's overshoot of the heading past the bearing to the waypoint before the side flips.
-constexpr double kWeaveOvershoot = 60.0 * std::numbers::pi / 180.0;
 // While the field swings to the other side (more than kSwingAngle from its target) its
-// magnitude heads for this fraction of E_max, so the swing is shorter than a rotation at E_max
-// and faster than the chord through E ≈ 0 (in the prototype, on the four free-space examples:
-// 26–55 iterations after it against 16–32 at full magnitude, whose straight leg ends on an
-// optimum 1.7 % slower).
+// magnitude heads for this fraction of E_max: a swing between a rotation at E_max (slow) and the
+// chord through E ≈ 0 (the cell stalls). In the law's prototype, on the four free-space examples,
+// floors 1.0/0.7/0.4 gave the zigzag 32/40/55 iterations and the straight run a 1.7 % slower
+// optimum at 1.0 and 0.7.
 constexpr double kSwingMagnitude = 0.4;
 constexpr double kSwingAngle = 0.5;  // rad
-// Integration step of the law (one Dormand–Prince step of model::OverdampedStepper, the field
-// linear across it) and of its predictions [s];
-// the predictions run every kPredictEvery steps, at most kPredictHorizon ahead and at most
-// kPredictTurn of heading change (an arc that hits only after a full circle is no way there).
-constexpr double kStep = 2e-3;
-constexpr double kPredictStep = 1e-2;
-constexpr int kPredictEvery = 5;
+// The law's step [s]: one Dormand–Prince step of model::OverdampedStepper with the field linear
+// across it — exactly the schedule written from the rows, one per step — and the same step in
+// the searches, so a manoeuvre found hits as predicted. At ~4.3 rad/s of turn a step turns
+// 0.09 rad; halving it cost 2.7× (zigzag 25.6 against 9.4 ms) for guesses no better (40
+// random chains: the same sum of durations within 0.1 %).
+constexpr double kStep = 2e-2;
+// Search: the first arc held 0, 0.1, …, kMaxHold s (every kHoldStepsPerBranch steps), then
+// the other side; each branch followed for at most kPredictHorizon and kPredictTurn of heading
+// (more than a half turn: a waypoint inside the arc's circle needs the far way round); around
+// each local minimum of the branches' closest approach below kNearMiss, every step (a disc tens
+// of µm wide falls easily between branches 0.1 s apart; at 10 ms steps 100 µm lost the U-turn).
+constexpr double kMaxHold = 1.5;  // s
+constexpr int kHoldStepsPerBranch = 5;
+constexpr int kBranches = static_cast<int>(kMaxHold / (kHoldStepsPerBranch * kStep)) + 1;
+constexpr double kPredictHorizon = 3.0;  // s
+constexpr double kPredictTurn = 5.5;     // rad
+constexpr double kNearMiss = 200e-6;     // m
+// A manoeuvre's score: its time plus kArrivalWeight × the time the next leg needs to turn from
+// the arrival heading toward its waypoint at the arcs' turn rate (greedy arrivals pointing away
+// from the next waypoint: the optima from the law summed over 40 random chains 15 % slower than
+// from the straight legs; with the penalty 8 %, before the loop check below).
+constexpr double kArrivalWeight = 1.0;
+// Without a manoeuvre that hits, the law weaves — the side flips once the heading has overshot
+// the bearing to the waypoint by kWeaveOvershoot — and searches again after kReplanAfter.
+constexpr double kWeaveOvershoot = 60.0 * std::numbers::pi / 180.0;
+constexpr double kReplanAfter = 0.1;  // s
+// A manoeuvre in force is searched anew when it is kCommitSlack past its predicted hit.
 constexpr double kCommitSlack = 0.1;  // s
-constexpr double kPredictHorizon = 3.0;
-constexpr double kPredictTurn = 3.2;
-// Schedule rows every kRowInterval (the field is piecewise linear between them).
-constexpr double kRowInterval = 1e-2;
+// A leg whose heading spans more than the initial bearing error to its waypoint plus kLoopSlack
+// loops: such guesses put random chains on slower optima (slack 2.0/2.5/3.0 rad: durations
+// −0.3/+0.5/+2.4 % against the straight legs in sum over 40 chains; no check: +8 %), so the
+// straight legs are used instead.
+constexpr double kLoopSlack = 2.0;  // rad
 // A leg the law has not finished within kLegTimeBase + kLegTimeFactor × (its length at the
 // aligned cruise speed) is a miss: a generous budget (the law swims about twice the cruise
 // speed), which bounds the cost of a law that circles its waypoint.
@@ -54,10 +74,12 @@ class SteeringLaw {
       : stepper_(OverdampedDynamics(s.cell)),
         e_max_(s.field.max_magnitude),
         e_min_(s.field.min_magnitude),
-        // A hair under the limit, so rows 10 ms apart in floating point stay within it.
+        // A hair under the limit, so rows a step apart in floating point stay within it.
         max_step_(s.field.max_rate ? (1.0 - 1e-6) * *s.field.max_rate * step
                                    : std::numeric_limits<double>::infinity()),
-        step_(step) {}
+        step_(step) {
+    turn_rate_ = std::abs(stepper_.dynamics().Rates(0.0, Target(0.0, 1))[2]);
+  }
 
   // The field at E_max on side `side` of heading `heading`.
   [[nodiscard]] FieldVector Target(double heading, int side) const {
@@ -92,21 +114,107 @@ class SteeringLaw {
     x = stepper_.Step(x, before_step, e, step_);
   }
 
-  // Time until the disc (centre, radius) is hit holding `side`; +∞ if not within the horizon.
-  [[nodiscard]] double HitTime(OverdampedDynamics::State x, FieldVector e, int side,
-                               const Eigen::Vector2d& centre, double radius) const {
+  struct Hit {
+    double time = std::numeric_limits<double>::infinity();  // +inf: no hit
+    double closest = std::numeric_limits<double>::infinity();
+    double heading = 0.0;  // at the hit
+  };
+  // Holding `side`: when the disc (centre, radius) is hit, and the closest approach.
+  // Only hits before `limit` count (the search prunes with its best so far).
+  [[nodiscard]] Hit HitTime(OverdampedDynamics::State x, FieldVector e, int side,
+                            const Eigen::Vector2d& centre, double radius,
+                            double limit = kPredictHorizon) const {
+    Hit hit;
     const double heading = x[2];
-    for (double t = step_; t <= kPredictHorizon; t += step_) {
+    for (double t = step_; t <= std::min(limit, kPredictHorizon); t += step_) {
       Step(x, e, side);
-      if ((x.head<2>() - centre).norm() <= radius) return t;
+      const double d = (x.head<2>() - centre).norm();
+      hit.closest = std::min(hit.closest, d);
+      if (d <= radius) {
+        hit.time = t;
+        hit.heading = x[2];
+        return hit;
+      }
       if (std::abs(x[2] - heading) > kPredictTurn) break;
     }
-    return std::numeric_limits<double>::infinity();
+    return hit;
+  }
+
+  // The best two-arc manoeuvre to the disc (lowest score): hold `first` for `hold` s, then the
+  // other side until the hit (hold = +inf: the hit comes while holding). `next`: the following
+  // waypoint, if any, for the arrival penalty. No hit: time = +inf.
+  struct Manoeuvre {
+    int first = 1;
+    double hold = 0.0;
+    double time = std::numeric_limits<double>::infinity();
+    double score = std::numeric_limits<double>::infinity();  // time + arrival penalty
+  };
+  [[nodiscard]] Manoeuvre Search(const OverdampedDynamics::State& x0, const FieldVector& e0,
+                                 int side, const Eigen::Vector2d& centre, double radius,
+                                 const Eigen::Vector2d* next) const {
+    Manoeuvre best;
+    // The time the next leg loses turning from the arrival heading toward its waypoint.
+    const auto penalty = [&](double heading) {
+      if (!next) return 0.0;
+      const Eigen::Vector2d d = *next - centre;
+      return kArrivalWeight *
+             std::abs(std::remainder(std::atan2(d.y(), d.x()) - heading, 2.0 * std::numbers::pi)) /
+             turn_rate_;
+    };
+    const auto offer = [&](int first, double hold, double time, double heading) {
+      const double score = time + penalty(heading);
+      if (score < best.score) best = {first, hold, time, score};
+    };
+    for (const int first : {-side, side}) {
+      // Coarse: a branch every kHoldStepsPerBranch steps, each one's closest approach kept.
+      std::array<double, kBranches> closest;
+      closest.fill(std::numeric_limits<double>::infinity());
+      OverdampedDynamics::State x = x0;
+      FieldVector e = e0;
+      int steps = 0;
+      for (int i = 0; i < kBranches && steps * step_ < best.score; ++i) {
+        const Hit branch = HitTime(x, e, -first, centre, radius, best.score - steps * step_);
+        closest[static_cast<std::size_t>(i)] = branch.closest;
+        offer(first, steps * step_, steps * step_ + branch.time, branch.heading);
+        bool hit = false;
+        for (int k = 0; k < kHoldStepsPerBranch && !hit; ++k) {
+          Step(x, e, first);
+          ++steps;
+          hit = (x.head<2>() - centre).norm() <= radius;
+        }
+        if (hit) {
+          offer(first, std::numeric_limits<double>::infinity(), steps * step_, x[2]);
+          break;
+        }
+      }
+      // Fine: every step round each local minimum of the closest approach that nearly hits
+      // (a disc tens of µm wide falls easily between coarse branches).
+      for (int i = 0; i < kBranches; ++i) {
+        const auto c = [&](int j) {
+          return j >= 0 && j < kBranches ? closest[static_cast<std::size_t>(j)]
+                                         : std::numeric_limits<double>::infinity();
+        };
+        if (!(c(i) < kNearMiss) || c(i - 1) < c(i) || c(i + 1) < c(i)) continue;
+        const int from = std::max(0, (i - 1) * kHoldStepsPerBranch);
+        const int to = (i + 1) * kHoldStepsPerBranch;
+        x = x0;
+        e = e0;
+        for (int k = 0; k < from; ++k)
+          Step(x, e, first);
+        for (int k = from; k <= to && k * step_ < best.score; ++k) {
+          const Hit branch = HitTime(x, e, -first, centre, radius, best.score - k * step_);
+          offer(first, k * step_, k * step_ + branch.time, branch.heading);
+          Step(x, e, first);
+        }
+      }
+    }
+    return best;
   }
 
  private:
   model::OverdampedStepper stepper_;
   double e_max_, e_min_, max_step_, step_;
+  double turn_rate_ = 1.0;  // rad/s on the arcs
 };
 
 }  // namespace
@@ -133,7 +241,7 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
     }
     return {};
   };
-  const SteeringLaw law(s, kStep), prediction(s, kPredictStep);
+  const SteeringLaw law(s, kStep);
   const double cruise = model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
   const double time_limit = s.max_duration.value_or(std::numeric_limits<double>::infinity());
   OverdampedDynamics::State x{s.start.x, s.start.y, s.start.heading};
@@ -147,13 +255,19 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
     const double leg_budget =
         kLegTimeBase + kLegTimeFactor * (w.position - x.head<2>()).norm() / cruise;
     const double leg_start = t;
-    // After a predicted hit the side is held until then (plus kCommitSlack); should the law's own
-    // path miss after all, predictions resume.
-    double committed_until = -1.0;
-    // Holding the side continues the last hold prediction, which missed: it needs predicting
-    // again only after the side changed (or at a leg's start).
-    bool predict_hold = true;
-    for (int step = 0; (x.head<2>() - w.position).norm() > radius; ++step) {
+    double heading_lo = x[2], heading_hi = x[2];
+    const Eigen::Vector2d to_waypoint = w.position - x.head<2>();
+    const double allowed_turn =
+        std::abs(std::remainder(std::atan2(to_waypoint.y(), to_waypoint.x()) - x[2],
+                                2.0 * std::numbers::pi)) +
+        kLoopSlack;
+    // The manoeuvre in force (found by Search on the law's own steps, so it hits as predicted):
+    // `first` until switch_at, then the other side until the hit. Without one, weave and search
+    // again after kReplanAfter.
+    bool planned = false;
+    int first = 0;
+    double switch_at = 0.0, until = 0.0, next_search = t;
+    while ((x.head<2>() - w.position).norm() > radius) {
       const Eigen::Vector2d d = w.position - x.head<2>();
       const double bearing_error =
           std::remainder(std::atan2(d.y(), d.x()) - x[2], 2.0 * std::numbers::pi);
@@ -161,28 +275,36 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
         side = bearing_error >= 0.0 ? 1 : -1;
         e = law.Target(x[2], side);
       }
-      if (t > committed_until && step % kPredictEvery == 0) {
-        const double hold = predict_hold ? prediction.HitTime(x, e, side, w.position, radius)
-                                         : std::numeric_limits<double>::infinity();
-        const double flip = prediction.HitTime(x, e, -side, w.position, radius);
-        predict_hold = false;
-        if (std::isfinite(flip) && flip < hold) {
-          side = -side;
-          committed_until = t + flip + kCommitSlack;
-          predict_hold = true;
-        } else if (std::isfinite(hold)) {
-          committed_until = t + hold + kCommitSlack;
-          predict_hold = true;
-        } else if (side * bearing_error < -kWeaveOvershoot) {
-          side = -side;
-          predict_hold = true;
+      if (planned && t > until) planned = false;
+      if (!planned && t >= next_search) {
+        const SteeringLaw::Manoeuvre m =
+            law.Search(x, e, side, w.position, radius,
+                       k + 1 < s.waypoints.size() ? &s.waypoints[k + 1].position : nullptr);
+        planned = std::isfinite(m.time);
+        if (planned) {
+          first = m.first;
+          switch_at = t + m.hold;
+          until = t + m.time + kCommitSlack;
+        } else {
+          next_search = t + kReplanAfter;
         }
       }
-      if (rows.empty() || t - rows.back().time >= kRowInterval - 1e-12) rows.push_back({t, e});
+      if (planned) {
+        side = t < switch_at - 0.5 * kStep ? first : -first;
+      } else if (side * bearing_error < -kWeaveOvershoot) {
+        side = -side;
+      }
+      rows.push_back({t, e});
       law.Step(x, e, side);
       t += kStep;
       if (t - leg_start > leg_budget || t > time_limit || !x.allFinite()) {
         if (why) *why = "it misses waypoint " + std::to_string(k);
+        return std::nullopt;
+      }
+      heading_lo = std::min(heading_lo, x[2]);
+      heading_hi = std::max(heading_hi, x[2]);
+      if (heading_hi - heading_lo > allowed_turn) {
+        if (why) *why = "it loops on leg " + std::to_string(k);
         return std::nullopt;
       }
       if (std::string hit = collision(x.head<2>(), t); !hit.empty()) {
@@ -194,7 +316,7 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
   // The field held a little past the last arrival, so a re-simulation on another integrator
   // still reaches the last disc within the schedule.
   rows.push_back({t, e});
-  rows.push_back({t + 2.0 * kRowInterval, e});
+  rows.push_back({t + 2.0 * kStep, e});
   return model::FieldSchedule(std::move(rows));
 }
 

@@ -1,24 +1,26 @@
-// The steered initial guess (private): a field schedule from a feedback law on the overdamped
+// The steered initial guess (private): a field schedule from a steering law on the overdamped
 // model, shaped like the minimum-time optima it seeds.
 //
 // The minimum-time optima swim in arcs with the field held about 70° off the heading (where the
 // cell is twice as fast as aligned, Fig. 5: 1,588 against 800 µm/s at 5 V/cm), turning toward
-// the cathode at ~250°/s, and switch the side of the field a few times per leg (docs/
-// optimal_control.md, "Steered guess"). The law reproduces that shape:
+// the cathode at ~250°/s, and switch the side of the field about once per leg (docs/
+// optimal_control.md, "Steered guess"). The law swims that shape, one leg at a time:
 //   E = E_max at ψ = φ + σ α (α = kArcFieldAngle, σ = ±1 the side), the field moved toward that
 //   target within the rate limit (rotating at full magnitude when the target is near, dipping
-//   toward kSwingMagnitude · E_max while the field swings to the other side);
-//   every 10 ms, a prediction (10 ms steps) of holding σ and of switching now: if either hits
-//   the waypoint's shrunk disc, the earlier one is taken and held until the predicted hit
-//   (predictions resume should the law's own path miss); else σ flips when the heading has
-//   overshot the bearing to the waypoint by kWeaveOvershoot (a weave).
-// The schedule is then re-simulated by ScheduleGuess (initial_guess.hpp), so the guess is
-// consistent with the dynamics and within the field's bounds and rate limit. It ignores
-// obstacles, walls and heading windows. Measured (docs/optimal_control.md): on the four examples
-// without obstacles or walls 26–55 iterations against 52–81 from the straight legs; on 40 random
-// three-waypoint chains 11 % fewer iterations, optima 1.0 % slower in sum, and the law misses a
-// waypoint on about a third of them (14–15 of 40 in the prototype's runs; then the straight legs
-// are used, as when it meets a wall or an obstacle).
+//   toward kSwingMagnitude · E_max while the field swings to the other side), one
+//   OverdampedStepper step of 20 ms at a time;
+//   at a leg's start, a search over two-arc manoeuvres — side σ₁ held for τ ∈ [0, 1.5 s], then
+//   −σ₁ — simulated with the law's own steps, for the one that reaches the waypoint's shrunk disc
+//   with the lowest time + (turn the next leg needs from the arrival heading) / (turn rate);
+//   the manoeuvre is then flown as found; with none that hits, the law weaves (σ flips once the
+//   heading overshoots the bearing by 60°) and searches again every 0.1 s.
+// The schedule (a row per step) is re-simulated by ScheduleGuess (initial_guess.hpp), so the
+// guess is consistent with the dynamics and within the field's bounds and rate limit. It knows
+// nothing of obstacles, walls and heading windows: a path that meets a wall or an obstacle, loops
+// (its heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no
+// guess, and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on
+// the four free-space examples 26–46 iterations against 52–81 from the straight legs; on 160
+// random three-waypoint chains 11–13 % fewer iterations, optima within −0.3…+1.1 % in sum.
 #pragma once
 
 #include <optional>
@@ -31,11 +33,12 @@ namespace galvaplan::optimal_control::detail {
 
 /// The steered schedule through the scenario's waypoints, each reached within (1 −
 /// waypoint_margin) of its radius; std::nullopt when the law misses one within a leg's time
-/// budget (a few times its length at cruise speed; the scenario's max_duration_s in all), or when
+/// budget (a few times its length at cruise speed; the scenario's max_duration_s in all), when
 /// its path comes within obstacle_margin of an obstacle or within chamber_margin of a wall — the
 /// law does not know them, and a guess through them is a poor start (the obstacle example: 67
-/// iterations from it against 55, the wall 203 against 99). `why` (optional) gets the reason, e.g.
-/// "its path enters obstacle 2 at t = 0.41 s".
+/// iterations from it against 55, the wall 203 against 99, measured with the law's prototype) —
+/// or when a leg loops. `why` (optional) gets the reason: "it misses waypoint 1", "its path
+/// enters obstacle 2 at t = 0.41 s", "it loops on leg 0".
 std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& scenario,
                                                     double waypoint_margin, double obstacle_margin,
                                                     double chamber_margin,

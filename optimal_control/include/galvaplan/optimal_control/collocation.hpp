@@ -27,15 +27,16 @@
 // guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
 // than 135° off the heading starts on the tightest turn; a leg that crosses an obstacle bends
 // round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
-// or any schedule (warm start); or, on request, the simulated schedule of a feedback law that
-// swims the optima's off-axis arcs (steered_guess.hpp). When the first solve from the default guess
-// fails, legs to a waypoint inside the tightest turning circle on its side are rebuilt round the
-// other side and the solve is repeated once. Mesh refinement: after each solve the schedule is
-// verified on the full model; if it fails, every interval whose local error (the node against an
-// accurate integration from the previous node) exceeds a tolerance from the margins is halved, and
-// the solver restarts from the interpolated solution (with a small fixed barrier), up to
-// max_refinements. Ipopt runs a monotone barrier (μ₀ = 1e-2; 1e-4 from a warm start) and solves
-// its KKT systems with galvaplan's sparse LDLᵀ (linear_solver).
+// or any schedule (warm start). By default the guess is the simulated schedule of a steering law
+// that swims the optima's off-axis arcs (steered_guess.hpp), and the straight legs only where
+// that law gives way (walls, obstacles, loops, misses, a failed solve). When the first solve from
+// the default guess fails, legs to a waypoint inside the tightest turning circle on its side are
+// rebuilt round the other side and the solve is repeated once. Mesh refinement: after each solve
+// the schedule is verified on the full model; if it fails, every interval whose local error (the
+// node against an accurate integration from the previous node) exceeds a tolerance from the margins
+// is halved, and the solver restarts from the interpolated solution (with a small fixed barrier),
+// up to max_refinements. Ipopt runs a monotone barrier (μ₀ = 1e-2; 1e-4 from a warm start) and
+// solves its KKT systems with galvaplan's sparse LDLᵀ (linear_solver).
 #pragma once
 
 #include <optional>
@@ -65,15 +66,16 @@ class CollocationSolver {
     /// (against an accurate integration) exceeds a tolerance derived from the margins are
     /// halved; all of them when none does.
     int max_refinements = 2;
-    /// Guess when no warm start is given. kStraightLegs: straight legs at cruise speed with the
-    /// field along each leg (round obstacles, turning first to a waypoint behind). kSteered: the
-    /// schedule of a feedback law that swims the optima's arcs (field 70° off the heading,
-    /// switching sides; it ignores obstacles, walls and heading windows), simulated, so the guess
-    /// obeys the dynamics; when the law misses a waypoint, or the first solve from it fails, the
-    /// straight legs are used (the message says so). Measured (docs/optimal_control.md): on the
-    /// examples without obstacles or walls 26–55 iterations against 52–81; on 40 random chains
-    /// 11 % fewer iterations, no less time, optima 1.0 % slower in sum — hence not the default.
-    InitialGuess initial_guess = InitialGuess::kStraightLegs;
+    /// Guess when no warm start is given. kSteered (default): the schedule of a steering law
+    /// that swims the optima's arcs (field 70° off the heading, a searched switch of side per
+    /// leg), simulated, so the guess obeys the dynamics; it knows nothing of obstacles, walls
+    /// and heading windows, and when its path meets one, loops, or misses a waypoint, or the
+    /// first solve from it fails, the straight legs are used (the message says so).
+    /// kStraightLegs: straight legs at cruise speed with the field along each leg (round
+    /// obstacles, turning first to a waypoint behind). Measured (docs/optimal_control.md):
+    /// free-space examples 26–46 iterations from kSteered against 52–81; 160 random chains
+    /// 11–13 % fewer iterations, the same verified count, optima within −0.3…+1.1 % in sum.
+    InitialGuess initial_guess = InitialGuess::kSteered;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
     Hessian hessian = Hessian::kExact;
     /// Solver of Ipopt's KKT systems. kSparseLdlt: galvaplan's own sparse LDLᵀ (fill-reducing
