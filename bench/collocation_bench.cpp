@@ -45,7 +45,7 @@ void BM_MeshSize(benchmark::State& state) {
   Options o;
   o.intervals_per_leg = static_cast<int>(state.range(0));
   o.max_refinements = 0;
-  // From the default guess N ≥ 400 needs more than the default 300 iterations (383 and 516).
+  // From the straight legs N ≥ 400 needed more than the default 300 iterations (383 and 516).
   o.max_iterations = 1000;
   Run(state, Example("uturn.yaml"), o);
 }
@@ -129,11 +129,11 @@ BENCHMARK_CAPTURE(BM_Scheme, zigzag5_hermite_simpson_10, "zigzag5.yaml", true, 1
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
-// Every example from the default guess with the default options (BM_Example/<name>), and the
-// same with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems
+// Every example from the default guess with the default options (BM_Example/<name>); the same
+// from the straight legs (BM_ExampleStraight/<name>, the default guess until the steered one);
+// and with Debian's MUMPS instead of galvaplan's LDLᵀ for Ipopt's KKT systems
 // (BM_ExampleMumps/<name>): the baseline of the linear-solver comparison, in the same process
-// (docs/performance.md); BM_ExampleSteered/<name>: from the steered guess
-// (Options::initial_guess; at walls and obstacles it gives way to the straight legs).
+// (docs/performance.md).
 void BM_Example(benchmark::State& state, const std::string& file, Options::LinearSolver solver,
                 Options::InitialGuess guess) {
   Options o;
@@ -151,11 +151,11 @@ const bool kExamplesRegistered = [] {
       Options::InitialGuess guess;
     };
     for (const Variant& v : {Variant{"BM_Example/", Options::LinearSolver::kSparseLdlt,
-                                     Options::InitialGuess::kStraightLegs},
+                                     Options::InitialGuess::kSteered},
                              Variant{"BM_ExampleMumps/", Options::LinearSolver::kMumps,
-                                     Options::InitialGuess::kStraightLegs},
-                             Variant{"BM_ExampleSteered/", Options::LinearSolver::kSparseLdlt,
-                                     Options::InitialGuess::kSteered}}) {
+                                     Options::InitialGuess::kSteered},
+                             Variant{"BM_ExampleStraight/", Options::LinearSolver::kSparseLdlt,
+                                     Options::InitialGuess::kStraightLegs}}) {
       benchmark::RegisterBenchmark((v.prefix + std::string(name)).c_str(), BM_Example, file,
                                    v.solver, v.guess)
           ->Unit(benchmark::kMillisecond)

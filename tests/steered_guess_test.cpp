@@ -136,8 +136,7 @@ TEST(CollocationSolver, SteeredGuessGivesWayToTheStraightLegs) {
   o.initial_guess = Options::InitialGuess::kSteered;
   const auto r = CollocationSolver(o).Solve(Example("obstacle.yaml"));
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
-  EXPECT_EQ(r.summary.message.rfind("no steered guess (", 0), 0u)
-      << r.summary.message;
+  EXPECT_EQ(r.summary.message.rfind("no steered guess (", 0), 0u) << r.summary.message;
 }
 
 TEST(CollocationSolver, FailedSolveFromTheSteeredGuessRetriesFromTheStraightLegs) {
