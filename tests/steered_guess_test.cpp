@@ -60,9 +60,11 @@ TEST_P(SteeredGuessOnExample, ReachesEveryWaypointWithinTheFieldLimits) {
   EXPECT_GT(length / traj.times.back(), kOffAxisGain * cruise);
 }
 
-INSTANTIATE_TEST_SUITE_P(FreeSpace, SteeredGuessOnExample,
+// The obstacle example: round the disc through the straight legs' corner, clear of it (the
+// verification checks the obstacle too).
+INSTANTIATE_TEST_SUITE_P(Examples, SteeredGuessOnExample,
                          ::testing::Values("straight.yaml", "turn90.yaml", "uturn.yaml",
-                                           "zigzag5.yaml"));
+                                           "zigzag5.yaml", "obstacle.yaml"));
 
 TEST(SteeredGuess, WithoutARateLimitTheFieldMayJump) {
   model::Scenario s = Example("turn90.yaml");
@@ -134,7 +136,7 @@ TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
 TEST(CollocationSolver, SteeredGuessGivesWayToTheStraightLegs) {
   Options o;
   o.initial_guess = Options::InitialGuess::kSteered;
-  const auto r = CollocationSolver(o).Solve(Example("obstacle.yaml"));
+  const auto r = CollocationSolver(o).Solve(Example("wall.yaml"));
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
   EXPECT_EQ(r.summary.message.rfind("no steered guess (", 0), 0u) << r.summary.message;
 }

@@ -130,6 +130,52 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
 
 }  // namespace
 
+std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::Vector2d& from,
+                                         const Eigen::Vector2d& to, double obstacle_margin) {
+  // The leg as a polyline: straight when clear; else round the first obstacle on it by one
+  // corner, on the side the line passes (its left side when the line goes through the
+  // centre, which gives the solver no side to move to; the right side when the left corner is
+  // blocked and the right is not); else, when that corner's way is blocked too (a wall, a
+  // cluster), a shortest way on a grid pulled taut (guess_path.hpp).
+  std::vector<Eigen::Vector2d> corners = {from};
+  const double clearance = obstacle_margin + kGuessClearance;
+  for (const model::Obstacle& o : s.obstacles) {
+    const Eigen::Vector2d d = to - from;
+    const double len = d.norm();
+    if (len == 0.0) continue;
+    const double along = std::clamp((o.centre - from).dot(d) / (len * len), 0.0, 1.0);
+    const double reach = o.radius + clearance;
+    if ((from + along * d - o.centre).norm() < reach) {
+      Eigen::Vector2d normal(-d.y() / len, d.x() / len);
+      const Eigen::Vector2d side = from + along * d - o.centre;
+      if (side.norm() > 1e-9 && normal.dot(side) < 0.0) normal = -normal;
+      // Go round the other side when this side's corner is inside another obstacle or
+      // outside the chamber and the other's is not.
+      auto clear = [&](const Eigen::Vector2d& p) {
+        if (s.chamber && !s.chamber->Contains(p)) return false;
+        for (const model::Obstacle& q : s.obstacles) {
+          if ((p - q.centre).norm() < q.radius + obstacle_margin) return false;
+        }
+        return true;
+      };
+      if (!clear(o.centre + 1.3 * reach * normal) && clear(o.centre - 1.3 * reach * normal)) {
+        normal = -normal;
+      }
+      const Eigen::Vector2d corner = o.centre + 1.3 * reach * normal;
+      if (!(SegmentClear(s, from, corner, clearance) && SegmentClear(s, corner, to, clearance))) {
+        if (auto way = GridPolyline(s, from, to, clearance)) {
+          corners.assign(way->begin(), way->end() - 1);
+          break;
+        }
+      }
+      corners.push_back(corner);
+      break;
+    }
+  }
+  corners.push_back(to);
+  return corners;
+}
+
 Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
                                   double obstacle_margin, bool round_inside, int* legs_rounded) {
   int rounded = 0;
@@ -139,47 +185,7 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
   const model::TightestTurn turn = model::TightestLeftTurn(s.cell, s.field.max_magnitude);
   for (int k = 0; k < t.legs(); ++k) {
     const Eigen::Vector2d to = s.waypoints[static_cast<std::size_t>(k)].position;
-    // The leg as a polyline: straight when clear; else round the first obstacle on it by one
-    // corner, on the side the line passes (its left side when the line goes through the
-    // centre, which gives the solver no side to move to; the right side when the left corner is
-    // blocked and the right is not); else, when that corner's way is blocked too (a wall, a
-    // cluster), a shortest way on a grid pulled taut (guess_path.hpp).
-    std::vector<Eigen::Vector2d> corners = {from};
-    const double clearance = obstacle_margin + kGuessClearance;
-    for (const model::Obstacle& o : s.obstacles) {
-      const Eigen::Vector2d d = to - from;
-      const double len = d.norm();
-      if (len == 0.0) continue;
-      const double along = std::clamp((o.centre - from).dot(d) / (len * len), 0.0, 1.0);
-      const double reach = o.radius + clearance;
-      if ((from + along * d - o.centre).norm() < reach) {
-        Eigen::Vector2d normal(-d.y() / len, d.x() / len);
-        const Eigen::Vector2d side = from + along * d - o.centre;
-        if (side.norm() > 1e-9 && normal.dot(side) < 0.0) normal = -normal;
-        // Go round the other side when this side's corner is inside another obstacle or
-        // outside the chamber and the other's is not.
-        auto clear = [&](const Eigen::Vector2d& p) {
-          if (s.chamber && !s.chamber->Contains(p)) return false;
-          for (const model::Obstacle& q : s.obstacles) {
-            if ((p - q.centre).norm() < q.radius + obstacle_margin) return false;
-          }
-          return true;
-        };
-        if (!clear(o.centre + 1.3 * reach * normal) && clear(o.centre - 1.3 * reach * normal)) {
-          normal = -normal;
-        }
-        const Eigen::Vector2d corner = o.centre + 1.3 * reach * normal;
-        if (!(SegmentClear(s, from, corner, clearance) && SegmentClear(s, corner, to, clearance))) {
-          if (auto way = GridPolyline(s, from, to, clearance)) {
-            corners.assign(way->begin(), way->end() - 1);
-            break;
-          }
-        }
-        corners.push_back(corner);
-        break;
-      }
-    }
-    corners.push_back(to);
+    std::vector<Eigen::Vector2d> corners = LegPolyline(s, from, to, obstacle_margin);
     Track track;
     track.t.push_back(0.0);
     track.x.push_back({from.x(), from.y(), heading});

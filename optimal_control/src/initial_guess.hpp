@@ -2,12 +2,19 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "galvaplan/model/field_schedule.hpp"
 #include "galvaplan/model/scenario.hpp"
 #include "transcription.hpp"
 
 namespace galvaplan::optimal_control::detail {
+
+/// The way the straight-legs guess takes from `from` to `to`, as a polyline [from, …, to]: the
+/// segment when clear; else round the first obstacle on it by one corner; else, when that is
+/// blocked too (a wall, a cluster), a grid shortest path pulled taut (guess_path.hpp).
+std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::Vector2d& from,
+                                         const Eigen::Vector2d& to, double obstacle_margin);
 
 /// Straight legs at cruise speed (aligned at E_max) with the field along each leg; a leg to a
 /// waypoint more than 135° off the heading starts on the tightest turn; a leg that crosses an

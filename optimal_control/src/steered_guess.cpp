@@ -12,6 +12,7 @@
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/integrators.hpp"
+#include "initial_guess.hpp"
 
 namespace galvaplan::optimal_control::detail {
 namespace {
@@ -68,10 +69,17 @@ constexpr double kLoopSlack = 2.0;  // rad
 constexpr double kLegTimeBase = 1.0;  // s
 constexpr double kLegTimeFactor = 3.0;
 
+// Target discs at the straight legs' corners round obstacles [m].
+constexpr double kCornerRadius = 60e-6;
+constexpr double kMinCornerRadius = 10e-6;
+
 class SteeringLaw {
  public:
-  SteeringLaw(const model::Scenario& s, double step)
-      : stepper_(OverdampedDynamics(s.cell)),
+  SteeringLaw(const model::Scenario& s, double step, double obstacle_margin, double chamber_margin)
+      : scenario_(s),
+        obstacle_margin_(obstacle_margin),
+        chamber_margin_(chamber_margin),
+        stepper_(OverdampedDynamics(s.cell)),
         e_max_(s.field.max_magnitude),
         e_min_(s.field.min_magnitude),
         // A hair under the limit, so rows a step apart in floating point stay within it.
@@ -79,6 +87,20 @@ class SteeringLaw {
                                    : std::numeric_limits<double>::infinity()),
         step_(step) {
     turn_rate_ = std::abs(stepper_.dynamics().Rates(0.0, Target(0.0, 1))[2]);
+  }
+
+  // Inside the chamber (shrunk by chamber_margin) and clear of every obstacle (grown by
+  // obstacle_margin)?
+  [[nodiscard]] bool Clear(const Eigen::Vector2d& p) const {
+    if (const auto& c = scenario_.chamber;
+        c && !(p.x() >= c->x_min + chamber_margin_ && p.x() <= c->x_max - chamber_margin_ &&
+               p.y() >= c->y_min + chamber_margin_ && p.y() <= c->y_max - chamber_margin_)) {
+      return false;
+    }
+    for (const model::Obstacle& o : scenario_.obstacles) {
+      if ((p - o.centre).norm() < o.radius + obstacle_margin_) return false;
+    }
+    return true;
   }
 
   // The field at E_max on side `side` of heading `heading`.
@@ -135,7 +157,7 @@ class SteeringLaw {
         hit.heading = x[2];
         return hit;
       }
-      if (std::abs(x[2] - heading) > kPredictTurn) break;
+      if (std::abs(x[2] - heading) > kPredictTurn || !Clear(x.head<2>())) break;
     }
     return hit;
   }
@@ -176,12 +198,14 @@ class SteeringLaw {
         const Hit branch = HitTime(x, e, -first, centre, radius, best.score - steps * step_);
         closest[static_cast<std::size_t>(i)] = branch.closest;
         offer(first, steps * step_, steps * step_ + branch.time, branch.heading);
-        bool hit = false;
-        for (int k = 0; k < kHoldStepsPerBranch && !hit; ++k) {
+        bool hit = false, blocked = false;
+        for (int k = 0; k < kHoldStepsPerBranch && !hit && !blocked; ++k) {
           Step(x, e, first);
           ++steps;
           hit = (x.head<2>() - centre).norm() <= radius;
+          blocked = !Clear(x.head<2>());
         }
+        if (blocked) break;
         if (hit) {
           offer(first, std::numeric_limits<double>::infinity(), steps * step_, x[2]);
           break;
@@ -205,6 +229,7 @@ class SteeringLaw {
           const Hit branch = HitTime(x, e, -first, centre, radius, best.score - k * step_);
           offer(first, k * step_, k * step_ + branch.time, branch.heading);
           Step(x, e, first);
+          if (!Clear(x.head<2>())) break;
         }
       }
     }
@@ -212,6 +237,8 @@ class SteeringLaw {
   }
 
  private:
+  const model::Scenario& scenario_;
+  double obstacle_margin_, chamber_margin_;
   model::OverdampedStepper stepper_;
   double e_max_, e_min_, max_step_, step_;
   double turn_rate_ = 1.0;  // rad/s on the arcs
@@ -241,7 +268,7 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
     }
     return {};
   };
-  const SteeringLaw law(s, kStep);
+  const SteeringLaw law(s, kStep, obstacle_margin, chamber_margin);
   const double cruise = model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
   const double time_limit = s.max_duration.value_or(std::numeric_limits<double>::infinity());
   OverdampedDynamics::State x{s.start.x, s.start.y, s.start.heading};
@@ -249,67 +276,86 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
   double t = 0.0;
   int side = 0;
   FieldVector e = FieldVector::Zero();
+  // A leg the straight legs detour round obstacles is flown corner by corner: each corner a
+  // target disc of up to kCornerRadius (less where an obstacle or a wall is nearer).
+  const auto corner_radius = [&](const Eigen::Vector2d& c) {
+    double room = kCornerRadius + obstacle_margin;
+    for (const model::Obstacle& o : s.obstacles)
+      room = std::min(room, (c - o.centre).norm() - o.radius);
+    if (const auto& ch = s.chamber) {
+      room = std::min(
+          {room, c.x() - ch->x_min, ch->x_max - c.x(), c.y() - ch->y_min, ch->y_max - c.y()});
+    }
+    return std::max(room - obstacle_margin, kMinCornerRadius);
+  };
   for (std::size_t k = 0; k < s.waypoints.size(); ++k) {
-    const model::Waypoint& w = s.waypoints[k];
-    const double radius = (1.0 - waypoint_margin) * w.radius;
-    const double leg_budget =
-        kLegTimeBase + kLegTimeFactor * (w.position - x.head<2>()).norm() / cruise;
-    const double leg_start = t;
-    double heading_lo = x[2], heading_hi = x[2];
-    const Eigen::Vector2d to_waypoint = w.position - x.head<2>();
-    const double allowed_turn =
-        std::abs(std::remainder(std::atan2(to_waypoint.y(), to_waypoint.x()) - x[2],
-                                2.0 * std::numbers::pi)) +
-        kLoopSlack;
-    // The manoeuvre in force (found by Search on the law's own steps, so it hits as predicted):
-    // `first` until switch_at, then the other side until the hit. Without one, weave and search
-    // again after kReplanAfter.
-    bool planned = false;
-    int first = 0;
-    double switch_at = 0.0, until = 0.0, next_search = t;
-    while ((x.head<2>() - w.position).norm() > radius) {
-      const Eigen::Vector2d d = w.position - x.head<2>();
-      const double bearing_error =
-          std::remainder(std::atan2(d.y(), d.x()) - x[2], 2.0 * std::numbers::pi);
-      if (side == 0) {  // the first step: the field already on the waypoint's side
-        side = bearing_error >= 0.0 ? 1 : -1;
-        e = law.Target(x[2], side);
-      }
-      if (planned && t > until) planned = false;
-      if (!planned && t >= next_search) {
-        const SteeringLaw::Manoeuvre m =
-            law.Search(x, e, side, w.position, radius,
-                       k + 1 < s.waypoints.size() ? &s.waypoints[k + 1].position : nullptr);
-        planned = std::isfinite(m.time);
-        if (planned) {
-          first = m.first;
-          switch_at = t + m.hold;
-          until = t + m.time + kCommitSlack;
-        } else {
-          next_search = t + kReplanAfter;
+    const std::vector<Eigen::Vector2d> way =
+        LegPolyline(s, x.head<2>(), s.waypoints[k].position, obstacle_margin);
+    for (std::size_t j = 1; j < way.size(); ++j) {
+      const bool corner = j + 1 < way.size();
+      const Eigen::Vector2d target = way[j];
+      const double radius =
+          corner ? corner_radius(target) : (1.0 - waypoint_margin) * s.waypoints[k].radius;
+      const Eigen::Vector2d* next = corner                       ? &way[j + 1]
+                                    : k + 1 < s.waypoints.size() ? &s.waypoints[k + 1].position
+                                                                 : nullptr;
+      const double leg_budget =
+          kLegTimeBase + kLegTimeFactor * (target - x.head<2>()).norm() / cruise;
+      const double leg_start = t;
+      double heading_lo = x[2], heading_hi = x[2];
+      const Eigen::Vector2d to_waypoint = target - x.head<2>();
+      const double allowed_turn =
+          std::abs(std::remainder(std::atan2(to_waypoint.y(), to_waypoint.x()) - x[2],
+                                  2.0 * std::numbers::pi)) +
+          kLoopSlack;
+      // The manoeuvre in force (found by Search on the law's own steps, so it hits as predicted):
+      // `first` until switch_at, then the other side until the hit. Without one, weave and search
+      // again after kReplanAfter.
+      bool planned = false;
+      int first = 0;
+      double switch_at = 0.0, until = 0.0, next_search = t;
+      while ((x.head<2>() - target).norm() > radius) {
+        const Eigen::Vector2d d = target - x.head<2>();
+        const double bearing_error =
+            std::remainder(std::atan2(d.y(), d.x()) - x[2], 2.0 * std::numbers::pi);
+        if (side == 0) {  // the first step: the field already on the waypoint's side
+          side = bearing_error >= 0.0 ? 1 : -1;
+          e = law.Target(x[2], side);
         }
-      }
-      if (planned) {
-        side = t < switch_at - 0.5 * kStep ? first : -first;
-      } else if (side * bearing_error < -kWeaveOvershoot) {
-        side = -side;
-      }
-      rows.push_back({t, e});
-      law.Step(x, e, side);
-      t += kStep;
-      if (t - leg_start > leg_budget || t > time_limit || !x.allFinite()) {
-        if (why) *why = "it misses waypoint " + std::to_string(k);
-        return std::nullopt;
-      }
-      heading_lo = std::min(heading_lo, x[2]);
-      heading_hi = std::max(heading_hi, x[2]);
-      if (heading_hi - heading_lo > allowed_turn) {
-        if (why) *why = "it loops on leg " + std::to_string(k);
-        return std::nullopt;
-      }
-      if (std::string hit = collision(x.head<2>(), t); !hit.empty()) {
-        if (why) *why = std::move(hit);
-        return std::nullopt;
+        if (planned && t > until) planned = false;
+        if (!planned && t >= next_search) {
+          const SteeringLaw::Manoeuvre m = law.Search(x, e, side, target, radius, next);
+          planned = std::isfinite(m.time);
+          if (planned) {
+            first = m.first;
+            switch_at = t + m.hold;
+            until = t + m.time + kCommitSlack;
+          } else {
+            next_search = t + kReplanAfter;
+          }
+        }
+        if (planned) {
+          side = t < switch_at - 0.5 * kStep ? first : -first;
+        } else if (side * bearing_error < -kWeaveOvershoot) {
+          side = -side;
+        }
+        rows.push_back({t, e});
+        law.Step(x, e, side);
+        t += kStep;
+        if (t - leg_start > leg_budget || t > time_limit || !x.allFinite()) {
+          if (why) *why = "it misses waypoint " + std::to_string(k);
+          return std::nullopt;
+        }
+        heading_lo = std::min(heading_lo, x[2]);
+        heading_hi = std::max(heading_hi, x[2]);
+        if (heading_hi - heading_lo > allowed_turn) {
+          if (why) *why = "it loops on leg " + std::to_string(k);
+          return std::nullopt;
+        }
+        if (std::string hit = collision(x.head<2>(), t); !hit.empty()) {
+          if (why) *why = std::move(hit);
+          return std::nullopt;
+        }
       }
     }
   }
