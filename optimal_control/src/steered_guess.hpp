@@ -15,12 +15,14 @@
 //   the manoeuvre is then flown as found; with none that hits, the law weaves (σ flips once the
 //   heading overshoots the bearing by 60°) and searches again every 0.1 s.
 // The schedule (a row per step) is re-simulated by ScheduleGuess (initial_guess.hpp), so the
-// guess is consistent with the dynamics and within the field's bounds and rate limit. It knows
-// nothing of obstacles, walls and heading windows: a path that meets a wall or an obstacle, loops
-// (its heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no
-// guess, and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on
-// the four free-space examples 26–46 iterations against 52–81 from the straight legs; on 160
-// random three-waypoint chains 11–13 % fewer iterations, optima within −0.3…+1.1 % in sum.
+// guess is consistent with the dynamics and within the field's bounds and rate limit. The search
+// keeps only branches clear of the walls and obstacles, and a leg the straight legs detour round
+// obstacles (LegPolyline) is flown corner by corner; heading windows are ignored. A path that
+// still meets a wall or an obstacle (the weave between searches is blind to them), loops (its
+// heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no guess,
+// and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on five of
+// the seven examples 26–46 iterations against 52–81 from the straight legs; on 160 random
+// three-waypoint chains 12–16 % fewer iterations, optima within −0.3…+1.2 % in sum.
 #pragma once
 
 #include <optional>
