@@ -28,13 +28,13 @@ namespace {
 
 using Termination = CollocationSolver::Summary::Termination;
 
-// The first barrier parameter of a solve from the default guess (docs/optimal_control.md,
+// The first barrier parameter of a solve from the straight legs (docs/optimal_control.md,
 // "Barrier strategy").
 constexpr double kFirstBarrier = 1e-2;
 // From a given schedule (which already reaches the waypoints) a smaller first barrier keeps the
 // solve near it: from the re-simulated optimum of each example 14–33 iterations at 1e-4, 22–83 at
 // 1e-2. From RRT's schedules (the ompl+collocation pipeline, 50 seeds × 7 examples) both verify
-// about as often (336 against 338 of 350).
+// about as often (336 against 338 of 350). The steered guess is such a schedule.
 constexpr double kWarmStartBarrier = 1e-4;
 // Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
 // from the interpolated coarse optimum (docs/optimal_control.md).
@@ -185,7 +185,8 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   Eigen::VectorXd z;
   bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
   // The steered guess is a simulated schedule like a warm start (the same small barrier); when
-  // the law misses a waypoint, or the first solve from it fails, the straight legs take over.
+  // the law gives way (a wall, an obstacle, a loop, a miss), or the first solve from it fails,
+  // the straight legs take over.
   bool steered = false;
   if (!warm && options_.initial_guess == Options::InitialGuess::kSteered) {
     std::string why;
@@ -202,7 +203,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   }
   if (!warm) z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
 
-  // The fallback guess, tried once when the first solve from the default guess fails: legs to a
+  // The fallback guess, tried once when the first solve from the straight legs fails: legs to a
   // waypoint inside the tightest turning circle on its side go round the other side first.
   bool fallback_tried = false;
   for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
@@ -346,10 +347,10 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
         Eigen::VectorXd round = detail::StraightLegsGuess(*transcription, scenario,
                                                           options_.obstacle_margin, true, &rounded);
         if (rounded > 0) {
-          // On 100 random three-waypoint chains: 4 failures from the default guess, all four
+          // On 100 random three-waypoint chains: 4 failures from the straight legs, all four
           // solved from this one (docs/optimal_control.md).
           z = std::move(round);
-          fallback_note += std::string("the default guess ended in ") + TerminationName(t) +
+          fallback_note += std::string("the straight legs ended in ") + TerminationName(t) +
                            "; from the guess round the far side of " + std::to_string(rounded) +
                            " waypoint(s) inside the turning circle: ";
           --attempt;  // the same first mesh and settings again
