@@ -91,16 +91,21 @@ class SteeringLaw {
 
   // Inside the chamber (shrunk by chamber_margin) and clear of every obstacle (grown by
   // obstacle_margin)?
-  [[nodiscard]] bool Clear(const Eigen::Vector2d& p) const {
+  [[nodiscard]] bool Clear(const Eigen::Vector2d& p) const { return Blocker(p) == kClear; }
+
+  static constexpr int kClear = -1, kChamber = -2;
+  // What p runs into: kClear, kChamber (outside the shrunk chamber) or an obstacle's index.
+  [[nodiscard]] int Blocker(const Eigen::Vector2d& p) const {
     if (const auto& c = scenario_.chamber;
         c && !(p.x() >= c->x_min + chamber_margin_ && p.x() <= c->x_max - chamber_margin_ &&
                p.y() >= c->y_min + chamber_margin_ && p.y() <= c->y_max - chamber_margin_)) {
-      return false;
+      return kChamber;
     }
-    for (const model::Obstacle& o : scenario_.obstacles) {
-      if ((p - o.centre).norm() < o.radius + obstacle_margin_) return false;
+    for (std::size_t j = 0; j < scenario_.obstacles.size(); ++j) {
+      const model::Obstacle& o = scenario_.obstacles[j];
+      if ((p - o.centre).norm() < o.radius + obstacle_margin_) return static_cast<int>(j);
     }
-    return true;
+    return kClear;
   }
 
   // The field at E_max on side `side` of heading `heading`.
@@ -249,26 +254,20 @@ class SteeringLaw {
 std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
                                                     double waypoint_margin, double obstacle_margin,
                                                     double chamber_margin, std::string* why) {
+  const SteeringLaw law(s, kStep, obstacle_margin, chamber_margin);
   // Empty while the path keeps clear of the walls and the obstacles.
   const auto collision = [&](const Eigen::Vector2d& p, double t) -> std::string {
+    const int blocker = law.Blocker(p);
+    if (blocker == SteeringLaw::kClear) return {};
     std::ostringstream os;
     os.precision(3);
-    if (s.chamber && !(p.x() >= s.chamber->x_min + chamber_margin &&
-                       p.x() <= s.chamber->x_max - chamber_margin &&
-                       p.y() >= s.chamber->y_min + chamber_margin &&
-                       p.y() <= s.chamber->y_max - chamber_margin)) {
+    if (blocker == SteeringLaw::kChamber) {
       os << "its path leaves the chamber at t = " << t << " s";
-      return os.str();
+    } else {
+      os << "its path enters obstacle " << blocker << " at t = " << t << " s";
     }
-    for (std::size_t j = 0; j < s.obstacles.size(); ++j) {
-      if ((p - s.obstacles[j].centre).norm() < s.obstacles[j].radius + obstacle_margin) {
-        os << "its path enters obstacle " << j << " at t = " << t << " s";
-        return os.str();
-      }
-    }
-    return {};
+    return os.str();
   };
-  const SteeringLaw law(s, kStep, obstacle_margin, chamber_margin);
   const double cruise = model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
   const double time_limit = s.max_duration.value_or(std::numeric_limits<double>::infinity());
   OverdampedDynamics::State x{s.start.x, s.start.y, s.start.heading};
