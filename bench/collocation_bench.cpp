@@ -242,8 +242,9 @@ BENCHMARK(BM_Strategy)
     ->Iterations(1);
 
 // The initial guess: straight legs (arg 0) against the steered law (arg 1), on the seven
-// examples' free-space four (straight, turn90, uturn, zigzag5; the law gives way to the straight
-// legs at walls and obstacles) and on 40 random chains as BM_Strategy's. Counters as BM_Strategy.
+// examples' free-space four (straight, turn90, uturn, zigzag5; BM_Example and BM_ExampleStraight
+// compare all seven one by one) and on 40 random chains as BM_Strategy's. Counters as
+// BM_Strategy.
 void BM_Guess(benchmark::State& state, bool chains) {
   std::vector<galvaplan::model::Scenario> scenarios;
   if (chains) {
