@@ -60,11 +60,12 @@ TEST_P(SteeredGuessOnExample, ReachesEveryWaypointWithinTheFieldLimits) {
   EXPECT_GT(length / traj.times.back(), kOffAxisGain * cruise);
 }
 
-// The obstacle example: round the disc through the straight legs' corner, clear of it (the
-// verification checks the obstacle too).
+// The obstacle example: round the disc through the straight legs' corner; the wall: through the
+// gap along the grid path's corners (their gates, and the look ahead to the next corner); clear
+// of the discs either way (the verification checks the obstacles too).
 INSTANTIATE_TEST_SUITE_P(Examples, SteeredGuessOnExample,
                          ::testing::Values("straight.yaml", "turn90.yaml", "uturn.yaml",
-                                           "zigzag5.yaml", "obstacle.yaml"));
+                                           "zigzag5.yaml", "obstacle.yaml", "wall.yaml"));
 
 TEST(SteeredGuess, WithoutARateLimitTheFieldMayJump) {
   model::Scenario s = Example("turn90.yaml");
@@ -118,27 +119,42 @@ TEST(CollocationSolver, SteeredGuessIsTheDefaultAndSolvesTheZigzag) {
   EXPECT_EQ(r.summary.message.find("steered"), std::string::npos) << r.summary.message;
 }
 
-// Deterministic (same inputs, same iterations); the margin is wide (35 against 56 when written).
-TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
-  const model::Scenario s = Example("straight.yaml");
+// The scenario solved from the steered guess and from the straight legs: both must succeed, the
+// steered one (used, not given way) in under 3/4 of the iterations (deterministic: same inputs,
+// same iterations) and on an optimum no slower (1 % tolerance: the objective is flat near it).
+void ExpectSteeredBeatsStraightLegs(const model::Scenario& s, int max_solves) {
   Options o;
   o.initial_guess = Options::InitialGuess::kStraightLegs;
   const auto straight = CollocationSolver(o).Solve(s);
   o.initial_guess = Options::InitialGuess::kSteered;
   const auto steered = CollocationSolver(o).Solve(s);
-  ASSERT_TRUE(straight.summary.IsSuccess());
-  ASSERT_TRUE(steered.summary.IsSuccess());
+  ASSERT_TRUE(straight.summary.IsSuccess()) << straight.summary.FullReport();
+  ASSERT_TRUE(steered.summary.IsSuccess()) << steered.summary.FullReport();
+  EXPECT_EQ(steered.summary.message.find("steered"), std::string::npos) << steered.summary.message;
+  EXPECT_LE(steered.summary.solves, max_solves);
   EXPECT_LT(steered.summary.iterations, straight.summary.iterations * 3 / 4);
-  // The same optimum, not a slower one (1 % tolerance: the objective is flat near it).
   EXPECT_LT(steered.summary.duration, straight.summary.duration * 1.01);
+}
+
+// The margin is wide (35 against 56 when written).
+TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
+  ExpectSteeredBeatsStraightLegs(Example("straight.yaml"), 1);
 }
 
 TEST(CollocationSolver, SteeredGuessGivesWayToTheStraightLegs) {
   Options o;
   o.initial_guess = Options::InitialGuess::kSteered;
-  const auto r = CollocationSolver(o).Solve(Example("wall.yaml"));
+  const auto r = CollocationSolver(o).Solve(Example("narrow_chamber.yaml"));
   EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.FullReport();
-  EXPECT_EQ(r.summary.message.rfind("no steered guess (", 0), 0u) << r.summary.message;
+  EXPECT_EQ(r.summary.message.rfind("no steered guess (its path leaves the chamber", 0), 0u)
+      << r.summary.message;
+}
+
+// Round the wall from the law's guess: one solve, and far fewer iterations than from the grid
+// path (42 against 99 in two solves when written; without the corners' gates or the look ahead
+// the law ran into the discs and gave way).
+TEST(CollocationSolver, SteeredGuessLeadsRoundTheWall) {
+  ExpectSteeredBeatsStraightLegs(Example("wall.yaml"), 1);
 }
 
 TEST(CollocationSolver, FailedSolveFromTheSteeredGuessRetriesFromTheStraightLegs) {

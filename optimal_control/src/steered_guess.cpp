@@ -72,6 +72,44 @@ constexpr double kLegTimeFactor = 3.0;
 // Target discs at the straight legs' corners round obstacles [m].
 constexpr double kCornerRadius = 60e-6;
 constexpr double kMinCornerRadius = 10e-6;
+// A corner is also passed through its gate: the segment of kCornerGate from the corner outward,
+// away from the obstacle it leads round (the corners of a grid path hug the obstacles, 35 µm off
+// the wall example's discs: a law arriving there on a 370 µm arc cannot turn away in time). On
+// the wall example gates of 150, 200, 300, 400 and 600 µm all gave the same guess.
+constexpr double kCornerGate = 300e-6;
+// At a corner the manoeuvre chosen is the best of the first kAheadTries (by score) after whose
+// arrival a manoeuvre to the next target exists (on the wall example the best two arrive turning
+// into the disc beyond; 1 or 3 tries leave the wall without a guess, 12 and 30 find the same).
+// Not at waypoints: on the examples it changed no guess and cost the zigzag 30 % of its time.
+constexpr int kAheadTries = 12;
+
+// What a search aims at: a disc, and for a corner also a gate, the segment from the corner
+// outward (length `gate`): passing the corner anywhere on its outer side does what the corner is
+// for, leading round the obstacle.
+struct Goal {
+  Eigen::Vector2d centre;
+  double radius = 0.0;
+  Eigen::Vector2d outward = Eigen::Vector2d::Zero();  // unit
+  double gate = 0.0;                                  // [m]; 0: the disc only
+
+  // Distance from p to the disc's centre, or to the gate when that is nearer.
+  [[nodiscard]] double Distance(const Eigen::Vector2d& p) const {
+    const double d = (p - centre).norm();
+    if (gate <= 0.0) return d;
+    const double along = std::clamp((p - centre).dot(outward), 0.0, gate);
+    return std::min(d, (p - centre - along * outward).norm());
+  }
+  // Reached by the step from a to b: b inside the disc, or the step crosses the gate.
+  [[nodiscard]] bool Reached(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+    if ((b - centre).norm() <= radius) return true;
+    if (gate <= 0.0) return false;
+    const Eigen::Vector2d across(-outward.y(), outward.x());
+    const double sa = (a - centre).dot(across), sb = (b - centre).dot(across);
+    if ((sa > 0.0) == (sb > 0.0) || sa == sb) return false;
+    const double along = (a + (sa / (sa - sb)) * (b - a) - centre).dot(outward);
+    return along >= 0.0 && along <= gate;
+  }
+};
 
 class SteeringLaw {
  public:
@@ -146,18 +184,17 @@ class SteeringLaw {
     double closest = std::numeric_limits<double>::infinity();
     double heading = 0.0;  // at the hit
   };
-  // Holding `side`: when the disc (centre, radius) is hit, and the closest approach.
+  // Holding `side`: when the goal is reached, and the closest approach.
   // Only hits before `limit` count (the search prunes with its best so far).
-  [[nodiscard]] Hit HitTime(OverdampedDynamics::State x, FieldVector e, int side,
-                            const Eigen::Vector2d& centre, double radius,
+  [[nodiscard]] Hit HitTime(OverdampedDynamics::State x, FieldVector e, int side, const Goal& goal,
                             double limit = kPredictHorizon) const {
     Hit hit;
     const double heading = x[2];
     for (double t = step_; t <= std::min(limit, kPredictHorizon); t += step_) {
+      const Eigen::Vector2d before = x.head<2>();
       Step(x, e, side);
-      const double d = (x.head<2>() - centre).norm();
-      hit.closest = std::min(hit.closest, d);
-      if (d <= radius) {
+      hit.closest = std::min(hit.closest, goal.Distance(x.head<2>()));
+      if (goal.Reached(before, x.head<2>())) {
         hit.time = t;
         hit.heading = x[2];
         return hit;
@@ -167,9 +204,10 @@ class SteeringLaw {
     return hit;
   }
 
-  // The best two-arc manoeuvre to the disc (lowest score): hold `first` for `hold` s, then the
+  // The best two-arc manoeuvre to the goal (lowest score): hold `first` for `hold` s, then the
   // other side until the hit (hold = +inf: the hit comes while holding). `next`: the following
-  // waypoint, if any, for the arrival penalty. No hit: time = +inf.
+  // target, if any, for the arrival penalty. No hit: time = +inf. `all` (optional) gets every
+  // manoeuvre that hits.
   struct Manoeuvre {
     int first = 1;
     double hold = 0.0;
@@ -177,19 +215,20 @@ class SteeringLaw {
     double score = std::numeric_limits<double>::infinity();  // time + arrival penalty
   };
   [[nodiscard]] Manoeuvre Search(const OverdampedDynamics::State& x0, const FieldVector& e0,
-                                 int side, const Eigen::Vector2d& centre, double radius,
-                                 const Eigen::Vector2d* next) const {
+                                 int side, const Goal& goal, const Eigen::Vector2d* next,
+                                 std::vector<Manoeuvre>* all = nullptr) const {
     Manoeuvre best;
     // The time the next leg loses turning from the arrival heading toward its waypoint.
     const auto penalty = [&](double heading) {
       if (!next) return 0.0;
-      const Eigen::Vector2d d = *next - centre;
+      const Eigen::Vector2d d = *next - goal.centre;
       return kArrivalWeight *
              std::abs(std::remainder(std::atan2(d.y(), d.x()) - heading, 2.0 * std::numbers::pi)) /
              turn_rate_;
     };
     const auto offer = [&](int first, double hold, double time, double heading) {
       const double score = time + penalty(heading);
+      if (all && std::isfinite(time)) all->push_back({first, hold, time, score});
       if (score < best.score) best = {first, hold, time, score};
     };
     for (const int first : {-side, side}) {
@@ -200,14 +239,15 @@ class SteeringLaw {
       FieldVector e = e0;
       int steps = 0;
       for (int i = 0; i < kBranches && steps * step_ < best.score; ++i) {
-        const Hit branch = HitTime(x, e, -first, centre, radius, best.score - steps * step_);
+        const Hit branch = HitTime(x, e, -first, goal, best.score - steps * step_);
         closest[static_cast<std::size_t>(i)] = branch.closest;
         offer(first, steps * step_, steps * step_ + branch.time, branch.heading);
         bool hit = false, blocked = false;
         for (int k = 0; k < kHoldStepsPerBranch && !hit && !blocked; ++k) {
+          const Eigen::Vector2d before = x.head<2>();
           Step(x, e, first);
           ++steps;
-          hit = (x.head<2>() - centre).norm() <= radius;
+          hit = goal.Reached(before, x.head<2>());
           blocked = !Clear(x.head<2>());
         }
         if (blocked) break;
@@ -231,7 +271,7 @@ class SteeringLaw {
         for (int k = 0; k < from; ++k)
           Step(x, e, first);
         for (int k = from; k <= to && k * step_ < best.score; ++k) {
-          const Hit branch = HitTime(x, e, -first, centre, radius, best.score - k * step_);
+          const Hit branch = HitTime(x, e, -first, goal, best.score - k * step_);
           offer(first, k * step_, k * step_ + branch.time, branch.heading);
           Step(x, e, first);
           if (!Clear(x.head<2>())) break;
@@ -241,7 +281,38 @@ class SteeringLaw {
     return best;
   }
 
+  // Search, looking one target ahead: of the first kAheadTries manoeuvres by score, the first
+  // after whose arrival Search finds a manoeuvre to `after` (the best one when none has).
+  [[nodiscard]] Manoeuvre SearchAhead(const OverdampedDynamics::State& x0, const FieldVector& e0,
+                                      int side, const Goal& goal, const Eigen::Vector2d* next,
+                                      const Goal& after) const {
+    std::vector<Manoeuvre> all;
+    const Manoeuvre best = Search(x0, e0, side, goal, next, &all);
+    std::stable_sort(all.begin(), all.end(),
+                     [](const Manoeuvre& a, const Manoeuvre& b) { return a.score < b.score; });
+    for (std::size_t i = 0; i < all.size() && i < static_cast<std::size_t>(kAheadTries); ++i) {
+      OverdampedDynamics::State x = x0;
+      FieldVector e = e0;
+      if (!Fly(x, e, all[i], goal)) continue;
+      const int arrival_side = all[i].hold < all[i].time ? -all[i].first : all[i].first;
+      if (std::isfinite(Search(x, e, arrival_side, after, nullptr).time)) return all[i];
+    }
+    return best;
+  }
+
  private:
+  // Flies m from (x, e) on the law's steps; true, with (x, e) at the arrival, when it reaches
+  // the goal.
+  bool Fly(OverdampedDynamics::State& x, FieldVector& e, const Manoeuvre& m,
+           const Goal& goal) const {
+    for (int n = 0; n * step_ <= m.time + 0.5 * step_; ++n) {
+      const Eigen::Vector2d before = x.head<2>();
+      Step(x, e, n * step_ < m.hold - 0.5 * step_ ? m.first : -m.first);
+      if (goal.Reached(before, x.head<2>())) return true;
+    }
+    return false;
+  }
+
   const model::Scenario& scenario_;
   double obstacle_margin_, chamber_margin_;
   model::OverdampedStepper stepper_;
@@ -276,7 +347,8 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
   int side = 0;
   FieldVector e = FieldVector::Zero();
   // A leg the straight legs detour round obstacles is flown corner by corner: each corner a
-  // target disc of up to kCornerRadius (less where an obstacle or a wall is nearer).
+  // target disc of up to kCornerRadius (less where an obstacle or a wall is nearer) and a gate
+  // outward, on the outer side of the polyline's bend.
   const auto corner_radius = [&](const Eigen::Vector2d& c) {
     double room = kCornerRadius + obstacle_margin;
     for (const model::Obstacle& o : s.obstacles)
@@ -290,11 +362,22 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
   for (std::size_t k = 0; k < s.waypoints.size(); ++k) {
     const std::vector<Eigen::Vector2d> way =
         LegPolyline(s, x.head<2>(), s.waypoints[k].position, obstacle_margin);
+    const double waypoint_radius = (1.0 - waypoint_margin) * s.waypoints[k].radius;
+    const auto goal_at = [&](std::size_t j) {
+      if (j + 1 == way.size()) return Goal{way[j], waypoint_radius};
+      Goal g{way[j], corner_radius(way[j])};
+      const Eigen::Vector2d in = (way[j] - way[j - 1]).normalized();
+      const Eigen::Vector2d out = (way[j + 1] - way[j]).normalized();
+      if ((in - out).norm() > 1e-3) {  // a bend, not a straight run through the corner
+        g.outward = (in - out).normalized();
+        g.gate = kCornerGate;
+      }
+      return g;
+    };
     for (std::size_t j = 1; j < way.size(); ++j) {
       const bool corner = j + 1 < way.size();
       const Eigen::Vector2d target = way[j];
-      const double radius =
-          corner ? corner_radius(target) : (1.0 - waypoint_margin) * s.waypoints[k].radius;
+      const Goal goal = goal_at(j);
       const Eigen::Vector2d* next = corner                       ? &way[j + 1]
                                     : k + 1 < s.waypoints.size() ? &s.waypoints[k + 1].position
                                                                  : nullptr;
@@ -313,7 +396,8 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
       bool planned = false;
       int first = 0;
       double switch_at = 0.0, until = 0.0, next_search = t;
-      while ((x.head<2>() - target).norm() > radius) {
+      bool reached = (x.head<2>() - target).norm() <= goal.radius;
+      while (!reached) {
         const Eigen::Vector2d d = target - x.head<2>();
         const double bearing_error =
             std::remainder(std::atan2(d.y(), d.x()) - x[2], 2.0 * std::numbers::pi);
@@ -323,7 +407,9 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
         }
         if (planned && t > until) planned = false;
         if (!planned && t >= next_search) {
-          const SteeringLaw::Manoeuvre m = law.Search(x, e, side, target, radius, next);
+          const SteeringLaw::Manoeuvre m =
+              corner ? law.SearchAhead(x, e, side, goal, next, goal_at(j + 1))
+                     : law.Search(x, e, side, goal, next);
           planned = std::isfinite(m.time);
           if (planned) {
             first = m.first;
@@ -339,7 +425,9 @@ std::optional<model::FieldSchedule> SteeredSchedule(const model::Scenario& s,
           side = -side;
         }
         rows.push_back({t, e});
+        const Eigen::Vector2d before = x.head<2>();
         law.Step(x, e, side);
+        reached = goal.Reached(before, x.head<2>());
         t += kStep;
         if (t - leg_start > leg_budget || t > time_limit || !x.allFinite()) {
           if (why) *why = "it misses waypoint " + std::to_string(k);

@@ -17,11 +17,14 @@
 // The schedule (a row per step) is re-simulated by ScheduleGuess (initial_guess.hpp), so the
 // guess is consistent with the dynamics and within the field's bounds and rate limit. The search
 // keeps only branches clear of the walls and obstacles, and a leg the straight legs detour round
-// obstacles (LegPolyline) is flown corner by corner; heading windows are ignored. A path that
+// obstacles (LegPolyline) is flown corner by corner — a corner counts as passed on its disc or
+// through its gate (a segment from the corner outward, away from the obstacle), and the
+// manoeuvre to it is the best one after which the next corner or the waypoint can still be
+// reached; heading windows are ignored. A path that
 // still meets a wall or an obstacle (the weave between searches is blind to them), loops (its
 // heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no guess,
-// and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on five of
-// the seven examples 26–46 iterations against 52–81 from the straight legs; on 160 random
+// and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on six of
+// the seven examples 26–46 iterations against 52–99 from the straight legs; on 160 random
 // three-waypoint chains 12–16 % fewer iterations, optima within −0.3…+1.2 % in sum.
 #pragma once
 
