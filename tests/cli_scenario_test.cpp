@@ -179,6 +179,44 @@ TEST_F(CliScenario, PlanFailureExitsOneAndWritesNothing) {
   EXPECT_FALSE(fs::exists(Out("plan")));
 }
 
+// Two discs by the start, the first across its tightest turn toward the waypoint (that circle,
+// radius 290 µm, passes 225 µm from the disc's centre): neither of collocation's guesses leads
+// round them (the steering law runs into disc 0, Ipopt stops at its iteration limit from the
+// straight legs), so the failure points to the planner —
+// which does find a way here. Where the obstacles provably wall the waypoint off (the wall
+// example closed up to the chamber) no method can, and there is no hint.
+TEST_F(CliScenario, PlanFailureAmongObstaclesPointsToThePlanner) {
+  const std::string tight =
+      Write("tight.yaml", START
+            "chamber: {x_min_um: -1000, x_max_um: 3500, y_min_um: -3000, y_max_um: 3000}\n"
+            "obstacles:\n  - {x_um: 480, y_um: -410, radius_um: 253}\n"
+            "  - {x_um: 810, y_um: -746, radius_um: 140}\n"
+            "waypoints:\n  - {x_um: 1154, y_um: -1126, radius_um: 40}\nmax_duration_s: 20\n");
+  const Result failed = RunCli("plan " + tight + " --out " + Out("tight"));
+  EXPECT_EQ(failed.status, 1) << failed.output;
+  EXPECT_NE(failed.output.find("hint: --method ompl+collocation"), std::string::npos)
+      << failed.output;
+  EXPECT_FALSE(fs::exists(Out("tight")));
+  const Result planned =
+      RunCli("plan " + tight + " --method ompl+collocation --out " + Out("tight"));
+  EXPECT_EQ(planned.status, 0) << planned.output;
+
+  std::string closed = kExamples + "/scenarios/wall.yaml";
+  std::ifstream in(closed);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string disc = "  - {x_um: 1000, y_um: 480, radius_um: 250}\n";
+  text.replace(text.find(disc), disc.size(),
+               disc +
+                   "  - {x_um: 1000, y_um: 960, radius_um: 250}\n"
+                   "  - {x_um: 1000, y_um: 1440, radius_um: 250}\n");
+  closed = Write("closed.yaml", text);
+  const Result walled =
+      RunCli("plan " + closed + " --ipopt-option max_iter=50 --out " + Out("closed"));
+  EXPECT_EQ(walled.status, 1) << walled.output;
+  EXPECT_NE(walled.output.find("cannot be reached"), std::string::npos) << walled.output;
+  EXPECT_EQ(walled.output.find("hint:"), std::string::npos) << walled.output;
+}
+
 TEST_F(CliScenario, PlanWithOmplWritesAVerifiedScheduleOrFailsCleanly) {
   const Result ok = RunCli("plan " + kExamples +
                            "/scenarios/uturn.yaml --method ompl --seed 3 --out " + Out("plan"));

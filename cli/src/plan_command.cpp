@@ -78,6 +78,15 @@ int RunPlan(const PlanFlags& o) {
   if (!result.summary.IsSuccess()) {
     std::cerr << "galvaplan plan: failed: " << result.summary.message << "; nothing was written to "
               << o.out << "\n";
+    // Collocation's guesses know the obstacles only as geometry; where no guess leads round them
+    // (e.g. a disc across the start's tightest turn toward the waypoint) the sampling planner,
+    // which searches the dynamics, may find one. Not when the obstacles provably wall a
+    // waypoint off ("cannot be reached"): no method can.
+    if (o.method == "collocation" && !scenario.obstacles.empty() &&
+        result.summary.message.find("cannot be reached") == std::string::npos) {
+      std::cerr << "hint: --method ompl+collocation searches the dynamics for a way round the "
+                   "obstacles first and then optimizes it\n";
+    }
     return kExitJobFailed;
   }
   const PlanInfo info{o.method, "success", result.summary.solve_time, result.summary.iterations};
