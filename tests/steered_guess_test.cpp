@@ -23,7 +23,7 @@ model::Scenario Example(const std::string& name) {
 
 // A mean speed above 1.1 × the aligned cruise is out of reach for a law that swims aligned
 // (1.0 ×); on the 70° arcs the cell makes 1.99 ×, less in the swings between them (1.18–1.65 ×
-// on the five examples when written).
+// on the six examples when written; the wall 1.37 ×).
 constexpr double kOffAxisGain = 1.1;
 
 // The solver's defaults, which the law is called with.

@@ -68,13 +68,14 @@ class CollocationSolver {
     int max_refinements = 2;
     /// Guess when no warm start is given. kSteered (default): the schedule of a steering law
     /// that swims the optima's arcs (field 70° off the heading, a searched switch of side per
-    /// leg, round obstacles by the straight legs' corners), simulated, so the guess obeys the
+    /// leg, round obstacles by the straight legs' corners, each passed on its disc or through a
+    /// gate on its outer side, looking one corner ahead), simulated, so the guess obeys the
     /// dynamics; it ignores heading windows, and when its path meets a wall or an obstacle,
     /// loops, or misses a waypoint, or the first solve from it fails, the straight legs are
     /// used (the message says so). kStraightLegs: straight legs at cruise speed with the field
     /// along each leg (round obstacles, turning first to a waypoint behind). Measured
-    /// (docs/optimal_control.md): five of the seven examples 26–46 iterations from kSteered
-    /// against 52–81; 160 random chains 12–16 % fewer iterations, the same verified count,
+    /// (docs/optimal_control.md): six of the seven examples 26–46 iterations from kSteered
+    /// against 52–99; 160 random chains 12–16 % fewer iterations, the same verified count,
     /// optima within −0.3…+1.2 % in sum.
     InitialGuess initial_guess = InitialGuess::kSteered;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
