@@ -207,7 +207,8 @@ class SteeringLaw {
   // The best two-arc manoeuvre to the goal (lowest score): hold `first` for `hold` s, then the
   // other side until the hit (hold = +inf: the hit comes while holding). `next`: the following
   // target, if any, for the arrival penalty. No hit: time = +inf. `all` (optional) gets every
-  // manoeuvre that hits.
+  // manoeuvre that hits among those the pruning lets through (a branch is cut once it cannot
+  // beat the best score so far, so a slower hit found after a faster one is not offered).
   struct Manoeuvre {
     int first = 1;
     double hold = 0.0;
@@ -281,8 +282,9 @@ class SteeringLaw {
     return best;
   }
 
-  // Search, looking one target ahead: of the first kAheadTries manoeuvres by score, the first
-  // after whose arrival Search finds a manoeuvre to `after` (the best one when none has).
+  // Search, looking one target ahead: of the first kAheadTries manoeuvres Search offers, by
+  // score, the first after whose arrival Search finds a manoeuvre to `after` (the best one when
+  // none has).
   [[nodiscard]] Manoeuvre SearchAhead(const OverdampedDynamics::State& x0, const FieldVector& e0,
                                       int side, const Goal& goal, const Eigen::Vector2d* next,
                                       const Goal& after) const {
