@@ -59,55 +59,32 @@ BENCHMARK(BM_MeshSize)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
-// Exact against limited-memory Hessian on the same problems.
-void BM_Hessian(benchmark::State& state, const char* scenario, bool exact) {
+// Exact against limited-memory Hessian on the same problems: every example from the default
+// guess at 20 (the default), 50 and 100 intervals per leg (BM_Hessian/<name>_<exact|lbfgs>/N).
+// Newton's iteration count hardly depends on the mesh; the quasi-Newton's grows with it.
+void BM_Hessian(benchmark::State& state, const std::string& file, bool exact) {
   Options o;
   o.hessian = exact ? Options::Hessian::kExact : Options::Hessian::kLimitedMemory;
+  o.intervals_per_leg = static_cast<int>(state.range(0));
   o.max_iterations = 3000;
-  Run(state, Example(scenario), o);
+  Run(state, Example(file), o);
 }
-BENCHMARK_CAPTURE(BM_Hessian, straight_exact, "straight.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, straight_lbfgs, "straight.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, turn90_exact, "turn90.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, turn90_lbfgs, "turn90.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, uturn_exact, "uturn.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, uturn_lbfgs, "uturn.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, zigzag5_exact, "zigzag5.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, zigzag5_lbfgs, "zigzag5.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, obstacle_exact, "obstacle.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, obstacle_lbfgs, "obstacle.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, narrow_chamber_exact, "narrow_chamber.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, narrow_chamber_lbfgs, "narrow_chamber.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, wall_exact, "wall.yaml", true)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_Hessian, wall_lbfgs, "wall.yaml", false)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+const bool kHessiansRegistered = [] {
+  for (const char* name :
+       {"straight", "turn90", "uturn", "zigzag5", "obstacle", "narrow_chamber", "wall"}) {
+    for (const bool exact : {true, false}) {
+      benchmark::RegisterBenchmark(
+          ("BM_Hessian/" + std::string(name) + (exact ? "_exact" : "_lbfgs")).c_str(), BM_Hessian,
+          std::string(name) + ".yaml", exact)
+          ->Arg(20)
+          ->Arg(50)
+          ->Arg(100)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
+  }
+  return true;
+}();
 
 // Trapezoidal against Hermite–Simpson at the same mesh (both verified or not).
 void BM_Scheme(benchmark::State& state, const char* scenario, bool hermite_simpson, int n) {
