@@ -319,6 +319,40 @@ TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
   EXPECT_NEAR(std::abs(z[detail::Transcription::Index(t.nodes() - 1, 2)]), turn, 1e-9);
 }
 
+// The first leg turns first from 60° off the start heading (the start's heading is fixed; a
+// straight guess would turn it in one jump at the pinned node); later legs only from 135°.
+TEST(CollocationSolver, GuessForAFirstWaypointFarOffTheHeadingStartsWithATurn) {
+  model::Scenario s = Example("zigzag5.yaml");  // start at the origin heading +x
+  const double d = 700e-6, first_bearing = 100.0 * std::numbers::pi / 180.0;
+  const Eigen::Vector2d w0 = d * Eigen::Vector2d(std::cos(first_bearing), std::sin(first_bearing));
+  // The turn leaves the left circle (centre c = (0, r)) on the tangent to w0: with v = w0 − c
+  // and t = √(|v|² − r²), v is (t, −r) in the frame of the arrival heading θ, so θ = ∠v +
+  // atan(r/t).
+  const double r = model::TightestLeftTurn(s.cell, s.field.max_magnitude).radius;
+  const Eigen::Vector2d v = w0 - Eigen::Vector2d(0.0, r);
+  const double arrival =
+      std::atan2(v.y(), v.x()) + std::atan2(r, std::sqrt(v.squaredNorm() - r * r));
+  // The second waypoint 800 µm on, 100° to the left of the arrival heading.
+  const double second = arrival + 100.0 * std::numbers::pi / 180.0;
+  s.waypoints.resize(2);
+  s.waypoints[0].position = w0;
+  s.waypoints[1].position = w0 + 800e-6 * Eigen::Vector2d(std::cos(second), std::sin(second));
+  for (auto& w : s.waypoints)
+    w.heading.reset();
+  const detail::Transcription t(s, Options{}, 20);
+  const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
+  auto heading = [&](int node) { return z[detail::Transcription::Index(node, 2)]; };
+  // Node end0 is shared with the second leg, whose guess starts there.
+  const int end0 = t.LegEndNode(0);
+  for (int j = 0; j + 1 < end0; ++j)
+    EXPECT_LT(std::abs(heading(j + 1) - heading(j)), 0.5) << "node " << j;
+  EXPECT_NEAR(heading(end0 - 1), arrival, 1e-9);
+  // The second leg, as far off its arrival heading, is guessed straight along its line from its
+  // first node on.
+  EXPECT_NEAR(heading(end0), second, 1e-9);
+  EXPECT_NEAR(heading(t.LegEndNode(1) - 1), second, 1e-9);
+}
+
 // A waypoint 500 µm away, 70° to the right, lies inside the tightest right turning circle
 // (centre 290 µm to the right of the start: 249 µm from the waypoint). From the default guess
 // (straight at it) Ipopt stops at its iteration limit; the fallback guess turns left round the

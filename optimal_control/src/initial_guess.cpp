@@ -54,6 +54,16 @@ constexpr double kGuessClearance = 30e-6;
 // the cell backwards, left and right turns are then almost symmetric, and Ipopt spends its
 // iterations choosing one (the U-turn: 111 iterations). Such a leg starts with the tightest turn.
 constexpr double kTurnFirstBearing = 0.75 * std::numbers::pi;
+// The first leg turns first from 60° on: there the heading is the scenario's, fixed, and a
+// straight guess turns it at the pinned start node in one jump. On random three-waypoint chains
+// whose first leg lies up to 115° off the start heading, from the default guess (where the
+// steered one gives way; docs/optimal_control.md, "Initial guess"): 13, 2, 13 and 3 % fewer
+// iterations on four sets, one failure fewer, Σ durations −0.1…+0.2 %; 30°–60° measured alike.
+// At later waypoints the node is free, and a 60° threshold there was measured worse (the zigzag
+// from the straight legs: 62 → 188 iterations). Not when the waypoint is inside the tightest
+// circle on its side: turning toward it cannot reach it, and the other way round is a loop (one
+// chain of 60 ended 51 % slower so).
+constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 
 double Cruise(const model::Scenario& s) {
   return model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
@@ -66,13 +76,15 @@ FieldVector AlongHeading(const model::Scenario& s, double heading) {
   return s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi));
 }
 
-// Appends to `track` the way from its last point, heading `heading`, to `to`: the tightest turn
-// (field held at the turn's angle from the heading) toward `to`, left or right, whichever is
-// shorter, then straight at cruise speed. When `to` is inside both turning circles, straight.
-// Updates `heading` (unwrapped) to the arrival heading.
+// Appends to `track` the way from its last point, heading `heading`, to `to`: when `to` is more
+// than kTurnFirstBearing off the heading (or more than `turn_first_bearing` and outside the
+// tightest circle on its side), the tightest turn (field held at the turn's angle from the
+// heading) toward `to`, left or right, whichever is shorter, then straight at cruise speed;
+// otherwise straight. When `to` is inside both turning circles, straight. Updates `heading`
+// (unwrapped) to the arrival heading.
 void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn& turn,
                             const Eigen::Vector2d& to, bool direct, bool round_inside, int* rounded,
-                            Track& track, double& heading) {
+                            double turn_first_bearing, Track& track, double& heading) {
   const Eigen::Vector2d p = track.x.back().head<2>();
   const Eigen::Vector2d d = to - p;
   const Eigen::Vector2d forward(std::cos(heading), std::sin(heading));
@@ -89,7 +101,9 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
   const bool round =
       round_inside && direct && inside_own_circle && std::isfinite(y >= 0.0 ? via_right : via_left);
   if (round) ++*rounded;
-  const bool behind = std::abs(std::atan2(y, x)) > kTurnFirstBearing || round;
+  const double bearing = std::abs(std::atan2(y, x));
+  const bool behind =
+      round || bearing > kTurnFirstBearing || (bearing > turn_first_bearing && !inside_own_circle);
   if (behind && (std::isfinite(via_left) || std::isfinite(via_right))) {
     const double sign = via_left <= via_right ? 1.0 : -1.0;
     const double angle = sign > 0 ? left_angle : right_angle;
@@ -191,8 +205,10 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
     track.x.push_back({from.x(), from.y(), heading});
     track.e.push_back(AlongHeading(s, heading));
     for (std::size_t c = 1; c < corners.size(); ++c) {
+      const bool at_start = k == 0 && c == 1;
       AppendTurnThenStraight(s, turn, corners[c], corners.size() == 2, round_inside, &rounded,
-                             track, heading);
+                             at_start ? kTurnFirstBearingAtStart : kTurnFirstBearing, track,
+                             heading);
     }
     FillLeg(t, k, track, z);
     from = to;

@@ -17,12 +17,13 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
                                          const Eigen::Vector2d& to, double obstacle_margin);
 
 /// Straight legs at cruise speed (aligned at E_max) with the field along each leg; a leg to a
-/// waypoint more than 135° off the heading starts on the tightest turn; a leg that crosses an
-/// obstacle bends around it. With `round_inside`, a direct leg whose waypoint lies inside the
-/// tightest turning circle on its own side (unreachable by turning toward it) goes round the
-/// other side first — the fallback guess after the default one failed: as a default it made 13
-/// of 100 random chains 30–70 % slower that solve without it. `legs_rounded` gets the number of
-/// legs it changed.
+/// waypoint more than 135° off the heading — the first leg: more than 60° off the start heading,
+/// the waypoint outside the tightest circle on its side — starts on the tightest turn; a leg
+/// that crosses an obstacle bends around it. With `round_inside`, a direct leg whose waypoint
+/// lies inside the tightest turning circle on its own side (unreachable by turning toward it)
+/// goes round the other side first — the fallback guess after the default one failed: as a default
+/// it made 13 of 100 random chains 30–70 % slower that solve without it. `legs_rounded` gets the
+/// number of legs it changed.
 Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
                                   double obstacle_margin, bool round_inside = false,
                                   int* legs_rounded = nullptr);

@@ -25,7 +25,8 @@
 // once. The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ (a
 // C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
 // guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
-// than 135° off the heading starts on the tightest turn; a leg that crosses an obstacle bends
+// than 135° off the heading (the first leg: 60°, from the fixed start heading, when the waypoint
+// is outside the turn's circle) starts on the tightest turn; a leg that crosses an obstacle bends
 // round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
 // or any schedule (warm start). By default the guess is the simulated schedule of a steering law
 // that swims the optima's off-axis arcs (steered_guess.hpp), and the straight legs only where
