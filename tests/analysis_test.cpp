@@ -167,5 +167,49 @@ TEST(TurnThenStraight, MatchesTheGeometry) {
   EXPECT_TRUE(std::isinf(TurnThenStraight(0.0, r, r, &angle)));
 }
 
+// The away-then-toward arcs, checked by driving a unit-speed unicycle along them (curvature −1/r
+// for r·away, then +1/r for r·toward) with midpoint steps: it must end on the point, and a
+// slightly smaller first arc must leave the point strictly inside the second circle (so the
+// first arc is the least one). A midpoint step of ds on a circle falls short of the chord by
+// ds³/(24 r²), so the drive errs by ≤ L (ds/r)²/24: with each arc (≤ 2πr) in 10,000 steps,
+// ds/r ≤ 6.3e-4 and the error ≤ 2.1e-7 r (measured ≤ 1.1e-8 r); kDriveTol = 1e-6 r.
+TEST(AwayThenToward, DrivesOntoThePointWithTheLeastFirstArc) {
+  const double r = 290e-6, kDriveTol = 1e-6 * r;
+  const std::vector<Eigen::Vector2d> inside = {{0.5 * r, 0.3 * r},   {0.1 * r, 1.9 * r},
+                                               {-0.6 * r, 0.9 * r},  {0.9 * r, 1.2 * r},
+                                               {1e-3 * r, 0.05 * r}, {0.0, 1.0 * r}};
+  for (const Eigen::Vector2d& w : inside) {
+    double away = -1.0, toward = -1.0;
+    const double length = AwayThenToward(w.x(), w.y(), r, &away, &toward);
+    ASSERT_TRUE(std::isfinite(length)) << w.transpose();
+    EXPECT_GT(away, 0.0);
+    EXPECT_GE(toward, 0.0);
+    EXPECT_LT(toward, 2.0 * kPi);
+    EXPECT_NEAR(length, r * (away + toward), 1e-15);
+    double x = 0.0, y = 0.0, h = 0.0;
+    for (const auto& [arc, curvature] : {std::pair{away, -1.0 / r}, std::pair{toward, 1.0 / r}}) {
+      const int steps = 10000;
+      const double ds = r * arc / steps;
+      for (int i = 0; i < steps; ++i) {
+        const double mid = h + 0.5 * curvature * ds;
+        x += ds * std::cos(mid);
+        y += ds * std::sin(mid);
+        h += curvature * ds;
+      }
+    }
+    EXPECT_NEAR(x, w.x(), kDriveTol) << w.transpose();
+    EXPECT_NEAR(y, w.y(), kDriveTol) << w.transpose();
+    // A first arc 1e-4 rad shorter: the left circle through its end still holds the point.
+    const double a = away - 1e-4;
+    const Eigen::Vector2d centre(2.0 * r * std::sin(a), 2.0 * r * std::cos(a) - r);
+    EXPECT_LT((w - centre).norm(), r) << w.transpose();
+  }
+  double away = 0.0, toward = 0.0;
+  for (const Eigen::Vector2d& w : {Eigen::Vector2d(r, r), Eigen::Vector2d(0.5 * r, -0.3 * r),
+                                   Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(3.0 * r, r)}) {
+    EXPECT_TRUE(std::isinf(AwayThenToward(w.x(), w.y(), r, &away, &toward))) << w.transpose();
+  }
+}
+
 }  // namespace
 }  // namespace galvaplan::model

@@ -354,9 +354,10 @@ TEST(CollocationSolver, GuessForAFirstWaypointFarOffTheHeadingStartsWithATurn) {
 }
 
 // A waypoint 500 µm away, 70° to the right, lies inside the tightest right turning circle
-// (centre 290 µm to the right of the start: 249 µm from the waypoint). From the default guess
-// (straight at it) Ipopt stops at its iteration limit; the fallback guess turns left round the
-// other side, and the second solve succeeds (measured: 300 + 66 iterations, 1.595 s).
+// (centre 290 µm to the right of the start: 249 µm from the waypoint), so no right turn reaches
+// it. Straight at it, Ipopt stopped at its iteration limit, and the fallback guess round the
+// other side (a left loop) then solved it in 66 more iterations on a 1.595 s optimum. The first
+// leg's guess now turns away (left) and then right onto it: one solve, 64 iterations, 0.954 s.
 model::Scenario InsideTheRightTurningCircle() {
   model::Scenario s = Example("zigzag5.yaml");
   s.waypoints.resize(1);
@@ -365,23 +366,39 @@ model::Scenario InsideTheRightTurningCircle() {
   return s;
 }
 
+TEST(CollocationSolver, GuessTurnsAwayFromAFirstWaypointInsideTheTurningCircle) {
+  const model::Scenario s = InsideTheRightTurningCircle();
+  const detail::Transcription t(s, Options{}, 20);
+  const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
+  auto heading = [&](int node) { return z[detail::Transcription::Index(node, 2)]; };
+  const int last = t.nodes() - 1;
+  double highest = heading(0);
+  for (int j = 0; j < last; ++j) {
+    EXPECT_LT(std::abs(heading(j + 1) - heading(j)), 0.5) << "node " << j;
+    highest = std::max(highest, heading(j + 1));
+  }
+  EXPECT_GT(heading(1), 0.0);               // away: left
+  EXPECT_GT(highest - heading(last), 0.5);  // then back to the right
+  EXPECT_NEAR(z[detail::Transcription::Index(last, 0)], 170e-6 / detail::kMetresPerUnit, 1e-9);
+  EXPECT_NEAR(z[detail::Transcription::Index(last, 1)], -472e-6 / detail::kMetresPerUnit, 1e-9);
+}
+
 TEST(CollocationSolver, FallbackGuessGoesRoundAWaypointInsideTheTurningCircle) {
   const model::Scenario s = InsideTheRightTurningCircle();
   const detail::Transcription t(s, Options{}, 20);
   int rounded = -1;
-  const Eigen::VectorXd plain =
-      detail::StraightLegsGuess(t, s, Options{}.obstacle_margin, false, &rounded);
+  (void)detail::StraightLegsGuess(t, s, Options{}.obstacle_margin, false, &rounded);
   EXPECT_EQ(rounded, 0);
   const Eigen::VectorXd round =
       detail::StraightLegsGuess(t, s, Options{}.obstacle_margin, true, &rounded);
   EXPECT_EQ(rounded, 1);
-  // The plain guess points straight at the waypoint (heading −70°); the fallback turns left,
-  // the long way round, and arrives heading more than π/2 to the left of −70°.
-  const double last_plain = plain[detail::Transcription::Index(t.nodes() - 1, 2)];
-  const double last_round = round[detail::Transcription::Index(t.nodes() - 1, 2)];
-  EXPECT_NEAR(last_plain, std::atan2(-472.0, 170.0), 1e-9);
-  EXPECT_GT(round[detail::Transcription::Index(1, 2)], 0.0);
-  EXPECT_GT(last_round, last_plain + std::numbers::pi / 2);
+  // The fallback turns left only, the long way round (more than π), and never back.
+  for (int j = 0; j + 1 < t.nodes(); ++j) {
+    EXPECT_GE(round[detail::Transcription::Index(j + 1, 2)],
+              round[detail::Transcription::Index(j, 2)] - 1e-12)
+        << "node " << j;
+  }
+  EXPECT_GT(round[detail::Transcription::Index(t.nodes() - 1, 2)], std::numbers::pi);
   // Waypoints outside their turning circles (every example) get no fallback.
   for (const char* name : {"straight.yaml", "turn90.yaml", "uturn.yaml", "zigzag5.yaml"}) {
     const model::Scenario e = Example(name);
@@ -395,6 +412,9 @@ TEST(CollocationSolver, ReachesAWaypointInsideTheTurningCircle) {
   const model::Scenario s = InsideTheRightTurningCircle();
   const auto r = CollocationSolver().Solve(s);
   ExpectVerifiedWithinLimits(s, r);
+  // From the turning-away guess, without the fallback's second solve.
+  EXPECT_EQ(r.summary.solves, 1);
+  EXPECT_EQ(r.summary.message.find("far side"), std::string::npos) << r.summary.message;
 }
 
 // Between two nodes the path bulges from the chord by up to L²/(8 R_min) (9.7 µm for the

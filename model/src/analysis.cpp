@@ -2,6 +2,7 @@
 
 #include "galvaplan/model/dynamics.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -99,6 +100,24 @@ double TurnThenStraight(double x, double y, double r, double* turn_angle) {
   if (alpha > 2.0 * std::numbers::pi - 1e-9) alpha = 0.0;
   *turn_angle = alpha;
   return r * alpha + t;
+}
+
+double AwayThenToward(double x, double y, double r, double* away, double* toward) {
+  if (x * x + (y - r) * (y - r) >= r * r) return std::numeric_limits<double>::infinity();
+  const double a_cos = r + y, a_sin = x;  // (r + y) cos a + x sin a = k
+  const double k = (x * x + y * y + 2.0 * r * y + 4.0 * r * r) / (4.0 * r);
+  const double a =
+      std::atan2(a_sin, a_cos) + std::acos(std::clamp(k / std::hypot(a_cos, a_sin), -1.0, 1.0));
+  // From the left circle's centre c(a): to the switch point (r sin a, r cos a − r) and to the
+  // point; the left arc runs counter-clockwise from the one to the other.
+  const double cx = 2.0 * r * std::sin(a), cy = 2.0 * r * std::cos(a) - r;
+  const double ux = -r * std::sin(a), uy = -r * std::cos(a);
+  const double vx = x - cx, vy = y - cy;
+  double b = std::atan2(ux * vy - uy * vx, ux * vx + uy * vy);
+  if (b < 0.0) b += 2.0 * std::numbers::pi;
+  *away = a;
+  *toward = b;
+  return r * (a + b);
 }
 
 std::vector<ProfileSample> ForceProfile(const CellParameters& params, double field_magnitude,

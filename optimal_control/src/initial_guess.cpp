@@ -60,9 +60,10 @@ constexpr double kTurnFirstBearing = 0.75 * std::numbers::pi;
 // steered one gives way; docs/optimal_control.md, "Initial guess"): 13, 2, 13 and 3 % fewer
 // iterations on four sets, one failure fewer, Σ durations −0.1…+0.2 %; 30°–60° measured alike.
 // At later waypoints the node is free, and a 60° threshold there was measured worse (the zigzag
-// from the straight legs: 62 → 188 iterations). Not when the waypoint is inside the tightest
-// circle on its side: turning toward it cannot reach it, and the other way round is a loop (one
-// chain of 60 ended 51 % slower so).
+// from the straight legs: 62 → 188 iterations). A first waypoint inside the tightest circle on
+// its side, which no turn toward it reaches, is reached by turning away first and then toward it
+// (model::AwayThenToward; straight at it, Ipopt stopped at its iteration limit on such chains,
+// and going round the other way is a loop that put one chain of 60 on a 51 % slower optimum).
 constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 
 double Cruise(const model::Scenario& s) {
@@ -76,15 +77,38 @@ FieldVector AlongHeading(const model::Scenario& s, double heading) {
   return s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi));
 }
 
+// Appends to `track` an arc of the tightest turn from its last point, heading `heading`: `sign`
+// +1 left, −1 right, by `angle` ≥ 0, the field held at the turn's angle from the heading, in
+// pieces of ≤ 0.2 rad (none for angle 0). Updates `heading` (unwrapped).
+void AppendArc(const model::Scenario& s, const model::TightestTurn& turn, double sign, double angle,
+               Track& track, double& heading) {
+  const double r = turn.radius;
+  const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
+  const Eigen::Vector2d centre = track.x.back().head<2>() + sign * r * left;
+  double time = track.t.back();
+  const int pieces = static_cast<int>(std::ceil(angle / 0.2));
+  for (int i = 1; i <= pieces; ++i) {
+    const double h = heading + sign * angle * i / pieces;
+    const Eigen::Vector2d radial = -sign * r * Eigen::Vector2d(-std::sin(h), std::cos(h));
+    time += r * angle / pieces / turn.speed;
+    const double psi = h + sign * turn.field_angle;
+    track.t.push_back(time);
+    track.x.push_back({centre.x() + radial.x(), centre.y() + radial.y(), h});
+    track.e.push_back(s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi)));
+  }
+  heading += sign * angle;
+}
+
 // Appends to `track` the way from its last point, heading `heading`, to `to`: when `to` is more
-// than kTurnFirstBearing off the heading (or more than `turn_first_bearing` and outside the
-// tightest circle on its side), the tightest turn (field held at the turn's angle from the
-// heading) toward `to`, left or right, whichever is shorter, then straight at cruise speed;
-// otherwise straight. When `to` is inside both turning circles, straight. Updates `heading`
-// (unwrapped) to the arrival heading.
+// than kTurnFirstBearing off the heading (at the start, more than kTurnFirstBearingAtStart and
+// outside the tightest circle on its side), the tightest turn toward `to`, left or right,
+// whichever is shorter, then straight at cruise speed; at the start, when `to` is inside the
+// circle on its side (and within kTurnFirstBearing), the tightest turn away from it and then
+// toward it onto it; otherwise straight. When `to` is inside both turning circles, straight.
+// Updates `heading` (unwrapped) to the arrival heading.
 void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn& turn,
                             const Eigen::Vector2d& to, bool direct, bool round_inside, int* rounded,
-                            double turn_first_bearing, Track& track, double& heading) {
+                            bool at_start, Track& track, double& heading) {
   const Eigen::Vector2d p = track.x.back().head<2>();
   const Eigen::Vector2d d = to - p;
   const Eigen::Vector2d forward(std::cos(heading), std::sin(heading));
@@ -102,23 +126,21 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
       round_inside && direct && inside_own_circle && std::isfinite(y >= 0.0 ? via_right : via_left);
   if (round) ++*rounded;
   const double bearing = std::abs(std::atan2(y, x));
-  const bool behind =
-      round || bearing > kTurnFirstBearing || (bearing > turn_first_bearing && !inside_own_circle);
+  const bool behind = round || bearing > kTurnFirstBearing ||
+                      (at_start && bearing > kTurnFirstBearingAtStart && !inside_own_circle);
+  double away = 0.0, toward = 0.0;
+  const double own = y >= 0.0 ? 1.0 : -1.0;  // the side `to` is on
+  if (at_start && direct && inside_own_circle && !behind &&
+      std::isfinite(model::AwayThenToward(x, own * y, r, &away, &toward))) {
+    AppendArc(s, turn, -own, away, track, heading);
+    AppendArc(s, turn, own, toward, track, heading);
+    track.x.back().head<2>() = to;  // on it up to rounding
+    return;
+  }
   if (behind && (std::isfinite(via_left) || std::isfinite(via_right))) {
     const double sign = via_left <= via_right ? 1.0 : -1.0;
-    const double angle = sign > 0 ? left_angle : right_angle;
-    const Eigen::Vector2d centre = p + sign * r * left;
-    const int pieces = static_cast<int>(std::ceil(angle / 0.2));  // none when dead ahead
-    for (int i = 1; i <= pieces; ++i) {
-      const double h = heading + sign * angle * i / pieces;
-      const Eigen::Vector2d radial = -sign * r * Eigen::Vector2d(-std::sin(h), std::cos(h));
-      time += r * angle / pieces / turn.speed;
-      const double psi = h + sign * turn.field_angle;
-      track.t.push_back(time);
-      track.x.push_back({centre.x() + radial.x(), centre.y() + radial.y(), h});
-      track.e.push_back(s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi)));
-    }
-    heading += sign * angle;
+    AppendArc(s, turn, sign, sign > 0 ? left_angle : right_angle, track, heading);
+    time = track.t.back();
   } else {
     // The heading and field jump to the segment's at its start (at a leg's first point, in
     // place; at a corner, a second point at the same time).
@@ -205,10 +227,8 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
     track.x.push_back({from.x(), from.y(), heading});
     track.e.push_back(AlongHeading(s, heading));
     for (std::size_t c = 1; c < corners.size(); ++c) {
-      const bool at_start = k == 0 && c == 1;
       AppendTurnThenStraight(s, turn, corners[c], corners.size() == 2, round_inside, &rounded,
-                             at_start ? kTurnFirstBearingAtStart : kTurnFirstBearing, track,
-                             heading);
+                             k == 0 && c == 1, track, heading);
     }
     FillLeg(t, k, track, z);
     from = to;

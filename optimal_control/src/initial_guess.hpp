@@ -18,7 +18,8 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
 
 /// Straight legs at cruise speed (aligned at E_max) with the field along each leg; a leg to a
 /// waypoint more than 135° off the heading — the first leg: more than 60° off the start heading,
-/// the waypoint outside the tightest circle on its side — starts on the tightest turn; a leg
+/// the waypoint outside the tightest circle on its side — starts on the tightest turn; a first
+/// waypoint inside that circle is reached by the tightest turn away from it, then toward it; a leg
 /// that crosses an obstacle bends around it. With `round_inside`, a direct leg whose waypoint
 /// lies inside the tightest turning circle on its own side (unreachable by turning toward it)
 /// goes round the other side first — the fallback guess after the default one failed: as a default

@@ -66,6 +66,17 @@ TightestTurn TightestLeftTurn(const CellParameters& params, double field_magnitu
 /// turns: call with −y.
 double TurnThenStraight(double x, double y, double r, double* turn_angle);
 
+/// Length [m] of the two-arc path from the origin, heading +x, to a point (x, y) [m] inside the
+/// left circle of radius r [m] (centre (0, r)), which no left turn reaches: a right arc by
+/// *away, the least that lets a left arc of radius r through the point (tangent to the first at
+/// the switch), then that left arc by *toward, both in [0, 2π); the heading on arrival is
+/// *toward − *away. With a = *away the left circle's centre is c(a) = (2r sin a, 2r cos a − r),
+/// and |(x, y) − c(a)| = r gives (r + y) cos a + x sin a = (x² + y² + 2ry + 4r²) / 4r, whose
+/// least positive root is atan2(x, r + y) + acos(that / hypot(x, r + y)). +∞ when the point is
+/// not inside the circle. Points inside the right circle: call with −y (the arcs then turn left,
+/// then right).
+double AwayThenToward(double x, double y, double r, double* away, double* toward);
+
 /// One row of the torque/propulsion/potential profile (Figs. 5 and 6).
 struct ProfileSample {
   double relative_angle = 0.0;  ///< φ [rad]

@@ -26,7 +26,8 @@
 // C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
 // guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
 // than 135° off the heading (the first leg: 60°, from the fixed start heading, when the waypoint
-// is outside the turn's circle) starts on the tightest turn; a leg that crosses an obstacle bends
+// is outside the turn's circle) starts on the tightest turn; a first waypoint inside that circle
+// is reached by turning away, then toward it; a leg that crosses an obstacle bends
 // round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
 // or any schedule (warm start). By default the guess is the simulated schedule of a steering law
 // that swims the optima's off-axis arcs (steered_guess.hpp), and the straight legs only where
