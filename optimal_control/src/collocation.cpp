@@ -348,7 +348,8 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
                                                           options_.obstacle_margin, true, &rounded);
         if (rounded > 0) {
           // On 100 random three-waypoint chains: 4 failures from the straight legs, all four
-          // solved from this one (docs/optimal_control.md).
+          // solved from this one (docs/optimal_control.md); since the first leg's guess turns
+          // away from a waypoint inside its turning circle, 1 of seeds 1001–1100 (was 3).
           z = std::move(round);
           fallback_note += std::string("the straight legs ended in ") + TerminationName(t) +
                            "; from the guess round the far side of " + std::to_string(rounded) +
