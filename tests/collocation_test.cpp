@@ -319,6 +319,32 @@ TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
   EXPECT_NEAR(std::abs(z[detail::Transcription::Index(t.nodes() - 1, 2)]), turn, 1e-9);
 }
 
+// The straight legs' field sits inside its bounds by more than Ipopt's bound push (κ₁ = κ₂ =
+// 1e-2: the slack of |E|² ≤ E_max² starts ≥ 0.2475 (V/cm)² inside at 5 V/cm), so the guess starts
+// primal feasible there (at E_max it started 0.245 off, the channel's inf_pr at iteration 0), and
+// the segments are timed at the aligned speed of the field they carry.
+TEST(CollocationSolver, StraightLegsFieldIsInsideItsBoundsAndTimesTheLegs) {
+  const model::Scenario s = Example("straight.yaml");  // one leg, 1 mm straight ahead
+  const detail::Transcription t(s, Options{}, 20);
+  const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
+  const double e_max = s.field.max_magnitude / detail::kVoltsPerMetrePerUnit;
+  const double e_min = s.field.min_magnitude / detail::kVoltsPerMetrePerUnit;
+  constexpr double kBoundPush = 1e-2;  // Ipopt's bound_push and bound_frac defaults
+  const double push = kBoundPush * std::max(1.0, e_max * e_max);
+  double magnitude = 0.0;
+  for (int j = 0; j < t.nodes(); ++j) {
+    const double e2 = std::pow(z[detail::Transcription::Index(j, 3)], 2) +
+                      std::pow(z[detail::Transcription::Index(j, 4)], 2);
+    EXPECT_LT(e2, e_max * e_max - push) << "node " << j;
+    EXPECT_GT(e2, e_min * e_min + push) << "node " << j;
+    magnitude = std::sqrt(e2);
+  }
+  // The whole leg at one speed: duration × the aligned terminal speed at |E| = the distance.
+  constexpr double kTimingTol = 1e-12;  // the same division, a few roundings
+  const double speed = model::TerminalSpeed(s.cell, 0.0, magnitude * detail::kVoltsPerMetrePerUnit);
+  EXPECT_NEAR(z[t.DurationIndex(0)] * speed / 1000e-6, 1.0, kTimingTol);
+}
+
 // The first leg turns first from 60° off the start heading (the start's heading is fixed; a
 // straight guess would turn it in one jump at the pinned node); later legs only from 135°.
 TEST(CollocationSolver, GuessForAFirstWaypointFarOffTheHeadingStartsWithATurn) {
@@ -357,7 +383,8 @@ TEST(CollocationSolver, GuessForAFirstWaypointFarOffTheHeadingStartsWithATurn) {
 // (centre 290 µm to the right of the start: 249 µm from the waypoint), so no right turn reaches
 // it. Straight at it, Ipopt stopped at its iteration limit, and the fallback guess round the
 // other side (a left loop) then solved it in 66 more iterations on a 1.595 s optimum. The first
-// leg's guess now turns away (left) and then right onto it: one solve, 64 iterations, 0.954 s.
+// leg's guess now turns away (left) and then right onto it: one solve, 69 iterations, 0.954 s
+// (64 with the straight segments at E_max).
 model::Scenario InsideTheRightTurningCircle() {
   model::Scenario s = Example("zigzag5.yaml");
   s.waypoints.resize(1);

@@ -120,8 +120,10 @@ TEST(CollocationSolver, SteeredGuessIsTheDefaultAndSolvesTheZigzag) {
 }
 
 // The scenario solved from the steered guess and from the straight legs: both must succeed, the
-// steered one (used, not given way) in under 3/4 of the iterations (deterministic: same inputs,
+// steered one (used, not given way) in under 4/5 of the iterations (deterministic: same inputs,
 // same iterations) and on an optimum no slower (1 % tolerance: the objective is flat near it).
+// The margin was 3/4 until the straight legs' field moved off E_max (to 0.8 E_max), which took
+// the straight run from them 56 → 47 iterations (the steered guess: 35) and the wall 99 → 62 (42).
 void ExpectSteeredBeatsStraightLegs(const model::Scenario& s, int max_solves) {
   Options o;
   o.initial_guess = Options::InitialGuess::kStraightLegs;
@@ -132,11 +134,11 @@ void ExpectSteeredBeatsStraightLegs(const model::Scenario& s, int max_solves) {
   ASSERT_TRUE(steered.summary.IsSuccess()) << steered.summary.FullReport();
   EXPECT_EQ(steered.summary.message.find("steered"), std::string::npos) << steered.summary.message;
   EXPECT_LE(steered.summary.solves, max_solves);
-  EXPECT_LT(steered.summary.iterations, straight.summary.iterations * 3 / 4);
+  EXPECT_LT(5 * steered.summary.iterations, 4 * straight.summary.iterations);
   EXPECT_LT(steered.summary.duration, straight.summary.duration * 1.01);
 }
 
-// The margin is wide (35 against 56 when written).
+// 35 against 47 iterations (56 when written, with the straight legs' field at E_max).
 TEST(CollocationSolver, SteeredGuessNeedsFewerIterationsOnTheStraightLeg) {
   ExpectSteeredBeatsStraightLegs(Example("straight.yaml"), 1);
 }

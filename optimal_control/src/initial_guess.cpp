@@ -66,15 +66,34 @@ constexpr double kTurnFirstBearing = 0.75 * std::numbers::pi;
 // and going round the other way is a loop that put one chain of 60 on a 51 % slower optimum).
 constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 
-double Cruise(const model::Scenario& s) {
-  return model::TerminalSpeed(s.cell, 0.0, s.field.max_magnitude);
+// The straight segments' field, as a fraction of E_max. At E_max itself every node sits on the
+// bound |E|² ≤ E_max²: Ipopt pushes the slack inside (bound_push: 0.25 (V/cm)² at 5 V/cm, the
+// inf_pr of 0.245 at the channel's iteration 0) and spends its first barrier problem pulling the
+// field off the bound. Measured from the default guess (docs/optimal_control.md, "Initial
+// guess"), fractions 1.0/0.9/0.85/0.8/0.75/0.7/0.6 on four sets of random chains (seeds 1–40,
+// 41–100, 1001–1060, the 40 obstacle scenarios): 17,515/16,752/16,222/15,998/16,280/17,354/
+// 17,725 iterations; 0.8 on two fresh sets (101–160, 2001–2060): −10 % iterations, the largest
+// 266 → 174 and 437 → 188, Σ durations −0.2/−0.7 %, the same verified count. Turns (AppendArc)
+// stay at E_max: the tightest turn's radius does not depend on |E|, and arcs at 0.8 E_max were
+// measured worse (17,237).
+constexpr double kGuessFieldFraction = 0.8;
+
+// The straight segments' |E|: kGuessFieldFraction · E_max, or E_min when that is higher.
+double GuessMagnitude(const model::Scenario& s) {
+  return std::max(kGuessFieldFraction * s.field.max_magnitude, s.field.min_magnitude);
 }
 
-// The field at E_max slightly off the heading (kGuessFieldOffset): exactly aligned, the aligned
-// path is a saddle of minimum time (weaving is faster) and Ipopt crawls off it.
+// The speed of the straight segments: aligned, at the guess's field.
+double Cruise(const model::Scenario& s) {
+  return model::TerminalSpeed(s.cell, 0.0, GuessMagnitude(s));
+}
+
+// The field at GuessMagnitude slightly off the heading (kGuessFieldOffset): exactly
+// aligned, the aligned path is a saddle of minimum time (weaving is faster) and Ipopt crawls off
+// it.
 FieldVector AlongHeading(const model::Scenario& s, double heading) {
   const double psi = heading + kGuessFieldOffset;
-  return s.field.max_magnitude * FieldVector(std::cos(psi), std::sin(psi));
+  return GuessMagnitude(s) * FieldVector(std::cos(psi), std::sin(psi));
 }
 
 // Appends to `track` an arc of the tightest turn from its last point, heading `heading`: `sign`

@@ -16,7 +16,8 @@ namespace galvaplan::optimal_control::detail {
 std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::Vector2d& from,
                                          const Eigen::Vector2d& to, double obstacle_margin);
 
-/// Straight legs at cruise speed (aligned at E_max) with the field along each leg; a leg to a
+/// Straight legs at cruise speed (aligned, at 0.8 E_max: inside the field's bound, see
+/// kGuessFieldFraction) with the field along each leg; a leg to a
 /// waypoint more than 135° off the heading — the first leg: more than 60° off the start heading,
 /// the waypoint outside the tightest circle on its side — starts on the tightest turn; a first
 /// waypoint inside that circle is reached by the tightest turn away from it, then toward it; a leg

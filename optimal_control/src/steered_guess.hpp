@@ -24,8 +24,9 @@
 // still meets a wall or an obstacle (the weave between searches is blind to them), loops (its
 // heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no guess,
 // and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on six of
-// the seven examples 26–46 iterations against 52–99 from the straight legs; on 160 random
-// three-waypoint chains 12–16 % fewer iterations, optima within −0.3…+1.2 % in sum.
+// the seven examples 26–46 iterations against 47–86 from the straight legs (52–99 with their
+// field at E_max, when the following was measured); on 160 random three-waypoint chains 12–16 %
+// fewer iterations, optima within −0.3…+1.2 % in sum.
 #pragma once
 
 #include <optional>

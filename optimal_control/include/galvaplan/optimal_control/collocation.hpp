@@ -24,7 +24,8 @@
 // forward-mode automatic differentiation (nested for second order), with the sparsity computed
 // once. The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ (a
 // C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
-// guess: straight legs at cruise speed with the field along each leg; a leg to a waypoint more
+// guess: straight legs at cruise speed with the field along each leg (at 0.8 E_max, off the
+// bound); a leg to a waypoint more
 // than 135° off the heading (the first leg: 60°, from the fixed start heading, when the waypoint
 // is outside the turn's circle) starts on the tightest turn; a first waypoint inside that circle
 // is reached by turning away, then toward it; a leg that crosses an obstacle bends
@@ -75,10 +76,11 @@ class CollocationSolver {
     /// dynamics; it ignores heading windows, and when its path meets a wall or an obstacle,
     /// loops, or misses a waypoint, or the first solve from it fails, the straight legs are
     /// used (the message says so). kStraightLegs: straight legs at cruise speed with the field
-    /// along each leg (round obstacles, turning first to a waypoint behind). Measured
-    /// (docs/optimal_control.md): six of the seven examples 26–46 iterations from kSteered
-    /// against 52–99; 160 random chains 12–16 % fewer iterations, the same verified count,
-    /// optima within −0.3…+1.2 % in sum.
+    /// along each leg at 0.8 E_max (round obstacles, turning first to a waypoint behind).
+    /// Measured (docs/optimal_control.md): six of the seven examples 26–46 iterations from
+    /// kSteered against 47–86 from kStraightLegs (the channel, where the law gives way, 42);
+    /// with the straight legs at E_max, 160 random chains 12–16 % fewer iterations from
+    /// kSteered, the same verified count, optima within −0.3…+1.2 % in sum.
     InitialGuess initial_guess = InitialGuess::kSteered;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
     Hessian hessian = Hessian::kExact;
