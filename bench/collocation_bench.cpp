@@ -86,6 +86,34 @@ const bool kHessiansRegistered = [] {
   return true;
 }();
 
+// Exact against limited-memory Hessian on the mesh-size problem above (the U-turn, no
+// refinement), 25 → 400 intervals (at 800 the limited-memory solve did not converge in 5000
+// iterations; exact: 71).
+void BM_HessianMesh(benchmark::State& state, bool exact) {
+  Options o;
+  o.hessian = exact ? Options::Hessian::kExact : Options::Hessian::kLimitedMemory;
+  o.intervals_per_leg = static_cast<int>(state.range(0));
+  o.max_refinements = 0;
+  o.max_iterations = 3000;
+  Run(state, Example("uturn.yaml"), o);
+}
+BENCHMARK_CAPTURE(BM_HessianMesh, exact, true)
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_HessianMesh, lbfgs, false)
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
 // Trapezoidal against Hermite–Simpson at the same mesh (both verified or not).
 void BM_Scheme(benchmark::State& state, const char* scenario, bool hermite_simpson, int n) {
   Options o;
