@@ -97,22 +97,21 @@ void BM_HessianMesh(benchmark::State& state, bool exact) {
   o.max_iterations = 3000;
   Run(state, Example("uturn.yaml"), o);
 }
-BENCHMARK_CAPTURE(BM_HessianMesh, exact, true)
-    ->Arg(25)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
-    ->Arg(400)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_HessianMesh, lbfgs, false)
-    ->Arg(25)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
-    ->Arg(400)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+const bool kHessianMeshRegistered = [] {
+  for (const bool exact : {true, false}) {
+    benchmark::RegisterBenchmark(
+        (std::string("BM_HessianMesh/") + (exact ? "exact" : "lbfgs")).c_str(), BM_HessianMesh,
+        exact)
+        ->Arg(25)
+        ->Arg(50)
+        ->Arg(100)
+        ->Arg(200)
+        ->Arg(400)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  return true;
+}();
 
 // Trapezoidal against Hermite–Simpson at the same mesh (both verified or not).
 void BM_Scheme(benchmark::State& state, const char* scenario, bool hermite_simpson, int n) {
