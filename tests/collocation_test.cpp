@@ -323,8 +323,7 @@ TEST(CollocationSolver, GuessForAWaypointBehindStartsWithATurn) {
 // 1e-2: the slack of |E|² ≤ E_max² starts ≥ 0.2475 (V/cm)² inside at 5 V/cm), so the guess starts
 // primal feasible there (at E_max it started 0.245 off, the channel's inf_pr at iteration 0), and
 // the segments are timed at the aligned speed of the field they carry.
-TEST(CollocationSolver, StraightLegsFieldIsInsideItsBoundsAndTimesTheLegs) {
-  const model::Scenario s = Example("straight.yaml");  // one leg, 1 mm straight ahead
+void ExpectStraightLegFieldInsideBoundsAndTimed(const model::Scenario& s) {
   const detail::Transcription t(s, Options{}, 20);
   const Eigen::VectorXd z = detail::StraightLegsGuess(t, s, Options{}.obstacle_margin);
   const double e_max = s.field.max_magnitude / detail::kVoltsPerMetrePerUnit;
@@ -343,6 +342,14 @@ TEST(CollocationSolver, StraightLegsFieldIsInsideItsBoundsAndTimesTheLegs) {
   constexpr double kTimingTol = 1e-12;  // the same division, a few roundings
   const double speed = model::TerminalSpeed(s.cell, 0.0, magnitude * detail::kVoltsPerMetrePerUnit);
   EXPECT_NEAR(z[t.DurationIndex(0)] * speed / 1000e-6, 1.0, kTimingTol);
+}
+
+TEST(CollocationSolver, StraightLegsFieldIsInsideItsBoundsAndTimesTheLegs) {
+  model::Scenario s = Example("straight.yaml");  // one leg, 1 mm straight ahead
+  ExpectStraightLegFieldInsideBoundsAndTimed(s);
+  // A narrow band of magnitudes, E_min above 0.8 E_max: the guess stays inside it.
+  s.field.min_magnitude = 0.9 * s.field.max_magnitude;
+  ExpectStraightLegFieldInsideBoundsAndTimed(s);
 }
 
 // The first leg turns first from 60° off the start heading (the start's heading is fixed; a

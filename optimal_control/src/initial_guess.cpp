@@ -78,9 +78,11 @@ constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 // measured worse (17,237).
 constexpr double kGuessFieldFraction = 0.8;
 
-// The straight segments' |E|: kGuessFieldFraction · E_max, or E_min when that is higher.
+// The straight segments' |E|: kGuessFieldFraction · E_max, or midway between the bounds when
+// E_min is above that (inside both bounds unless they coincide).
 double GuessMagnitude(const model::Scenario& s) {
-  return std::max(kGuessFieldFraction * s.field.max_magnitude, s.field.min_magnitude);
+  const double e = kGuessFieldFraction * s.field.max_magnitude;
+  return e > s.field.min_magnitude ? e : 0.5 * (s.field.min_magnitude + s.field.max_magnitude);
 }
 
 // The speed of the straight segments: aligned, at the guess's field.
