@@ -17,8 +17,8 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
                                          const Eigen::Vector2d& to, double obstacle_margin);
 
 /// Straight legs at cruise speed (aligned, at 0.8 E_max: inside the field's bound, see
-/// kGuessFieldFraction) with the field along each leg; a leg to a
-/// waypoint more than 135° off the heading — the first leg: more than 60° off the start heading,
+/// kGuessFieldFraction) with the field along each leg; a leg to a waypoint more than 135° off
+/// the heading — the first leg: more than 60° off the start heading,
 /// the waypoint outside the tightest circle on its side — starts on the tightest turn; a first
 /// waypoint inside that circle is reached by the tightest turn away from it, then toward it; a leg
 /// that crosses an obstacle bends around it. With `round_inside`, a direct leg whose waypoint

@@ -25,21 +25,21 @@
 // once. The kink of F at |L cos θ| = l is smoothed over a band of kink_smoothing · l² in L²cos²φ (a
 // C² blend of Eq. 6's two branches); the verification on the exact full model bounds it. Initial
 // guess: straight legs at cruise speed with the field along each leg (at 0.8 E_max, off the
-// bound); a leg to a waypoint more
-// than 135° off the heading (the first leg: 60°, from the fixed start heading, when the waypoint
-// is outside the turn's circle) starts on the tightest turn; a first waypoint inside that circle
-// is reached by turning away, then toward it; a leg that crosses an obstacle bends
-// round it by one corner, or, when that is blocked too, follows a grid shortest path pulled taut;
-// or any schedule (warm start). By default the guess is the simulated schedule of a steering law
-// that swims the optima's off-axis arcs (steered_guess.hpp), and the straight legs only where
-// that law gives way (walls, obstacles, loops, misses, a failed solve). When the first solve from
-// the default guess fails, legs to a waypoint inside the tightest turning circle on its side are
-// rebuilt round the other side and the solve is repeated once. Mesh refinement: after each solve
-// the schedule is verified on the full model; if it fails, every interval whose local error (the
-// node against an accurate integration from the previous node) exceeds a tolerance from the margins
-// is halved, and the solver restarts from the interpolated solution (with a small fixed barrier),
-// up to max_refinements. Ipopt runs a monotone barrier (μ₀ = 1e-2; 1e-4 from a warm start) and
-// solves its KKT systems with galvaplan's sparse LDLᵀ (linear_solver).
+// bound); a leg to a waypoint more than 135° off the heading (the first leg: 60°, from the fixed
+// start heading, when the waypoint is outside the turn's circle) starts on the tightest turn; a
+// first waypoint inside that circle is reached by turning away, then toward it; a leg that
+// crosses an obstacle bends round it by one corner, or, when that is blocked too, follows a grid
+// shortest path pulled taut; or any schedule (warm start). By default the guess is the simulated
+// schedule of a steering law that swims the optima's off-axis arcs (steered_guess.hpp), and the
+// straight legs only where that law gives way (walls, obstacles, loops, misses, a failed solve).
+// When the first solve from the default guess fails, legs to a waypoint inside the tightest turning
+// circle on its side are rebuilt round the other side and the solve is repeated once. Mesh
+// refinement: after each solve the schedule is verified on the full model; if it fails, every
+// interval whose local error (the node against an accurate integration from the previous node)
+// exceeds a tolerance from the margins is halved, and the solver restarts from the interpolated
+// solution (with a small fixed barrier), up to max_refinements. Ipopt runs a monotone barrier (μ₀ =
+// 1e-2; 1e-4 from a warm start) and solves its KKT systems with galvaplan's sparse LDLᵀ
+// (linear_solver).
 #pragma once
 
 #include <optional>
