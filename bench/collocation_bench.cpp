@@ -183,11 +183,25 @@ std::vector<galvaplan::model::Scenario> RandomChains(int count) {
     std::uniform_real_distribution<double> length(500e-6, 1200e-6), turn(-2.0, 2.0);
     Eigen::Vector2d at(0.0, 0.0);
     double direction = 0.0;
+    int rejected = 0;  // in a row
     while (s.waypoints.size() < 3) {
+      // A chain can corner itself: near the box's corner, heading out, no draw within ±2 rad
+      // lands inside (seeds 202, 727, 2013, … would loop for ever). Such a chain starts again.
+      // Seeds 1–40 never reject more than 161 draws in a row, so their chains are unchanged.
+      if (rejected > 10000) {
+        s.waypoints.clear();
+        at.setZero();
+        direction = 0.0;
+        rejected = 0;
+      }
       const double bearing = direction + turn(rng);
       const Eigen::Vector2d next =
           at + length(rng) * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
-      if (next.x() < -700e-6 || next.x() > 4700e-6 || std::abs(next.y()) > 1700e-6) continue;
+      if (next.x() < -700e-6 || next.x() > 4700e-6 || std::abs(next.y()) > 1700e-6) {
+        ++rejected;
+        continue;
+      }
+      rejected = 0;
       galvaplan::model::Waypoint w;
       w.position = next;
       w.radius = 40e-6;
