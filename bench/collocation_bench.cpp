@@ -40,14 +40,18 @@ void Run(benchmark::State& state, const galvaplan::model::Scenario& scenario, co
   state.counters["max_miss_um"] = r.verification.max_miss * 1e6;
 }
 
-// Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement, up to 1000 iterations.
-void BM_MeshSize(benchmark::State& state) {
+// Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement, up to 3000 iterations.
+Options MeshSizeOptions(const benchmark::State& state) {
   Options o;
   o.intervals_per_leg = static_cast<int>(state.range(0));
   o.max_refinements = 0;
-  // From the straight legs N ≥ 400 needed more than the default 300 iterations (383 and 516).
-  o.max_iterations = 1000;
-  Run(state, Example("uturn.yaml"), o);
+  // From the straight legs N ≥ 400 needed more than the default 300 iterations (383 and 516);
+  // the limited-memory Hessian 1,643 at N = 400.
+  o.max_iterations = 3000;
+  return o;
+}
+void BM_MeshSize(benchmark::State& state) {
+  Run(state, Example("uturn.yaml"), MeshSizeOptions(state));
 }
 BENCHMARK(BM_MeshSize)
     ->Arg(25)
@@ -86,32 +90,22 @@ const bool kHessiansRegistered = [] {
   return true;
 }();
 
-// Exact against limited-memory Hessian on the mesh-size problem above (the U-turn, no
-// refinement), 25 → 400 intervals (at 800 the limited-memory solve did not converge in 5000
-// iterations; exact: 71).
-void BM_HessianMesh(benchmark::State& state, bool exact) {
-  Options o;
-  o.hessian = exact ? Options::Hessian::kExact : Options::Hessian::kLimitedMemory;
-  o.intervals_per_leg = static_cast<int>(state.range(0));
-  o.max_refinements = 0;
-  o.max_iterations = 3000;
+// The mesh-size problem with Ipopt's limited-memory Hessian, against BM_MeshSize's exact one
+// in the same process, 25 → 400 intervals (at 800 it did not converge in 5000 iterations;
+// exact: 71).
+void BM_MeshSizeLimitedMemory(benchmark::State& state) {
+  Options o = MeshSizeOptions(state);
+  o.hessian = Options::Hessian::kLimitedMemory;
   Run(state, Example("uturn.yaml"), o);
 }
-const bool kHessianMeshRegistered = [] {
-  for (const bool exact : {true, false}) {
-    benchmark::RegisterBenchmark(
-        (std::string("BM_HessianMesh/") + (exact ? "exact" : "lbfgs")).c_str(), BM_HessianMesh,
-        exact)
-        ->Arg(25)
-        ->Arg(50)
-        ->Arg(100)
-        ->Arg(200)
-        ->Arg(400)
-        ->Unit(benchmark::kMillisecond)
-        ->Iterations(1);
-  }
-  return true;
-}();
+BENCHMARK(BM_MeshSizeLimitedMemory)
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 // Trapezoidal against Hermite–Simpson at the same mesh (both verified or not).
 void BM_Scheme(benchmark::State& state, const char* scenario, bool hermite_simpson, int n) {
