@@ -94,15 +94,24 @@ TEST(MonteCarlo, IdenticalBySeedWhateverTheThreadCount) {
 }
 
 TEST(MonteCarlo, EveryCellOfFigure8CompletesTheUTurn) {
-  // Sec. 3.5: from 180° (zero torque), the spiral and the noise make all ten cells turn.
+  // Sec. 3.5: from 180° (zero torque), the spiral and the noise make all ten cells turn. With
+  // its own spiral phase a cell may turn either way: to 15° or to 360° − 15°.
   SimulationOptions so;
   so.duration = 15.0;
   so.events.push_back(SimulationEvent::HeadingCrossing(15 * kDeg, true));
+  so.events.push_back(SimulationEvent::HeadingCrossing(345 * kDeg, true));
   const auto cells =
       RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, std::numbers::pi),
                     FieldSchedule::Constant(FieldVector(500, 0)), so, Figure8Options(0, 2006));
-  for (const CellOutcome& c : cells)
+  int clockwise = 0;
+  for (const CellOutcome& c : cells) {
     EXPECT_TRUE(c.result.stopped_by_event);
+    clockwise += c.result.final_state[FullDynamics::kHeading] < std::numbers::pi;
+  }
+  // The phases are uniform: both ways occur among ten cells (each way has probability ~1/2;
+  // all ten one way has probability ~2e-3, and this seed is fixed).
+  EXPECT_GT(clockwise, 0);
+  EXPECT_LT(clockwise, 10);
   // Without the sway the cell stays at the equilibrium φ = π.
   MonteCarloOptions still = Figure8Options(0, 2006);
   still.sway = false;
@@ -110,6 +119,45 @@ TEST(MonteCarlo, EveryCellOfFigure8CompletesTheUTurn) {
   const auto stuck = RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, std::numbers::pi),
                                    FieldSchedule::Constant(FieldVector(500, 0)), so, still);
   EXPECT_FALSE(stuck[0].result.stopped_by_event);
+}
+
+TEST(MonteCarlo, EachCellHasItsOwnSpiralPhase) {
+  // Without noise, cells differ only by their phase: with random phases the ten paths differ;
+  // with the paper's fixed phase they coincide bit for bit.
+  SimulationOptions so;
+  so.duration = 2.0;
+  MonteCarloOptions o = Figure8Options(0, 5);
+  o.sway_parameters.noise_magnitude = 0.0;
+  const auto start = FullDynamics::AtRest(0, 0, 0.5);
+  const FieldSchedule field = FieldSchedule::Constant(FieldVector(500, 0));
+  const auto random = RunMonteCarlo(CellParameters{}, start, field, so, o);
+  o.random_phase = false;
+  const auto fixed = RunMonteCarlo(CellParameters{}, start, field, so, o);
+  for (std::size_t i = 1; i < random.size(); ++i) {
+    EXPECT_NE(random[i].result.final_state, random[0].result.final_state) << i;
+    EXPECT_EQ(fixed[i].result.final_state, fixed[0].result.final_state) << i;
+  }
+  const double p = DrawSwayPhase(5, 3);
+  EXPECT_GE(p, 0.0);
+  EXPECT_LT(p, 2 * std::numbers::pi);
+  EXPECT_EQ(p, DrawSwayPhase(5, 3));
+  EXPECT_NE(p, DrawSwayPhase(5, 4));
+}
+
+TEST(SwayPath, PhaseShiftsTheSpiralAndTheRateIsItsDerivative) {
+  SwayParameters p;
+  p.noise_magnitude = 0.0;
+  p.phase = 1.1;
+  const SwayPath sway(p, 10.0, 1);
+  // Central differences: error ~ h² φ̄''' / 6 with |φ̄'''| ≲ 100 rad/s³ → 2e-9 at h = 1e-5, plus
+  // rounding 1e-16 / h = 1e-11.
+  constexpr double kH = 1e-5, kTol = 1e-8;
+  for (double t : {0.0, 0.3, 1.7, 4.2}) {
+    EXPECT_NEAR(sway.SpiralAngle(t), std::atan(-2.0 * std::sin(2.0 * t + 1.1)), 1e-15);
+    const double fd = (sway.SpiralAngle(t + kH) - sway.SpiralAngle(t - kH)) / (2 * kH);
+    EXPECT_NEAR(sway.SpiralRate(t), fd, kTol) << t;
+  }
+  EXPECT_NEAR(p.Period(), std::numbers::pi, 1e-15);
 }
 
 TEST(MonteCarlo, RejectsInvalidOptions) {

@@ -190,5 +190,38 @@ TEST(Verification, MonteCarloFractionIsReproducible) {
   EXPECT_EQ(a.monte_carlo_cells, 8);
 }
 
+TEST(Verification, MonteCarloCountsAnObstacleTouchAsAFailure) {
+  // Without sway or noise every Monte-Carlo cell swims the nominal path: it reaches the waypoint
+  // but crosses the obstacle, so none succeeds.
+  Scenario s = Straight();
+  s.obstacles.push_back({Eigen::Vector2d(500e-6, 10e-6), 50e-6});
+  VerificationOptions o;
+  o.monte_carlo_cells = 4;
+  o.sway.spiral = false;
+  o.sway.noise_magnitude = 0.0;
+  const VerificationReport r = VerifySchedule(s, Along(5, 0, 2.0), o);
+  EXPECT_TRUE(r.waypoints[0].reached);
+  ASSERT_TRUE(r.monte_carlo_success.has_value());
+  EXPECT_EQ(*r.monte_carlo_success, 0.0);
+  // The same cells without the obstacle all succeed, and so would those leaving no chamber.
+  s.obstacles.clear();
+  EXPECT_EQ(*VerifySchedule(s, Along(5, 0, 2.0), o).monte_carlo_success, 1.0);
+  s.chamber = Chamber{-100e-6, 600e-6, -50e-6, 50e-6};  // the cell leaves at x = 600 µm
+  s.waypoints[0].position = Eigen::Vector2d(500e-6, 0);
+  EXPECT_EQ(*VerifySchedule(s, Along(5, 0, 2.0), o).monte_carlo_success, 0.0);
+}
+
+TEST(Verification, WaypointsAfterTheFirstMissAreNotAttempted) {
+  Scenario s = Straight();
+  s.waypoints = {Waypoint{Eigen::Vector2d(1000e-6, 500e-6), 25e-6, std::nullopt, 0.3},
+                 Waypoint{Eigen::Vector2d(500e-6, 0), 25e-6, std::nullopt, 0.3}};
+  const VerificationReport r = VerifySchedule(s, Along(5, 0, 2.0));
+  EXPECT_TRUE(r.waypoints[0].attempted);
+  EXPECT_FALSE(r.waypoints[0].reached);
+  EXPECT_NEAR(r.waypoints[0].miss, 475e-6, 1e-9);  // the path y = 0 passes 500 µm below it
+  EXPECT_FALSE(r.waypoints[1].attempted);          // the path crosses it, but out of order
+  EXPECT_NE(r.FullReport().find("not attempted"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace galvaplan::model

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <numbers>
 #include <random>
 #include <stdexcept>
 #include <thread>
@@ -45,6 +46,11 @@ CellParameters DrawCellShape(const CellParameters& base, const ShapeVariation& v
   throw std::invalid_argument("shape variation too wide: no valid cell (0 < l < R < L) drawn");
 }
 
+double DrawSwayPhase(std::uint64_t seed, std::uint64_t index) {
+  std::mt19937_64 rng(StreamSeed(StreamSeed(seed, index), 2));
+  return std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
+}
+
 namespace {
 
 void DrawProgress(int done, int total, double elapsed) {
@@ -58,16 +64,14 @@ void DrawProgress(int done, int total, double elapsed) {
 
 }  // namespace
 
-std::vector<CellOutcome> RunMonteCarlo(const CellParameters& base, const FullDynamics::State& start,
-                                       const FieldSchedule& schedule,
-                                       const SimulationOptions& simulation,
-                                       const MonteCarloOptions& options,
-                                       const ExponentialIntegrator::Options& integrator) {
+void RunMonteCarlo(const CellParameters& base, const FullDynamics::State& start,
+                   const FieldSchedule& schedule, const SimulationOptions& simulation,
+                   const MonteCarloOptions& options, const CellVisitor& visit,
+                   const ExponentialIntegrator::Options& integrator) {
   options.Validate();
   simulation.Validate();
   base.Validate();
   const int n = options.cells;
-  std::vector<CellOutcome> out(static_cast<std::size_t>(n));
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const int threads = std::min(n, options.threads > 0 ? options.threads : static_cast<int>(hw));
 
@@ -75,19 +79,22 @@ std::vector<CellOutcome> RunMonteCarlo(const CellParameters& base, const FullDyn
   std::exception_ptr failure;
   std::mutex failure_mutex;
   auto work = [&] {
+    CellOutcome cell;
     for (int i = next++; i < n; i = next++) {
       try {
         const auto index = static_cast<std::uint64_t>(i);
-        CellOutcome& cell = out[static_cast<std::size_t>(i)];
         cell.parameters = DrawCellShape(base, options.shape, options.seed, index);
         const ExponentialIntegrator sim(FullDynamics(cell.parameters), integrator);
         if (options.sway) {
-          const SwayPath sway(options.sway_parameters, simulation.duration,
+          SwayParameters sway_parameters = options.sway_parameters;
+          if (options.random_phase) sway_parameters.phase = DrawSwayPhase(options.seed, index);
+          const SwayPath sway(sway_parameters, simulation.duration,
                               StreamSeed(StreamSeed(options.seed, index), 1));
           cell.result = sim.Simulate(start, schedule, simulation, &sway);
         } else {
           cell.result = sim.Simulate(start, schedule, simulation);
         }
+        visit(i, cell);
       } catch (...) {
         std::lock_guard lock(failure_mutex);
         if (!failure) failure = std::current_exception();
@@ -118,6 +125,19 @@ std::vector<CellOutcome> RunMonteCarlo(const CellParameters& base, const FullDyn
   for (std::thread& t : pool)
     t.join();
   if (failure) std::rethrow_exception(failure);
+}
+
+std::vector<CellOutcome> RunMonteCarlo(const CellParameters& base, const FullDynamics::State& start,
+                                       const FieldSchedule& schedule,
+                                       const SimulationOptions& simulation,
+                                       const MonteCarloOptions& options,
+                                       const ExponentialIntegrator::Options& integrator) {
+  options.Validate();  // before sizing the outcomes by options.cells
+  std::vector<CellOutcome> out(static_cast<std::size_t>(options.cells));
+  RunMonteCarlo(
+      base, start, schedule, simulation, options,
+      [&out](int index, const CellOutcome& cell) { out[static_cast<std::size_t>(index)] = cell; },
+      integrator);
   return out;
 }
 

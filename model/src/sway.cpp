@@ -1,6 +1,8 @@
 #include "galvaplan/model/sway.hpp"
 
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -20,6 +22,15 @@ void SwayParameters::Validate() const {
   check("amplitude_y (V_Ybar)", amplitude_y, false);
   check("noise_magnitude", noise_magnitude, false);
   check("noise_interval", noise_interval, true);
+  if (!std::isfinite(phase)) {
+    throw std::invalid_argument("sway parameter phase = " + std::to_string(phase) +
+                                ": expected a finite number");
+  }
+}
+
+double SwayParameters::Period() const {
+  if (!spiral || angular_velocity == 0.0) return std::numeric_limits<double>::infinity();
+  return 2.0 * std::numbers::pi * amplitude_x / angular_velocity;
 }
 
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t index) {
@@ -29,9 +40,13 @@ std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t index) {
   return z ^ (z >> 31);
 }
 
-SwayPath::SwayPath(const SwayParameters& params, double duration, std::uint64_t seed)
-    : params_(params) {
-  params_.Validate();
+SwayPath::SwayPath(const SwayParameters& params, double duration, std::uint64_t seed) {
+  Reset(params, duration, seed);
+}
+
+void SwayPath::Reset(const SwayParameters& params, double duration, std::uint64_t seed) {
+  params.Validate();
+  params_ = params;
   if (!std::isfinite(duration) || duration < 0.0) {
     throw std::invalid_argument("SwayPath: duration must be finite and >= 0");
   }
@@ -46,12 +61,22 @@ SwayPath::SwayPath(const SwayParameters& params, double duration, std::uint64_t 
     noise_[0] = 0.0;
     for (std::size_t k = 1; k < samples; ++k)
       noise_[k] = noise_[k - 1] + step * normal(rng);
+  } else {
+    noise_.clear();
   }
 }
 
 double SwayPath::SpiralAngle(double t) const {
   if (!params_.spiral) return 0.0;
-  return std::atan(-slope_ * std::sin(frequency_ * t));
+  return std::atan(-slope_ * std::sin(frequency_ * t + params_.phase));
+}
+
+double SwayPath::SpiralRate(double t) const {
+  if (!params_.spiral) return 0.0;
+  // d/dt arctan(−a sin(ν t + θ)) = −a ν cos(ν t + θ) / (1 + a² sin²(ν t + θ)).
+  const double arg = frequency_ * t + params_.phase;
+  const double s = slope_ * std::sin(arg);
+  return -slope_ * frequency_ * std::cos(arg) / (1.0 + s * s);
 }
 
 double SwayPath::Noise(double t) const {

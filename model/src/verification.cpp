@@ -23,97 +23,18 @@ std::string Fmt(double v, int precision = 4) {
 std::string Um(double m) {
   return Fmt(units::ToMicrometres(m)) + " um";
 }
+
 std::string Vcm(double v_per_m) {
   return Fmt(units::ToVoltsPerCentimetre(v_per_m)) + " V/cm";
 }
 
-Pose Lerp(const Pose& a, const Pose& b, double s) {
-  return {a.x + s * (b.x - a.x), a.y + s * (b.y - a.y), a.heading + s * (b.heading - a.heading)};
-}
-
-// Smallest s in [0, 1] with |a + s(b − a) − c| ≤ r, or −1.
-double FirstInside(const Pose& a, const Pose& b, const Eigen::Vector2d& c, double r) {
-  const double dx = b.x - a.x, dy = b.y - a.y, fx = a.x - c.x(), fy = a.y - c.y();
-  const double A = dx * dx + dy * dy, B = 2 * (fx * dx + fy * dy), C = fx * fx + fy * fy - r * r;
-  if (C <= 0.0) return 0.0;
-  if (A == 0.0) return -1.0;
-  const double disc = B * B - 4 * A * C;
-  if (disc < 0.0) return -1.0;
-  const double s = (-B - std::sqrt(disc)) / (2 * A);
-  return s >= 0.0 && s <= 1.0 ? s : -1.0;
-}
-
-// Distance from c to the segment a–b and the parameter of the closest point.
-double SegmentDistance(const Pose& a, const Pose& b, const Eigen::Vector2d& c, double* at) {
-  const double dx = b.x - a.x, dy = b.y - a.y;
-  const double len2 = dx * dx + dy * dy;
-  double s = len2 > 0.0 ? ((c.x() - a.x) * dx + (c.y() - a.y) * dy) / len2 : 0.0;
-  s = std::clamp(s, 0.0, 1.0);
-  if (at) *at = s;
-  return std::hypot(a.x + s * dx - c.x(), a.y + s * dy - c.y());
-}
-
-bool HeadingOk(const Waypoint& w, double heading) {
-  if (!w.heading) return true;
-  const double d = std::remainder(heading - *w.heading, 2.0 * std::numbers::pi);
-  return std::abs(d) <= w.heading_tolerance;
-}
-
-// The in-order waypoint logic on a sampled path.
+// The in-order waypoint rule over a sampled path.
 std::vector<WaypointResult> CheckWaypoints(const Scenario& s, const std::vector<double>& times,
                                            const std::vector<Pose>& poses) {
-  std::vector<WaypointResult> out(s.waypoints.size());
-  for (std::size_t k = 0; k < out.size(); ++k) {
-    out[k].index = k;
-    out[k].closest = kInf;
-  }
-  std::size_t next = 0;
-  for (std::size_t i = 0; i < poses.size() && next < out.size(); ++i) {
-    const Pose& b = poses[i];
-    const double tb = times[i];
-    Pose a = i > 0 ? poses[i - 1] : poses[i];
-    double ta = i > 0 ? times[i - 1] : times[i];
-    // The chord a–b may reach several waypoints in turn; each one after the previous.
-    while (next < out.size()) {
-      const Waypoint& w = s.waypoints[next];
-      WaypointResult& r = out[next];
-      double at = 0.0;
-      const double d = SegmentDistance(a, b, w.position, &at);
-      if (d < r.closest) {
-        r.closest = d;
-        r.heading = Lerp(a, b, at).heading;
-      }
-      const double s_in = FirstInside(a, b, w.position, w.radius);
-      if (s_in < 0.0) break;
-      // Inside from s_in on (the chord is short); the first point with the heading in its window.
-      double found = -1.0;
-      for (int k = 0; k <= 32 && found < 0.0; ++k) {
-        const double sk = s_in + (1.0 - s_in) * k / 32.0;
-        const Pose p = Lerp(a, b, sk);
-        if (std::hypot(p.x - w.position.x(), p.y - w.position.y()) <= w.radius * (1 + 1e-12) &&
-            HeadingOk(w, p.heading)) {
-          found = sk;
-        }
-      }
-      if (found < 0.0) break;
-      const Pose p = Lerp(a, b, found);
-      r.reached = true;
-      r.time = ta + found * (tb - ta);
-      r.heading = p.heading;
-      r.miss = 0.0;
-      r.closest = std::min(r.closest, std::hypot(p.x - w.position.x(), p.y - w.position.y()));
-      ++next;
-      a = p;  // the rest of the chord
-      ta = r.time;
-    }
-  }
-  for (WaypointResult& r : out) {
-    if (!r.reached && std::isfinite(r.closest)) {
-      r.miss = std::max(0.0, r.closest - s.waypoints[r.index].radius);
-    }
-    if (!std::isfinite(r.closest)) r.closest = 0.0;
-  }
-  return out;
+  WaypointSequence sequence(s.waypoints);
+  for (std::size_t i = 0; i < poses.size() && !sequence.Complete(); ++i)
+    sequence.Add(times[i], poses[i]);
+  return sequence.results();
 }
 
 std::vector<Pose> Poses(const SimulationResult<FullDynamics::State>& r) {
@@ -185,42 +106,31 @@ void CheckSchedule(const Scenario& s, const FieldSchedule& schedule, Verificatio
   }
 }
 
+// The chamber and the obstacles over a sampled path; `constraints` is reset first.
+void RunConstraints(PathConstraints& constraints, const std::vector<double>& times,
+                    const std::vector<Pose>& poses) {
+  constraints.Reset();
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    constraints.Add(times[i], poses[i]);
+}
+
 void CheckPath(const Scenario& s, const std::vector<double>& times, const std::vector<Pose>& poses,
                VerificationReport& rep) {
-  if (s.chamber) {
-    const Chamber& c = *s.chamber;
-    for (std::size_t i = 0; i < poses.size(); ++i) {
-      const Pose& p = poses[i];
-      const double out = std::max({c.x_min - p.x, p.x - c.x_max, c.y_min - p.y, p.y - c.y_max});
-      if (out > 0.0) {
-        rep.violations.push_back({Violation::Kind::kChamber, times[i], out, 0.0,
-                                  "the cell leaves the chamber at t = " + Fmt(times[i]) + " s (" +
-                                      Um(out) + " outside, at (" + Um(p.x) + ", " + Um(p.y) +
-                                      "))"});
-        break;
-      }
-    }
+  PathConstraints constraints(s.chamber, s.obstacles);
+  RunConstraints(constraints, times, poses);
+  if (const auto& exit = constraints.chamber_exit()) {
+    rep.violations.push_back({Violation::Kind::kChamber, exit->time, exit->distance, 0.0,
+                              "the cell leaves the chamber at t = " + Fmt(exit->time) + " s (" +
+                                  Um(exit->distance) + " outside, at (" + Um(exit->pose.x) + ", " +
+                                  Um(exit->pose.y) + "))"});
   }
   for (std::size_t k = 0; k < s.obstacles.size(); ++k) {
-    const Obstacle& o = s.obstacles[k];
-    double deepest = 0.0, first = -1.0;
-    for (std::size_t i = 1; i < poses.size(); ++i) {
-      double at = 0.0;
-      const double d = SegmentDistance(poses[i - 1], poses[i], o.centre, &at);
-      if (d < o.radius) {
-        if (first < 0.0) {
-          const double s_in =
-              std::max(0.0, FirstInside(poses[i - 1], poses[i], o.centre, o.radius));
-          first = times[i - 1] + s_in * (times[i] - times[i - 1]);
-        }
-        deepest = std::max(deepest, o.radius - d);
-      }
-    }
-    if (first >= 0.0) {
-      rep.violations.push_back({Violation::Kind::kObstacle, first, deepest, o.radius,
-                                "the cell enters obstacles[" + std::to_string(k) + "] at t = " +
-                                    Fmt(first) + " s (up to " + Um(deepest) + " deep)"});
-    }
+    const PathConstraints::ObstacleContact& c = constraints.contacts()[k];
+    if (!c.touched) continue;
+    rep.violations.push_back(
+        {Violation::Kind::kObstacle, c.first_time, c.deepest, s.obstacles[k].radius,
+         "the cell enters obstacles[" + std::to_string(k) + "] at t = " + Fmt(c.first_time) +
+             " s (up to " + Um(c.deepest) + " deep)"});
   }
 }
 
@@ -280,13 +190,22 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
     mc.seed = options.seed;
     mc.threads = options.threads;
     mc.sway_parameters = options.sway;
-    const auto cells =
-        RunMonteCarlo(scenario.cell, start, schedule, so, mc, {options.sample_interval});
-    int success = 0;
-    for (const CellOutcome& c : cells) {
-      const auto w = CheckWaypoints(scenario, c.result.times, Poses(c.result));
-      success += std::all_of(w.begin(), w.end(), [](const WaypointResult& x) { return x.reached; });
-    }
+    // A cell succeeds when it reaches every waypoint in order and never touches an obstacle nor
+    // leaves the chamber. Each cell is judged in its worker; its path is not kept.
+    std::vector<char> succeeded(static_cast<std::size_t>(mc.cells), 0);
+    RunMonteCarlo(scenario.cell, start, schedule, so, mc,
+                  [&](int index, const CellOutcome& c) {
+                    const std::vector<Pose> cell_poses = Poses(c.result);
+                    const auto w = CheckWaypoints(scenario, c.result.times, cell_poses);
+                    PathConstraints constraints(scenario.chamber, scenario.obstacles);
+                    RunConstraints(constraints, c.result.times, cell_poses);
+                    succeeded[static_cast<std::size_t>(index)] =
+                        !constraints.Violated() &&
+                        std::all_of(w.begin(), w.end(),
+                                    [](const WaypointResult& x) { return x.reached; });
+                  },
+                  {options.sample_interval});
+    const auto success = std::count(succeeded.begin(), succeeded.end(), 1);
     rep.monte_carlo_cells = mc.cells;
     rep.monte_carlo_success = static_cast<double>(success) / mc.cells;
   }
@@ -307,7 +226,8 @@ std::string VerificationReport::BriefReport() const {
       " (full model, " + Fmt(duration) + " s)";
   if (monte_carlo_success) {
     s += "; Monte Carlo: " + Fmt(100.0 * *monte_carlo_success) + " % of " +
-         std::to_string(monte_carlo_cells) + " noisy cells reach every waypoint";
+         std::to_string(monte_carlo_cells) +
+         " noisy cells reach every waypoint without touching an obstacle or the chamber's wall";
   }
   return s;
 }
@@ -321,8 +241,12 @@ std::string VerificationReport::FullReport() const {
       os << "reached at t = " << Fmt(w.time, 6) << " s, heading "
          << Fmt(units::ToDegrees(w.heading)) << " deg\n";
     } else {
-      os << "NOT reached; closest approach " << Um(w.closest) << " (missed by " << Um(w.miss)
-         << ")\n";
+      if (w.attempted) {
+        os << "NOT reached; closest approach " << Um(w.closest) << " (missed by " << Um(w.miss)
+           << ")\n";
+      } else {
+        os << "not attempted (an earlier waypoint was missed)\n";
+      }
     }
   }
   os << "  largest |E| " << Vcm(max_field) << "; peak rate "

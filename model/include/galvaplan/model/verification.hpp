@@ -3,10 +3,11 @@
 // The schedule is simulated with the full 6-state model (Eq. 10) from the scenario's start, at
 // rest, for the schedule's length (or max_duration_s when the schedule is a single row). Then:
 //
-//  - Waypoints, in order: waypoint k is reached at the first time after waypoint k−1 was reached
-//    at which the centre is within its radius (and the heading within its window, when given).
-//    Reported: reached, the time, the closest approach and the miss (closest approach minus the
-//    radius, 0 when reached).
+//  - Waypoints, in order (route_judge.hpp): waypoint k is reached at the first time after
+//    waypoint k−1 was reached at which the centre is within its radius (and the heading within
+//    its window, when given). Reported: reached, the time, the closest approach and the miss
+//    (closest approach minus the radius, 0 when reached); after the first waypoint missed, the
+//    later ones are reported as not attempted.
 //  - The path: sampled every `sample_interval` (1 ms) from integrator steps of at most that
 //    length; consecutive samples are joined by chords. Between 1 ms samples a cell moves
 //    ≤ 1.7 µm and turns ≤ 3 rad/s × 1 ms, so the chord is within κd²/8 ≈ 3 nm of the path:
@@ -16,8 +17,11 @@
 //    E_min ≤ |E| wherever the field is on (|E| > 0; a field exactly off is the regular state);
 //    the rate |ΔE|/Δt between rows ≤ max_rate (a jump violates any finite limit); the length
 //    ≤ max_duration_s.
-//  - Optionally, a Monte-Carlo run under the sway and noise of Sec. 3.5: the fraction of cells
-//    that reach every waypoint in order (reported; it does not decide `passed`).
+//  - Optionally, a Monte-Carlo run under the sway and noise of Sec. 3.5, each cell with its own
+//    spiral phase: the fraction of cells that reach every waypoint in order without touching an
+//    obstacle or leaving the chamber (reported; it does not decide `passed`). The cells' paths
+//    are judged as they finish and not kept. For cells that are also mismatched, start off the
+//    pose, are seen by a camera and steered by feedback, see plant.hpp and `galvaplan track`.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +31,7 @@
 
 #include "galvaplan/model/field_schedule.hpp"
 #include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/route_judge.hpp"
 #include "galvaplan/model/scenario.hpp"
 #include "galvaplan/model/sway.hpp"
 
@@ -39,15 +44,6 @@ struct VerificationOptions {
   int threads = 0;                  ///< Monte-Carlo worker threads; 0 = all cores
   SwayParameters sway;              ///< sway and noise of the Monte-Carlo cells
   void Validate() const;            ///< throws std::invalid_argument naming the option
-};
-
-struct WaypointResult {
-  std::size_t index = 0;
-  bool reached = false;
-  double time = 0.0;     ///< when reached [s]
-  double closest = 0.0;  ///< closest approach of the centre while it was the next waypoint [m]
-  double miss = 0.0;     ///< max(0, closest − radius) [m]; 0 when reached
-  double heading = 0.0;  ///< heading when reached (or at the closest approach) [rad]
 };
 
 struct Violation {
