@@ -47,6 +47,7 @@ find_package(nlohmann_json 3.2 REQUIRED)
 add_subdirectory(model)
 add_subdirectory(optimal_control)
 add_subdirectory(planners)
+add_subdirectory(control)
 add_subdirectory(cli)
 add_subdirectory(examples)
 
@@ -54,7 +55,7 @@ add_subdirectory(examples)
 add_library(galvaplan INTERFACE)
 add_library(galvaplan::galvaplan ALIAS galvaplan)
 target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control
-                      galvaplan::planners)
+                      galvaplan::planners galvaplan::control)
 
 if(GALVAPLAN_BUILD_TESTS)
   enable_testing()

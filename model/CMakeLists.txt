@@ -9,6 +9,7 @@ add_library(galvaplan_model
   src/ludloff_forces.cpp
   src/ludloff_geometry.cpp
   src/monte_carlo.cpp
+  src/plant.cpp
   src/route_judge.cpp
   src/scenario.cpp
   src/scenario_reader.cpp

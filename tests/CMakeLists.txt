@@ -21,8 +21,12 @@ galvaplan_add_test(experiments_test experiments_test.cpp)
 galvaplan_add_test(scenario_test scenario_test.cpp)
 galvaplan_add_test(verification_test verification_test.cpp)
 galvaplan_add_test(chattering_test chattering_test.cpp)
+galvaplan_add_test(plant_test plant_test.cpp allocation_counter.cpp)
 find_package(Boost 1.71 REQUIRED)  # Boost.Odeint (header-only): the independent reference
 target_link_libraries(integrators_test PRIVATE Boost::headers)
+
+galvaplan_add_test(control_test control_test.cpp allocation_counter.cpp)
+target_link_libraries(control_test PRIVATE galvaplan::control)
 
 galvaplan_add_test(collocation_test collocation_test.cpp)
 target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
@@ -46,10 +50,11 @@ target_include_directories(planner_test SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(planner_test PRIVATE ${OMPL_LIBRARIES})
 target_compile_definitions(planner_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-foreach(cli_suite cli_test cli_scenario_test)
+foreach(cli_suite cli_test cli_scenario_test cli_track_test)
   galvaplan_add_test(${cli_suite} ${cli_suite}.cpp)
   add_dependencies(${cli_suite} galvaplan_cli)
   target_compile_definitions(${cli_suite} PRIVATE
     GALVAPLAN_CLI_PATH="$<TARGET_FILE:galvaplan_cli>"
     GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+target_link_libraries(cli_track_test PRIVATE nlohmann_json::nlohmann_json)

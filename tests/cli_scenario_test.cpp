@@ -58,7 +58,8 @@ TEST_P(CliBadScenario, EveryCommandExitsTwoNamesTheLineAndKeyAndWritesNothing) {
   for (const std::string& command :
        {"simulate " + file + " --schedule " + schedule + " --out " + Out("t.csv"),
         "verify " + file + " --schedule " + schedule + " --report " + Out("report"),
-        "plan " + file + " --out " + Out("plan")}) {
+        "plan " + file + " --out " + Out("plan"),
+        "track " + file + " --controller point --cells 2 --out " + Out("track")}) {
     const Result r = RunCli(command);
     EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
     EXPECT_NE(r.output.find(file + ":" + GetParam().expected), std::string::npos) << command << "\n"
@@ -110,7 +111,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadScenario{"NoWaypoints", START "waypoints: []\n",
                     "2: waypoints: expected at least one waypoint"},
         BadScenario{"BadRateValue", START WAYPOINT "field: {max_rate_V_per_cm_per_s: -5}\n",
-                    "4: field.max_rate_V_per_cm_per_s: expected a rate"}),
+                    "4: field.max_rate_V_per_cm_per_s: expected a rate"},
+        BadScenario{"PlantNegative", START WAYPOINT "plant: {camera_hz: -100}\n",
+                    "4: plant.camera_hz: expected a rate in Hz > 0, got -100"},
+        BadScenario{"PlantNaN", START WAYPOINT "plant:\n  sway: paper\n  position_noise_um: .nan\n",
+                    "6: plant.position_noise_um: expected a finite number"},
+        BadScenario{"PlantUnknownKey", START WAYPOINT "plant: {camera_fps: 100}\n",
+                    "4: plant.camera_fps: unknown key"},
+        BadScenario{"PlantBadSway", START WAYPOINT "plant: {sway: helix}\n",
+                    "4: plant.sway: expected paper or none, got 'helix'"}),
     [](const ::testing::TestParamInfo<BadScenario>& param_info) {
       return std::string(param_info.param.name);
     });

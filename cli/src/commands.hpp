@@ -19,5 +19,6 @@ Command AddReproduceCommand(CLI::App& parent);
 Command AddSimulateCommand(CLI::App& parent);
 Command AddVerifyCommand(CLI::App& parent);
 Command AddPlanCommand(CLI::App& parent);
+Command AddTrackCommand(CLI::App& parent);
 
 }  // namespace galvaplan::cli

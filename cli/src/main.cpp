@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<Command> commands = {AddProfileCommand(app),   AddUTurnCommand(app),
                                    AddReproduceCommand(app), AddSimulateCommand(app),
-                                   AddVerifyCommand(app),    AddPlanCommand(app)};
+                                   AddVerifyCommand(app),    AddPlanCommand(app),
+                                   AddTrackCommand(app)};
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string name = argv[1];

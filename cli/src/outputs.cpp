@@ -33,22 +33,9 @@ template void WriteTrajectoryCsv(std::ostream&, const SimulationResult<FullDynam
 template void WriteTrajectoryCsv(std::ostream&, const SimulationResult<OverdampedDynamics::State>&,
                                  const FieldSchedule&);
 
-nlohmann::json SummaryJson(const Scenario& scenario, const FieldSchedule& schedule,
-                           const VerificationReport& report, const PlanInfo& info) {
+nlohmann::json ScenarioGeometryJson(const Scenario& scenario) {
   using nlohmann::json;
   using units::ToMicrometres;
-  using units::ToVoltsPerCentimetre;
-  json waypoints = json::array();
-  for (const WaypointResult& w : report.waypoints) {
-    waypoints.push_back({{"index", w.index},
-                         {"reached", w.reached},
-                         {"time_s", w.reached ? json(w.time) : json(nullptr)},
-                         {"miss_um", ToMicrometres(w.miss)},
-                         {"closest_um", ToMicrometres(w.closest)}});
-  }
-  json violations = json::array();
-  for (const Violation& v : report.violations)
-    violations.push_back(v.message);
   json geometry;
   geometry["start"] = {{"x_um", ToMicrometres(scenario.start.x)},
                        {"y_um", ToMicrometres(scenario.start.y)},
@@ -71,6 +58,26 @@ nlohmann::json SummaryJson(const Scenario& scenario, const FieldSchedule& schedu
                                      {"y_um", ToMicrometres(w.position.y())},
                                      {"radius_um", ToMicrometres(w.radius)}});
   }
+  return geometry;
+}
+
+nlohmann::json SummaryJson(const Scenario& scenario, const FieldSchedule& schedule,
+                           const VerificationReport& report, const PlanInfo& info) {
+  using nlohmann::json;
+  using units::ToMicrometres;
+  using units::ToVoltsPerCentimetre;
+  json waypoints = json::array();
+  for (const WaypointResult& w : report.waypoints) {
+    waypoints.push_back({{"index", w.index},
+                         {"reached", w.reached},
+                         {"time_s", w.reached ? json(w.time) : json(nullptr)},
+                         {"miss_um", ToMicrometres(w.miss)},
+                         {"closest_um", ToMicrometres(w.closest)}});
+  }
+  json violations = json::array();
+  for (const Violation& v : report.violations)
+    violations.push_back(v.message);
+  const json geometry = ScenarioGeometryJson(scenario);
   const auto rate = [](double r) {
     return std::isinf(r) ? json("jump") : json(ToVoltsPerCentimetre(r));
   };

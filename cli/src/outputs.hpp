@@ -26,6 +26,9 @@ template <typename State>
 void WriteTrajectoryCsv(std::ostream& out, const model::SimulationResult<State>& r,
                         const model::FieldSchedule& schedule);
 
+/// The scenario's start, chamber, obstacles and waypoints in file units (for plots).
+nlohmann::json ScenarioGeometryJson(const model::Scenario& scenario);
+
 /// summary.json (design.md §4, plus the field-rate keys and the scenario's geometry for plots).
 nlohmann::json SummaryJson(const model::Scenario& scenario, const model::FieldSchedule& schedule,
                            const model::VerificationReport& report, const PlanInfo& info);

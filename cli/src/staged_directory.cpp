@@ -31,8 +31,10 @@ StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
 }
 
 StagedDirectory::~StagedDirectory() {
-  if (committed_) return;
   std::error_code ec;
+  for (const std::string& scratch : scratch_)
+    fs::remove(scratch, ec);
+  if (committed_) return;
   for (const auto& [temp, target] : staged_)
     fs::remove(temp, ec);
   if (created_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
@@ -42,6 +44,11 @@ std::string StagedDirectory::Stage(const std::string& name) {
   const std::string temp = dir_ + "/." + name + ".tmp." + std::to_string(::getpid());
   staged_.emplace_back(temp, Target(name));
   return temp;
+}
+
+std::string StagedDirectory::Scratch(const std::string& name) {
+  scratch_.push_back(dir_ + "/." + name + ".scratch." + std::to_string(::getpid()));
+  return scratch_.back();
 }
 
 void StagedDirectory::Commit() {

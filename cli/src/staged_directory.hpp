@@ -19,6 +19,9 @@ class StagedDirectory {
 
   /// Path of the temporary for output file `name` (a plain file name inside the directory).
   std::string Stage(const std::string& name);
+  /// Path of a hidden scratch file for `name` beside the outputs: never committed, always
+  /// removed when this object is destroyed.
+  std::string Scratch(const std::string& name);
   /// Final path of output file `name`.
   std::string Target(const std::string& name) const { return dir_ + "/" + name; }
   /// Renames every staged temporary onto its target. Throws std::runtime_error if one is
@@ -30,6 +33,7 @@ class StagedDirectory {
   bool created_ = false;
   bool committed_ = false;
   std::vector<std::pair<std::string, std::string>> staged_;  // temporary, target
+  std::vector<std::string> scratch_;
 };
 
 }  // namespace galvaplan::cli

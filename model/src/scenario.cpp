@@ -187,7 +187,52 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
   if (max_duration) {
     c.Range("max_duration_s", *max_duration, 1.0, 0, kMaxDuration, false, "a duration in s");
   }
+  for (ScenarioProblem& p : plant.Problems())
+    c.problems.push_back(std::move(p));
   return c.problems;
+}
+
+std::vector<ScenarioProblem> PlantOptions::Problems() const {
+  Checker c;
+  constexpr double um = units::kMetresPerMicrometre;
+  constexpr double deg = units::kRadiansPerDegree;
+  constexpr double ms = 1e-3;
+  c.Range("plant.sway_omega_rad_per_s", sway_angular_velocity, 1.0, 0, 1e3, false,
+          "an angular velocity in rad/s");
+  c.Range("plant.sway_amplitude", sway_amplitude, 1.0, 0, 100, true, "the ratio V_Ybar / V_Xbar");
+  c.Range("plant.sway_omega_spread", sway_angular_velocity_spread, 1.0, 0, 0.9, true,
+          "a fraction in [0, 0.9]");
+  c.Range("plant.sway_amplitude_spread", sway_amplitude_spread, 1.0, 0, 0.9, true,
+          "a fraction in [0, 0.9]");
+  c.Range("plant.noise_magnitude", noise_magnitude, 1.0, 0, 1.0, true,
+          "a noise magnitude in 1/sqrt(s)");
+  c.Range("plant.mismatch_fraction", mismatch_fraction, 1.0, 0, 0.5, true,
+          "a fraction in [0, 0.5]");
+  c.Range("plant.start_error_um", start_error, um, 0, 1e-2, true, "a distance in um");
+  c.Range("plant.start_error_deg", start_heading_error, deg, 0, std::numbers::pi, true,
+          "an angle in degrees within [0, 180]");
+  c.Range("plant.response_lag_ms", response_lag, ms, 0, 100.0, true, "a time in ms");
+  const bool actuator_ok =
+      c.Range("plant.actuator_hz", actuator_rate, 1.0, 0, 1e5, false, "a rate in Hz");
+  const bool camera_ok =
+      c.Range("plant.camera_hz", camera_rate, 1.0, 0, 1e5, false, "a rate in Hz");
+  if (actuator_ok && camera_ok && camera_rate > actuator_rate * (1 + 1e-12)) {
+    c.Add("plant.camera_hz", "the camera (" + Num(camera_rate) +
+                                 " Hz) cannot be faster than the electrodes (plant.actuator_hz = " +
+                                 Num(actuator_rate) + " Hz): frames are taken at control ticks");
+  }
+  c.Range("plant.camera_latency_ms", camera_latency, ms, 0, 10.0, true, "a time in ms");
+  c.Range("plant.position_noise_um", position_noise, um, 0, 1e-2, true, "a distance in um");
+  c.Range("plant.angle_noise_deg", angle_noise, deg, 0, std::numbers::pi, true,
+          "an angle in degrees within [0, 180]");
+  return c.problems;
+}
+
+void PlantOptions::Validate() const {
+  const auto problems = Problems();
+  if (!problems.empty()) {
+    throw ScenarioError(problems.front().key + ": " + problems.front().message);
+  }
 }
 
 void Scenario::Validate() const {

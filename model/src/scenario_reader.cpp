@@ -115,6 +115,44 @@ class Reader {
     Fail(node, key, "expected true or false");
   }
 
+  // The `plant:` block: every key optional, defaults = the reference condition.
+  void ReadPlant(const YAML::Node& plant, PlantOptions& p) {
+    RequireMap(plant, "plant",
+               {"sway", "sway_omega_rad_per_s", "sway_amplitude", "sway_omega_spread",
+                "sway_amplitude_spread", "noise_magnitude", "mismatch_fraction", "start_error_um",
+                "start_error_deg", "response_lag_ms", "camera_hz", "camera_latency_ms",
+                "position_noise_um", "angle_noise_deg", "actuator_hz"});
+    constexpr double um = units::kMetresPerMicrometre;
+    constexpr double deg = units::kRadiansPerDegree;
+    constexpr double ms = 1e-3;
+    const PlantOptions d;
+    if (const YAML::Node sway = plant["sway"]) {
+      const std::string v = sway.IsScalar() ? sway.Scalar() : "";
+      if (v != "paper" && v != "none") {
+        Fail(sway, "plant.sway", "expected paper or none, got '" + v + "'");
+      }
+      p.sway = v == "paper";
+    }
+    p.sway_angular_velocity =
+        Number(plant, "plant", "sway_omega_rad_per_s", d.sway_angular_velocity);
+    p.sway_amplitude = Number(plant, "plant", "sway_amplitude", d.sway_amplitude);
+    p.sway_angular_velocity_spread =
+        Number(plant, "plant", "sway_omega_spread", d.sway_angular_velocity_spread);
+    p.sway_amplitude_spread =
+        Number(plant, "plant", "sway_amplitude_spread", d.sway_amplitude_spread);
+    p.noise_magnitude = Number(plant, "plant", "noise_magnitude", d.noise_magnitude);
+    p.mismatch_fraction = Number(plant, "plant", "mismatch_fraction", d.mismatch_fraction);
+    p.start_error = um * Number(plant, "plant", "start_error_um", d.start_error / um);
+    p.start_heading_error =
+        deg * Number(plant, "plant", "start_error_deg", d.start_heading_error / deg);
+    p.response_lag = ms * Number(plant, "plant", "response_lag_ms", d.response_lag / ms);
+    p.camera_rate = Number(plant, "plant", "camera_hz", d.camera_rate);
+    p.camera_latency = ms * Number(plant, "plant", "camera_latency_ms", d.camera_latency / ms);
+    p.position_noise = um * Number(plant, "plant", "position_noise_um", d.position_noise / um);
+    p.angle_noise = deg * Number(plant, "plant", "angle_noise_deg", d.angle_noise / deg);
+    p.actuator_rate = Number(plant, "plant", "actuator_hz", d.actuator_rate);
+  }
+
   Scenario Parse(const std::string& text) {
     YAML::Node root;
     try {
@@ -125,7 +163,7 @@ class Reader {
     if (!root || root.IsNull()) Fail(1, "", "empty scenario; expected a mapping with waypoints");
     RequireMap(root, "",
                {"cell", "start", "field", "chamber", "obstacles", "waypoints", "objective",
-                "max_duration_s"});
+                "max_duration_s", "plant"});
     Scenario s;
     constexpr double um = units::kMetresPerMicrometre;
     constexpr double deg = units::kRadiansPerDegree;
@@ -235,6 +273,7 @@ class Reader {
       }
     }
     if (root["max_duration_s"]) s.max_duration = Number(root, "", "max_duration_s", std::nullopt);
+    if (const YAML::Node plant = root["plant"]) ReadPlant(plant, s.plant);
 
     const auto problems = s.Problems();
     if (!problems.empty())

@@ -57,6 +57,40 @@ struct Waypoint {
   double heading_tolerance = 0.349065850398866;        ///< [rad] (20°)
 };
 
+/// One problem of a scenario: the key in the file's terms and what is wrong with it.
+struct ScenarioProblem {
+  std::string key;
+  std::string message;
+};
+
+/// The closed-loop world a controller is judged in (`plant:` in the scenario file; see
+/// plant.hpp for what each perturbation does). SI; the defaults are the reference condition:
+/// the paper's sway with a random phase, brown noise 8e-9, ±10 % mismatch, 10 µm / 10° start
+/// error, a 100 Hz camera 10 ms late with 2 µm / 2° noise, electrodes at 1 kHz. A zero turns a
+/// perturbation off.
+struct PlantOptions {
+  bool sway = true;                    ///< the spiral sway of Sec. 3.5 (`sway: paper | none`)
+  double sway_angular_velocity = 2.0;  ///< ω [rad/s] (the paper: 2)
+  double sway_amplitude = 1.0;         ///< V_Ȳ / V_X̄ (the paper: 1; 63.4° of sway)
+  double sway_angular_velocity_spread = 0.0;  ///< ω × U[1 − s, 1 + s] per cell
+  double sway_amplitude_spread = 0.0;         ///< V_Ȳ × U[1 − s, 1 + s] per cell
+  double noise_magnitude = 8.0e-9;            ///< σ of the brown noise [1/√s] (sway.hpp)
+  double mismatch_fraction = 0.1;  ///< β, f0n, 2L, 2R each × U[1 − m, 1 + m] per cell
+  double start_error = 10.0e-6;    ///< position uniform in a disc of this radius [m]
+  double start_heading_error = 0.174532925199433;  ///< heading uniform in ± this [rad] (10°)
+  double response_lag = 0.0;                ///< first-order lag of the field the cell acts on [s]
+  double camera_rate = 100.0;               ///< frames per second [Hz]
+  double camera_latency = 0.010;            ///< a frame reaches the controller this late [s]
+  double position_noise = 2.0e-6;           ///< Gaussian, per axis [m]
+  double angle_noise = 0.0349065850398866;  ///< Gaussian, on the body angle [rad] (2°)
+  double actuator_rate = 1000.0;            ///< the controller's field is applied this often [Hz]
+
+  /// Every problem, keys as in the file ("plant.camera_hz"); empty when valid.
+  [[nodiscard]] std::vector<ScenarioProblem> Problems() const;
+  /// Throws ScenarioError with the first problem.
+  void Validate() const;
+};
+
 enum class Objective { kMinTime, kMinEnergy };
 
 /// "min_time" / "min_energy".
@@ -71,12 +105,9 @@ struct Scenario {
   std::vector<Waypoint> waypoints;  ///< visited in order; at least one
   Objective objective = Objective::kMinTime;
   std::optional<double> max_duration;  ///< bound on the schedule's length [s]
+  PlantOptions plant;                  ///< the closed-loop world of `galvaplan track`
 
-  /// One problem: the key in the file's terms and what is wrong with it.
-  struct Problem {
-    std::string key;
-    std::string message;
-  };
+  using Problem = ScenarioProblem;
   /// Every problem found (empty when valid).
   [[nodiscard]] std::vector<Problem> Problems() const;
   /// Throws ScenarioError with the first problem ("key: message").

@@ -1,0 +1,308 @@
+// galvaplan track SCENARIO --controller NAME --cells N --seed S --out DIR: closed-loop Monte
+// Carlo in the scenario's `plant:` world (control/closed_loop.hpp). Writes DIR/summary.json,
+// DIR/trajectories.csv and DIR/plot.png, all or none. Exit 0 when it ran (whatever the success
+// fraction), 1 when the plan it needed could not be made, 2 for bad input.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "galvaplan/control/baselines.hpp"
+#include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/model/units.hpp"
+#include "galvaplan/planners/pipeline.hpp"
+#include "inputs.hpp"
+#include "outputs.hpp"
+#include "plotting.hpp"
+#include "staged_directory.hpp"
+
+namespace galvaplan::cli {
+namespace {
+
+using namespace galvaplan::model;
+using nlohmann::json;
+
+struct TrackFlags {
+  std::string scenario;
+  std::string controller = "point";
+  std::string schedule;
+  std::string out;
+  int cells = 200;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  int trajectory_every = 1;
+  bool no_plot = false;
+  // Plant overrides (file units).
+  std::optional<std::string> sway;
+  std::optional<double> noise_magnitude, mismatch_fraction, start_error_um, start_error_deg,
+      response_lag_ms, camera_hz, camera_latency_ms, position_noise_um, angle_noise_deg,
+      actuator_hz, sway_amplitude, sway_omega;
+};
+
+// Flags of the same names as the plant: keys override the scenario's block.
+void ApplyPlantFlags(const TrackFlags& o, Scenario& s) {
+  constexpr double um = units::kMetresPerMicrometre, deg = units::kRadiansPerDegree, ms = 1e-3;
+  PlantOptions& p = s.plant;
+  if (o.sway) {
+    if (*o.sway != "paper" && *o.sway != "none") {
+      throw UsageError("--sway must be paper or none, got '" + *o.sway + "'");
+    }
+    p.sway = *o.sway == "paper";
+  }
+  if (o.sway_omega) p.sway_angular_velocity = *o.sway_omega;
+  if (o.sway_amplitude) p.sway_amplitude = *o.sway_amplitude;
+  if (o.noise_magnitude) p.noise_magnitude = *o.noise_magnitude;
+  if (o.mismatch_fraction) p.mismatch_fraction = *o.mismatch_fraction;
+  if (o.start_error_um) p.start_error = um * *o.start_error_um;
+  if (o.start_error_deg) p.start_heading_error = deg * *o.start_error_deg;
+  if (o.response_lag_ms) p.response_lag = ms * *o.response_lag_ms;
+  if (o.camera_hz) p.camera_rate = *o.camera_hz;
+  if (o.camera_latency_ms) p.camera_latency = ms * *o.camera_latency_ms;
+  if (o.position_noise_um) p.position_noise = um * *o.position_noise_um;
+  if (o.angle_noise_deg) p.angle_noise = deg * *o.angle_noise_deg;
+  if (o.actuator_hz) p.actuator_rate = *o.actuator_hz;
+  const auto problems = p.Problems();
+  if (!problems.empty()) {
+    // "plant.camera_hz: ..." names the flag too: --camera-hz.
+    std::string flag = problems.front().key.substr(problems.front().key.find('.') + 1);
+    for (char& c : flag)
+      if (c == '_') c = '-';
+    throw UsageError(problems.front().key + " (--" + flag + "): " + problems.front().message);
+  }
+}
+
+json PlantJson(const PlantOptions& p) {
+  using units::ToDegrees;
+  using units::ToMicrometres;
+  return {{"sway", p.sway ? "paper" : "none"},
+          {"sway_omega_rad_per_s", p.sway_angular_velocity},
+          {"sway_amplitude", p.sway_amplitude},
+          {"sway_omega_spread", p.sway_angular_velocity_spread},
+          {"sway_amplitude_spread", p.sway_amplitude_spread},
+          {"noise_magnitude", p.noise_magnitude},
+          {"mismatch_fraction", p.mismatch_fraction},
+          {"start_error_um", ToMicrometres(p.start_error)},
+          {"start_error_deg", ToDegrees(p.start_heading_error)},
+          {"response_lag_ms", 1e3 * p.response_lag},
+          {"camera_hz", p.camera_rate},
+          {"camera_latency_ms", 1e3 * p.camera_latency},
+          {"position_noise_um", ToMicrometres(p.position_noise)},
+          {"angle_noise_deg", ToDegrees(p.angle_noise)},
+          {"actuator_hz", p.actuator_rate}};
+}
+
+json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
+                   const Scenario& scenario, std::optional<double> nominal) {
+  json completion = nullptr;
+  if (s.succeeded > 0) {
+    completion = {
+        {"median", s.completion_median}, {"p90", s.completion_p90}, {"max", s.completion_max}};
+  }
+  return {{"controller", s.controller},
+          {"cells", s.cells},
+          {"seed", o.seed},
+          {"succeeded", s.succeeded},
+          {"success_fraction", s.success_fraction},
+          {"success_ci95", {s.success_ci95[0], s.success_ci95[1]}},
+          {"failures",
+           {{"missed_waypoint", s.missed_waypoint},
+            {"collision", s.collision},
+            {"chamber", s.chamber},
+            {"timeout", s.timeout}}},
+          {"completion_time_s", completion},
+          {"nominal_duration_s", nominal ? json(*nominal) : json(nullptr)},
+          {"deadline_s", s.deadline},
+          {"clipped_ticks", s.clipped_ticks},
+          {"ticks", s.ticks},
+          {"update_time_us", {{"p50", s.update_p50_us}, {"p99", s.update_p99_us}}},
+          {"wall_time_s", s.wall_time},
+          {"plant", PlantJson(scenario.plant)},
+          {"scenario", ScenarioGeometryJson(scenario)}};
+}
+
+class ProgressBar {
+ public:
+  ProgressBar() : enabled_(::isatty(STDERR_FILENO) != 0) {}
+  void Update(int done, int total) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const int width = 40, filled = total > 0 ? width * done / total : width;
+    std::fprintf(stderr, "\r[%.*s%*s] %d/%d cells", filled,
+                 "########################################", width - filled, "", done, total);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+int RunTrack(const TrackFlags& o) {
+  if (o.controller != "open-loop" && o.controller != "point") {
+    throw UsageError("--controller must be open-loop or point, got '" + o.controller + "'");
+  }
+  if (o.cells < 1 || o.cells > 1'000'000) throw UsageError("--cells must be in [1, 1000000]");
+  if (o.threads < 0 || o.threads > 1024) throw UsageError("--threads must be in [0, 1024]");
+  if (o.trajectory_every < 0) {
+    throw UsageError("--trajectory-every must be >= 0 ticks (0 writes no trajectories.csv)");
+  }
+  if (!o.schedule.empty() && o.controller != "open-loop") {
+    throw UsageError("--schedule is for --controller open-loop");
+  }
+  Scenario scenario = LoadScenario(o.scenario);
+  ApplyPlantFlags(o, scenario);
+  StagedDirectory out(o.out);  // checked before any work
+
+  // The nominal plan: what open-loop plays, and the duration every controller is compared with.
+  std::optional<FieldSchedule> schedule;
+  if (!o.schedule.empty()) {
+    schedule = LoadSchedule(o.schedule);
+  } else {
+    const planners::PlanResult plan = planners::Plan(scenario, planners::PlanOptions{});
+    if (plan.summary.IsSuccess()) {
+      schedule = plan.schedule;
+      std::cout << "nominal plan: " << plan.summary.BriefReport() << "\n";
+    } else if (o.controller == "open-loop") {
+      std::cerr << "galvaplan track: failed: no nominal plan to play (" << plan.summary.message
+                << "); give one with --schedule; nothing was written to " << o.out << "\n";
+      return kExitJobFailed;
+    } else {
+      std::cout << "nominal plan: none (" << plan.summary.message << ")\n";
+    }
+  }
+  std::optional<double> nominal;
+  if (schedule) nominal = schedule->Duration();
+
+  control::ControllerFactory factory;
+  if (o.controller == "open-loop") {
+    factory = [&] { return std::make_unique<control::OpenLoopController>(*schedule); };
+  } else {
+    factory = [] { return std::make_unique<control::PointAtWaypointController>(); };
+  }
+
+  const std::string summary_path = out.Stage("summary.json");
+  const std::string trajectories_path =
+      o.trajectory_every > 0 ? out.Stage("trajectories.csv") : std::string();
+  const std::string paths_path = out.Scratch("paths.csv");
+  std::ofstream trajectories;
+  if (!trajectories_path.empty()) {
+    trajectories.open(trajectories_path);
+    trajectories << "cell,t_s,X_um,Y_um,phi_deg,Ex_V_per_cm,Ey_V_per_cm\n";
+  }
+  std::ofstream paths(paths_path);
+  paths << "cell,succeeded,X_um,Y_um\n";
+  constexpr int kPlottedCells = 1000;  // the plot shows the first cells, every 10 ms
+  char line[256];
+
+  control::ClosedLoopOptions options;
+  options.cells = o.cells;
+  options.seed = o.seed;
+  options.threads = o.threads;
+  // Ticks are recorded for trajectories.csv, else every 10 ms for the plot.
+  const int ticks_per_10ms = std::max(1, static_cast<int>(0.01 * scenario.plant.actuator_rate));
+  options.trajectory_stride =
+      o.trajectory_every > 0 ? o.trajectory_every : (o.no_plot ? 0 : ticks_per_10ms);
+  const int plot_stride = std::max(1, ticks_per_10ms / std::max(1, options.trajectory_stride));
+  ProgressBar bar;
+  options.progress = [&](int done, int total) { bar.Update(done, total); };
+  options.on_cell = [&](const control::CellRecord& r) {
+    if (trajectories.is_open()) {
+      for (const control::TrajectoryRow& row : r.trajectory) {
+        std::snprintf(line, sizeof line, "%d,%.6f,%.6f,%.6f,%.6f,%.8g,%.8g\n", r.index, row.time,
+                      units::ToMicrometres(row.x), units::ToMicrometres(row.y),
+                      units::ToDegrees(row.body_angle), units::ToVoltsPerCentimetre(row.ex) + 0.0,
+                      units::ToVoltsPerCentimetre(row.ey) + 0.0);
+        trajectories << line;
+      }
+    }
+    if (r.index < kPlottedCells) {
+      const int ok = r.outcome == control::Outcome::kSucceeded;
+      for (std::size_t k = 0; k < r.trajectory.size(); k += static_cast<std::size_t>(plot_stride)) {
+        std::snprintf(line, sizeof line, "%d,%d,%.3f,%.3f\n", r.index, ok,
+                      units::ToMicrometres(r.trajectory[k].x),
+                      units::ToMicrometres(r.trajectory[k].y));
+        paths << line;
+      }
+    }
+  };
+  const control::ClosedLoopSummary summary = control::RunClosedLoop(scenario, factory, options);
+  std::cout << summary.FullReport();
+  if (nominal) {
+    std::cout << "  nominal plan " << *nominal << " s";
+    if (summary.succeeded > 0)
+      std::cout << "; median / nominal " << summary.completion_median / *nominal;
+    std::cout << "\n";
+  }
+  {
+    std::ofstream j(summary_path);
+    j << SummaryToJson(summary, o, scenario, nominal).dump(2) << "\n";
+    trajectories.close();
+    paths.close();
+    if (!j || (!trajectories_path.empty() && !trajectories) || !paths) {
+      throw std::runtime_error("cannot write the outputs in " + o.out);
+    }
+  }
+  if (!o.no_plot) {
+    const std::string plot_path = out.Stage("plot.png");
+    RunPlotScript("plot_track.py",
+                  {"--summary", summary_path, "--paths", paths_path, "--out", plot_path});
+  }
+  out.Commit();
+  std::cout << "outputs: " << o.out << "/summary.json"
+            << (trajectories_path.empty() ? "" : ", trajectories.csv")
+            << (o.no_plot ? "" : ", plot.png") << "\n";
+  return kExitSuccess;
+}
+
+}  // namespace
+
+Command AddTrackCommand(CLI::App& parent) {
+  auto o = std::make_shared<TrackFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "track",
+      "Closed-loop Monte Carlo: N cells of the scenario's plant (sway, noise, mismatch, start "
+      "error, camera, electrodes; the plant: block, or the reference condition) steered by a "
+      "controller. Writes DIR/summary.json, trajectories.csv and plot.png.");
+  app->add_option("scenario", o->scenario, "scenario file (YAML)")->required();
+  app->add_option("--controller", o->controller,
+                  "open-loop (plays a schedule) or point (aims the field at the next waypoint)")
+      ->capture_default_str();
+  app->add_option("--schedule", o->schedule,
+                  "schedule for open-loop (CSV); default: plan the scenario with collocation");
+  app->add_option("--cells", o->cells, "number of cells")->capture_default_str();
+  app->add_option("--seed", o->seed, "seed of the run (cell i's draws depend on it and i only)")
+      ->capture_default_str();
+  app->add_option("--out", o->out, "output directory")->required();
+  app->add_option("--threads", o->threads, "worker threads (0: all cores)")->capture_default_str();
+  app->add_option("--trajectory-every", o->trajectory_every,
+                  "write every n-th controller tick to trajectories.csv (0: no file)")
+      ->capture_default_str();
+  app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
+  app->add_option("--sway", o->sway, "plant: paper or none");
+  app->add_option("--sway-omega-rad-per-s", o->sway_omega, "plant: the sway's omega [rad/s]");
+  app->add_option("--sway-amplitude", o->sway_amplitude, "plant: the sway's V_Ybar / V_Xbar");
+  app->add_option("--noise-magnitude", o->noise_magnitude, "plant: brown noise magnitude");
+  app->add_option("--mismatch-fraction", o->mismatch_fraction,
+                  "plant: beta, f0n, length, width x U[1-m, 1+m]");
+  app->add_option("--start-error-um", o->start_error_um, "plant: start position error [um]");
+  app->add_option("--start-error-deg", o->start_error_deg, "plant: start heading error [deg]");
+  app->add_option("--response-lag-ms", o->response_lag_ms, "plant: field response lag [ms]");
+  app->add_option("--camera-hz", o->camera_hz, "plant: camera frame rate [Hz]");
+  app->add_option("--camera-latency-ms", o->camera_latency_ms, "plant: camera latency [ms]");
+  app->add_option("--position-noise-um", o->position_noise_um, "plant: camera position noise [um]");
+  app->add_option("--angle-noise-deg", o->angle_noise_deg, "plant: camera angle noise [deg]");
+  app->add_option("--actuator-hz", o->actuator_hz, "plant: electrode update rate [Hz]");
+  return {app, [o] { return RunTrack(*o); }};
+}
+
+}  // namespace galvaplan::cli

@@ -1,0 +1,74 @@
+// The controller interface: what a closed-loop controller of a galvanotaxis rig implements.
+//
+// A rig runs a loop at the electrodes' rate (the paper's at 1 kHz, Sec. 3.8.1): read the newest
+// camera measurement, call Update, apply the field it returns, wait for the next tick. Update is
+// that loop's real-time path: it allocates nothing, throws nothing and runs in bounded time.
+// Everything that may allocate or fail — reading the route, computing gains, building solvers —
+// happens in Reset (or, for a re-planning controller, in a background thread).
+//
+// Conventions (SI, lab frame): positions in m, angles in rad, fields in V/m (E = (Ex, Ey), the
+// cell turns toward the field's direction — the cathode), times in s on the loop's clock, which
+// starts at 0 when the controller is Reset. The camera sees the body axis b: the cell's heading
+// with its spiral sway in it (model/sway.hpp).
+//
+// Writing your own: derive from Controller, do the set-up in Reset, keep Update to arithmetic on
+// members sized in Reset, and run it in the closed-loop simulation (closed_loop.hpp, `galvaplan
+// track`) before the rig. docs/control.md walks through one.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+
+#include "galvaplan/model/dynamics.hpp"
+#include "galvaplan/model/scenario.hpp"
+
+namespace galvaplan::control {
+
+using model::FieldVector;
+
+/// What the controller knows at a tick: the loop's time and the newest camera frame.
+struct Measurement {
+  double time = 0.0;   ///< now: the tick's time [s]
+  bool valid = false;  ///< false until the first frame has arrived (the fields below are unset)
+  double frame_time = 0.0;                             ///< when the frame was taken [s], ≤ time
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< the cell's centre [m]
+  double body_angle = 0.0;  ///< the body axis b [rad] in (−π, π], head and tail told apart
+};
+
+/// What a controller is told when it is Reset: the nominal world and the rig's loop.
+struct ControlContext {
+  /// The scenario: the nominal cell, the field bounds, the chamber, obstacles and waypoints.
+  /// Must outlive the run.
+  const model::Scenario* scenario = nullptr;
+  double tick_period = 1.0e-3;  ///< time between Update calls [s] (1 / actuator_hz)
+  /// The field applied before t = 0 [V/m], when the run continues another one; empty: a free
+  /// start (like a plan's first field): the first Update's field is applied whole.
+  std::optional<FieldVector> initial_field;
+  // What the rig knows of its camera.
+  double camera_period = 0.01;   ///< time between frames [s]
+  double camera_latency = 0.01;  ///< how late a frame arrives [s]
+  double position_noise = 2e-6;  ///< standard deviation per axis [m]
+  double angle_noise = 0.0349;   ///< standard deviation of the body angle [rad]
+
+  /// Throws std::invalid_argument naming the field when invalid (no scenario, a period ≤ 0, a
+  /// non-finite field...).
+  void Validate() const;
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+
+  /// A short name: "open-loop", "point", ...
+  [[nodiscard]] virtual const char* name() const noexcept = 0;
+  /// Prepares a run from t = 0: may allocate; throws std::invalid_argument on a bad context.
+  virtual void Reset(const ControlContext& context) = 0;
+  /// One tick: the field to apply until the next one [V/m]. Allocation-free, exception-free,
+  /// bounded in time. The rig (or the plant) applies it within its limits.
+  virtual FieldVector Update(const Measurement& measurement) noexcept = 0;
+  /// True once the controller considers its job done (an open-loop schedule played out, the
+  /// last waypoint seen reached); the closed-loop judge then leaves the cell a short grace.
+  [[nodiscard]] virtual bool Finished() const noexcept { return false; }
+};
+
+}  // namespace galvaplan::control
