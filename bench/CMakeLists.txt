@@ -16,3 +16,7 @@ target_compile_definitions(collocation_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PRO
 galvaplan_add_benchmark(planner_bench planner_bench.cpp)
 target_link_libraries(planner_bench PRIVATE galvaplan::planners)
 target_compile_definitions(planner_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+galvaplan_add_benchmark(control_bench control_bench.cpp)
+target_link_libraries(control_bench PRIVATE galvaplan::control galvaplan::planners)
+target_compile_definitions(control_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,206 @@
+// Closed loop: what each controller achieves in the plant's world, and how fast the plant runs.
+//
+// BM_Reference/<example>/<controller>: 200 cells of the reference condition (the scenario's
+// plant: block defaults): counters success (fraction), ci_low, ci_high (Wilson 95 %),
+// median_s (completion, successful cells), nominal_s (the collocation plan's duration),
+// clipped (electrode ticks clipped per cell).
+// BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
+// mismatch, start error or camera; everything else off), 200 cells: success.
+// BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
+// closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
+// the schedule integrator's Monte Carlo (model/monte_carlo.hpp) on the same cells at the same
+// 1 ms step, in the same run.
+// Run: build/bench/control_bench [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "galvaplan/control/baselines.hpp"
+#include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/model/monte_carlo.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/planners/pipeline.hpp"
+
+namespace {
+
+using namespace galvaplan;
+using model::Scenario;
+
+constexpr int kCells = 200;
+const char* const kExamples[] = {"straight", "turn90",         "uturn", "zigzag5",
+                                 "obstacle", "narrow_chamber", "wall"};
+
+Scenario Example(const std::string& name) {
+  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
+                                 ".yaml");
+}
+
+// The nominal plan of each example (collocation, the default), made once.
+const model::FieldSchedule& NominalPlan(const std::string& name) {
+  static std::map<std::string, model::FieldSchedule> plans;
+  auto it = plans.find(name);
+  if (it == plans.end()) {
+    const planners::PlanResult r = planners::Plan(Example(name));
+    it = plans.emplace(name, r.schedule).first;
+  }
+  return it->second;
+}
+
+control::ControllerFactory Factory(const std::string& controller, const std::string& example) {
+  if (controller == "open-loop") {
+    const model::FieldSchedule& plan = NominalPlan(example);
+    return [&plan] { return std::make_unique<control::OpenLoopController>(plan); };
+  }
+  return [] { return std::make_unique<control::PointAtWaypointController>(); };
+}
+
+void Report(benchmark::State& state, const control::ClosedLoopSummary& s, double nominal) {
+  state.counters["success"] = s.success_fraction;
+  state.counters["ci_low"] = s.success_ci95[0];
+  state.counters["ci_high"] = s.success_ci95[1];
+  state.counters["median_s"] = s.completion_median;
+  state.counters["nominal_s"] = nominal;
+  state.counters["clipped"] = static_cast<double>(s.clipped_ticks) / s.cells;
+}
+
+void BM_Reference(benchmark::State& state, const std::string& example,
+                  const std::string& controller) {
+  const Scenario scenario = Example(example);
+  const double nominal = NominalPlan(example).Duration();
+  control::ClosedLoopOptions o;
+  o.cells = kCells;
+  o.seed = 1;
+  control::ClosedLoopSummary s;
+  for (auto _ : state)
+    s = control::RunClosedLoop(scenario, Factory(controller, example), o);
+  Report(state, s, nominal);
+}
+
+// Every perturbation off, then the one named on.
+Scenario Alone(const std::string& example, const std::string& perturbation) {
+  Scenario s = Example(example);
+  const model::PlantOptions reference = s.plant;
+  model::PlantOptions& p = s.plant;
+  p.sway = false;
+  p.noise_magnitude = 0.0;
+  p.mismatch_fraction = 0.0;
+  p.start_error = 0.0;
+  p.start_heading_error = 0.0;
+  p.camera_latency = 0.0;
+  p.position_noise = 0.0;
+  p.angle_noise = 0.0;
+  if (perturbation == "sway") {
+    p.sway = true;
+    p.noise_magnitude = reference.noise_magnitude;
+  } else if (perturbation == "mismatch") {
+    p.mismatch_fraction = reference.mismatch_fraction;
+  } else if (perturbation == "start") {
+    p.start_error = reference.start_error;
+    p.start_heading_error = reference.start_heading_error;
+  } else if (perturbation == "camera") {
+    p.camera_latency = reference.camera_latency;
+    p.position_noise = reference.position_noise;
+    p.angle_noise = reference.angle_noise;
+  }
+  return s;
+}
+
+void BM_Perturbation(benchmark::State& state, const std::string& example,
+                     const std::string& perturbation) {
+  const Scenario scenario = Alone(example, perturbation);
+  control::ClosedLoopOptions o;
+  o.cells = kCells;
+  o.seed = 1;
+  control::ClosedLoopSummary s;
+  for (auto _ : state)
+    s = control::RunClosedLoop(scenario, Factory("open-loop", example), o);
+  Report(state, s, NominalPlan(example).Duration());
+}
+
+// A waypoint never reached, so every cell swims the whole 10 s.
+Scenario SpeedScenario() {
+  return model::ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 90}
+waypoints: [{x_um: 0, y_um: -90000, radius_um: 25}]
+max_duration_s: 10
+)",
+                              "speed");
+}
+
+void BM_PlantSpeed(benchmark::State& state) {
+  const Scenario scenario = SpeedScenario();
+  const model::FieldSchedule field(
+      {{0.0, model::FieldVector(500, 0)}, {10.0, model::FieldVector(500, 0)}});
+  control::ClosedLoopOptions o;
+  o.cells = kCells;
+  o.threads = 2;
+  control::ClosedLoopSummary s;
+  for (auto _ : state)
+    s = control::RunClosedLoop(
+        scenario, [&] { return std::make_unique<control::OpenLoopController>(field); }, o);
+  state.counters["cells"] = s.cells;
+  state.counters["simulated_s"] = static_cast<double>(s.ticks) * 1e-3;
+  state.counters["timeouts"] = s.timeout;
+}
+
+void BM_PlantSpeedBaseline(benchmark::State& state) {
+  const Scenario scenario = SpeedScenario();
+  model::SimulationOptions so;
+  so.duration = 10.0;
+  so.output_interval = 1e-3;  // the plant judges every tick
+  model::MonteCarloOptions mc;
+  mc.cells = kCells;
+  mc.threads = 2;
+  long samples = 0;
+  for (auto _ : state) {
+    std::atomic<long> n{0};
+    model::RunMonteCarlo(
+        scenario.cell, model::FullDynamics::AtRest(0, 0, scenario.start.heading),
+        model::FieldSchedule::Constant(model::FieldVector(500, 0)), so, mc,
+        [&n](int, const model::CellOutcome& c) { n += static_cast<long>(c.result.times.size()); },
+        {1e-3});
+    samples = n.load();
+  }
+  state.counters["simulated_s"] = static_cast<double>(samples) * 1e-3;
+}
+
+void Register() {
+  benchmark::RegisterBenchmark("BM_PlantSpeedBaseline", BM_PlantSpeedBaseline)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(3);
+  benchmark::RegisterBenchmark("BM_PlantSpeed", BM_PlantSpeed)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(3);
+  for (const char* example : kExamples) {
+    for (const char* controller : {"open-loop", "point"}) {
+      benchmark::RegisterBenchmark(
+          ("BM_Reference/" + std::string(example) + "/" + controller).c_str(),
+          [example, controller](benchmark::State& s) { BM_Reference(s, example, controller); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
+  }
+  for (const char* example : kExamples) {
+    for (const char* perturbation : {"sway", "mismatch", "start", "camera"}) {
+      benchmark::RegisterBenchmark(
+          ("BM_Perturbation/" + std::string(example) + "/" + perturbation).c_str(),
+          [example, perturbation](benchmark::State& s) {
+            BM_Perturbation(s, example, perturbation);
+          })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Register();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
