@@ -20,3 +20,6 @@ target_compile_definitions(planner_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT
 galvaplan_add_benchmark(control_bench control_bench.cpp)
 target_link_libraries(control_bench PRIVATE galvaplan::control galvaplan::planners)
 target_compile_definitions(control_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+galvaplan_add_benchmark(route_bench route_bench.cpp)
+target_link_libraries(route_bench PRIVATE galvaplan::planners)

@@ -9,7 +9,9 @@ add_library(galvaplan_model
   src/ludloff_forces.cpp
   src/ludloff_geometry.cpp
   src/monte_carlo.cpp
+  src/obstacle_index.cpp
   src/plant.cpp
+  src/random_route.cpp
   src/route_judge.cpp
   src/scenario.cpp
   src/scenario_reader.cpp
@@ -22,7 +24,8 @@ target_include_directories(galvaplan_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 find_package(Threads REQUIRED)
+find_package(Boost 1.71 REQUIRED)  # Boost.Geometry's rtree (header-only): obstacle_index.cpp
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads yaml-cpp galvaplan_warnings)
+target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads Boost::headers yaml-cpp galvaplan_warnings)
 target_compile_features(galvaplan_model PUBLIC cxx_std_20)
 set_target_properties(galvaplan_model PROPERTIES OUTPUT_NAME galvaplan_model)

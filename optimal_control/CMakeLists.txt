@@ -7,6 +7,7 @@ add_library(galvaplan_optimal_control
   src/guess_path.cpp
   src/mesh_refinement.cpp
   src/steered_guess.cpp
+  src/ipopt_options.cpp
   src/ipopt_problem.cpp
   src/kkt_ldlt.cpp
   src/transcription.cpp

@@ -50,6 +50,10 @@ target_include_directories(planner_test SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(planner_test PRIVATE ${OMPL_LIBRARIES})
 target_compile_definitions(planner_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+galvaplan_add_test(long_route_test long_route_test.cpp)
+target_link_libraries(long_route_test PRIVATE galvaplan::planners)
+target_compile_definitions(long_route_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 foreach(cli_suite cli_test cli_scenario_test cli_track_test)
   galvaplan_add_test(${cli_suite} ${cli_suite}.cpp)
   add_dependencies(${cli_suite} galvaplan_cli)

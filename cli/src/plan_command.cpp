@@ -25,6 +25,7 @@ struct PlanFlags {
   std::string guess = "steered";
   std::string planner = "rrt";
   int intervals = 0;
+  int horizon = planners::PlanOptions{}.horizon_waypoints;
   double time_limit = 10.0;
   std::uint64_t seed = 1;
   std::vector<std::string> ipopt_options;
@@ -49,6 +50,10 @@ int RunPlan(const PlanFlags& o) {
   if (o.intervals != 0 && (o.intervals < 2 || o.intervals > 5000)) {
     throw UsageError("--intervals-per-leg must be in [2, 5000]");
   }
+  if (o.horizon < 0 || o.horizon == 1 || o.horizon > 10000) {
+    throw UsageError("--horizon-waypoints must be 0 (the whole route) or in [2, 10000], got " +
+                     std::to_string(o.horizon));
+  }
   if (!(o.time_limit > 0.0 && o.time_limit <= 3600.0)) {
     throw UsageError("--time-limit must be in (0, 3600] s");
   }
@@ -70,6 +75,7 @@ int RunPlan(const PlanFlags& o) {
     options.collocation.ipopt_options.emplace_back(option.substr(0, eq), option.substr(eq + 1));
   }
   options.collocation.verbose = o.verbose;
+  options.horizon_waypoints = o.horizon;
   options.kinodynamic.seed = o.seed;
   options.kinodynamic.time_limit = o.time_limit;
   options.kinodynamic.verbose = o.verbose;
@@ -119,6 +125,11 @@ Command AddPlanCommand(CLI::App& parent) {
                   "where it meets a wall or an obstacle) or straight (legs)")
       ->capture_default_str();
   app->add_option("--intervals-per-leg", o->intervals, "mesh intervals per leg (default 20)");
+  app->add_option("--horizon-waypoints", o->horizon,
+                  "plan routes of more than 5 waypoints in overlapping windows of this many "
+                  "waypoints, from the state the last kept leg ends in (0: the whole route in one "
+                  "problem)")
+      ->capture_default_str();
   app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();
   app->add_option("--ipopt-option", o->ipopt_options,
                   "an Ipopt option for the collocation solver, NAME=VALUE (repeatable)");

@@ -89,11 +89,13 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
   record.index = index;
   record.cell = model::DrawPlantCell(scenario, options.seed, static_cast<std::uint64_t>(index));
   record.trajectory.clear();
-  plant.Reset(record.cell, options.initial_field);
+  const std::optional<FieldVector> initial =
+      options.initial_field ? options.initial_field : scenario.start_field;
+  plant.Reset(record.cell, initial);
   ControlContext context;
   context.scenario = &scenario;
   context.tick_period = plant.period();
-  context.initial_field = options.initial_field;
+  context.initial_field = initial;
   context.camera_period = 1.0 / scenario.plant.camera_rate;
   context.camera_latency = scenario.plant.camera_latency;
   context.position_noise = scenario.plant.position_noise;

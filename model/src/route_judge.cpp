@@ -1,5 +1,7 @@
 #include "galvaplan/model/route_judge.hpp"
 
+#include "galvaplan/model/obstacle_index.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -110,7 +112,27 @@ void WaypointSequence::Add(double t, const Pose& b) {
 
 PathConstraints::PathConstraints(const std::optional<Chamber>& chamber,
                                  const std::vector<Obstacle>& obstacles)
-    : chamber_(chamber), obstacles_(obstacles), contacts_(obstacles.size()) {}
+    : chamber_(chamber), obstacles_(obstacles), contacts_(obstacles.size()) {
+  if (obstacles.size() > kIndexedObstacles) index_ = std::make_unique<ObstacleIndex>(obstacles);
+}
+
+PathConstraints::~PathConstraints() = default;
+PathConstraints::PathConstraints(PathConstraints&&) noexcept = default;
+
+void PathConstraints::CheckObstacle(std::size_t k, double t, const Pose& p) {
+  const Obstacle& o = obstacles_[k];
+  double at = 0.0;
+  const double d = SegmentDistance(previous_, p, o.centre, &at);
+  if (d >= o.radius) return;
+  ObstacleContact& c = contacts_[k];
+  if (!c.touched) {
+    const double s_in = std::max(0.0, FirstInside(previous_, p, o.centre, o.radius));
+    c.touched = true;
+    c.first_time = previous_t_ + s_in * (t - previous_t_);
+    touched_any_ = true;
+  }
+  c.deepest = std::max(c.deepest, o.radius - d);
+}
 
 void PathConstraints::Reset() {
   std::fill(contacts_.begin(), contacts_.end(), ObstacleContact{});
@@ -126,19 +148,13 @@ void PathConstraints::Add(double t, const Pose& p) {
     if (out > 0.0) chamber_exit_ = ChamberExit{t, out, p};
   }
   if (has_previous_) {
-    for (std::size_t k = 0; k < obstacles_.size(); ++k) {
-      const Obstacle& o = obstacles_[k];
-      double at = 0.0;
-      const double d = SegmentDistance(previous_, p, o.centre, &at);
-      if (d >= o.radius) continue;
-      ObstacleContact& c = contacts_[k];
-      if (!c.touched) {
-        const double s_in = std::max(0.0, FirstInside(previous_, p, o.centre, o.radius));
-        c.touched = true;
-        c.first_time = previous_t_ + s_in * (t - previous_t_);
-        touched_any_ = true;
-      }
-      c.deepest = std::max(c.deepest, o.radius - d);
+    if (index_) {
+      const Eigen::Vector2d a(previous_.x, previous_.y), b(p.x, p.y);
+      index_->ForEachInBox(a.cwiseMin(b), a.cwiseMax(b), 0.0,
+                           [&](std::size_t k) { CheckObstacle(k, t, p); });
+    } else {
+      for (std::size_t k = 0; k < obstacles_.size(); ++k)
+        CheckObstacle(k, t, p);
     }
   }
   previous_ = p;

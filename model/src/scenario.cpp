@@ -122,6 +122,19 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
     c.Range("field.max_rate_V_per_cm_per_s", *field.max_rate, v_per_cm, 0, kMaxRate, false,
             "a rate in V/cm/s (or 'unlimited')");
   }
+  if (start_field) {
+    const double m = start_field->norm();
+    if (!start_field->allFinite()) {
+      c.Add("start.field_V_per_cm", "expected two finite numbers [Ex, Ey] in V/cm");
+    } else if (max_ok && min_ok &&
+               (m < field.min_magnitude * (1 - 1e-9) || m > field.max_magnitude * (1 + 1e-9))) {
+      c.Add("start.field_V_per_cm",
+            "|E| = " + Num(m / v_per_cm) + " V/cm must lie within [field.min_V_per_cm, " +
+                "field.max_V_per_cm] = [" + Num(field.min_magnitude / v_per_cm) + ", " +
+                Num(field.max_magnitude / v_per_cm) +
+                "] V/cm (the field of a running schedule is on and within its bounds)");
+    }
+  }
 
   // Chamber.
   if (chamber) {

@@ -187,10 +187,29 @@ class Reader {
 
     const YAML::Node start = root["start"];
     if (!start) Fail(1, "start", "missing required key (start: {x_um, y_um, heading_deg})");
-    RequireMap(start, "start", {"x_um", "y_um", "heading_deg"});
+    RequireMap(start, "start", {"x_um", "y_um", "heading_deg", "field_V_per_cm"});
     s.start.x = um * Number(start, "start", "x_um", std::nullopt);
     s.start.y = um * Number(start, "start", "y_um", std::nullopt);
     s.start.heading = deg * Number(start, "start", "heading_deg", std::nullopt);
+    if (const YAML::Node field = start["field_V_per_cm"]) {
+      if (!field.IsSequence() || field.size() != 2) {
+        Fail(field, "start.field_V_per_cm", "expected [Ex, Ey] in V/cm");
+      }
+      Eigen::Vector2d e;
+      for (std::size_t i = 0; i < 2; ++i) {
+        const YAML::Node v = field[i];
+        double x = 0.0;
+        try {
+          if (!v.IsScalar()) throw YAML::Exception(v.Mark(), "not a scalar");
+          x = v.as<double>();
+        } catch (const YAML::Exception&) {
+          Fail(v, "start.field_V_per_cm", "expected [Ex, Ey] in V/cm, got a non-number");
+        }
+        if (!std::isfinite(x)) Fail(v, "start.field_V_per_cm", "expected finite numbers");
+        e[static_cast<Eigen::Index>(i)] = vcm * x;
+      }
+      s.start_field = e;
+    }
 
     if (const YAML::Node field = root["field"]) {
       RequireMap(field, "field",

@@ -83,15 +83,24 @@ void CheckSchedule(const Scenario& s, const FieldSchedule& schedule, Verificatio
                Vcm(e_min) + " while the field is on (only exactly 0, the field off, is allowed)"});
     }
   }
-  const RatePeak peak = PeakRate(schedule);
+  RatePeak peak = PeakRate(schedule);
+  // A schedule that continues another starts at the start field: anything else is a jump.
+  const bool joins = !s.start_field || rows.empty() ||
+                     (rows.front().field - *s.start_field).norm() <= 1e-9 * std::max(1.0, e_max);
+  if (!joins) peak = {kInf, 0.0};
   rep.peak_rate = peak.rate;
   rep.peak_rate_time = peak.time;
   rep.max_rate = s.field.max_rate;
   if (s.field.max_rate && peak.rate > *s.field.max_rate * (1 + 1e-9)) {
-    const std::string what = std::isinf(peak.rate)
-                                 ? "a jump (two rows at t = " + Fmt(peak.time) + " s)"
-                                 : "|dE/dt| = " + Fmt(units::ToVoltsPerCentimetre(peak.rate)) +
-                                       " V/cm/s after t = " + Fmt(peak.time) + " s";
+    const std::string what =
+        !joins ? "a jump at t = 0 from the start field (" +
+                     Fmt(units::ToVoltsPerCentimetre(s.start_field->x())) + ", " +
+                     Fmt(units::ToVoltsPerCentimetre(s.start_field->y())) + ") V/cm to (" +
+                     Fmt(units::ToVoltsPerCentimetre(rows.front().field.x())) + ", " +
+                     Fmt(units::ToVoltsPerCentimetre(rows.front().field.y())) + ") V/cm"
+        : std::isinf(peak.rate) ? "a jump (two rows at t = " + Fmt(peak.time) + " s)"
+                                : "|dE/dt| = " + Fmt(units::ToVoltsPerCentimetre(peak.rate)) +
+                                      " V/cm/s after t = " + Fmt(peak.time) + " s";
     rep.violations.push_back(
         {Violation::Kind::kRate, peak.time, peak.rate, *s.field.max_rate,
          "field rate: " + what + " exceeds field.max_rate_V_per_cm_per_s = " +
@@ -175,8 +184,17 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
   SimulationOptions so;
   so.duration = rep.duration;
   so.output_interval = options.sample_interval;
-  const FullDynamics::State start =
+  // From rest; a schedule that continues another starts with the cell already swimming under
+  // the start field (the overdamped velocities, which the full model relaxes to in M/D).
+  FullDynamics::State start =
       FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
+  if (scenario.start_field) {
+    const OverdampedDynamics::State rates =
+        OverdampedDynamics(scenario.cell).Rates(scenario.start.heading, *scenario.start_field);
+    start[FullDynamics::kVelocityX] = rates[0];
+    start[FullDynamics::kVelocityY] = rates[1];
+    start[FullDynamics::kAngularVelocity] = rates[2];
+  }
   rep.trajectory = sim.Simulate(start, schedule, so);
   const std::vector<Pose> poses = Poses(rep.trajectory);
   rep.waypoints = CheckWaypoints(scenario, rep.trajectory.times, poses);

@@ -17,6 +17,7 @@
 
 #include "guess_path.hpp"
 #include "initial_guess.hpp"
+#include "ipopt_options.hpp"
 #include "ipopt_problem.hpp"
 #include "kkt_ldlt.hpp"
 #include "mesh_refinement.hpp"
@@ -27,33 +28,6 @@ namespace galvaplan::optimal_control {
 namespace {
 
 using Termination = CollocationSolver::Summary::Termination;
-
-// The first barrier parameter of a solve from the straight legs (docs/optimal_control.md,
-// "Barrier strategy").
-constexpr double kFirstBarrier = 1e-2;
-// From a given schedule (which already reaches the waypoints) a smaller first barrier keeps the
-// solve near it: from the re-simulated optimum of each example 14–33 iterations at 1e-4, 22–83 at
-// 1e-2. From RRT's schedules (the ompl+collocation pipeline, 50 seeds × 7 examples) both verify
-// about as often (336 against 338 of 350). The steered guess is such a schedule.
-constexpr double kWarmStartBarrier = 1e-4;
-// Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
-// from the interpolated coarse optimum (docs/optimal_control.md).
-constexpr double kRefinementBarrier = 1e-6;
-constexpr double kRefinementBoundPush = 1e-5;
-
-Termination FromIpopt(Ipopt::SolverReturn status) {
-  switch (status) {
-    case Ipopt::SUCCESS:
-    case Ipopt::STOP_AT_ACCEPTABLE_POINT:
-      return Termination::kSuccess;
-    case Ipopt::LOCAL_INFEASIBILITY:
-      return Termination::kInfeasible;
-    case Ipopt::MAXITER_EXCEEDED:
-      return Termination::kIterationLimit;
-    default:
-      return Termination::kSolverFailure;
-  }
-}
 
 // "waypoint k cannot be reached: …" when the obstacles provably separate a leg's ends, else "".
 std::string EnclosedWaypoint(const model::Scenario& s) {
@@ -68,19 +42,6 @@ std::string EnclosedWaypoint(const model::Scenario& s) {
     from = to;
   }
   return {};
-}
-
-model::FieldSchedule ToSchedule(const detail::Transcription& t, const Eigen::VectorXd& z) {
-  std::vector<model::FieldSchedule::Row> rows;
-  rows.reserve(static_cast<std::size_t>(t.nodes()));
-  for (int j = 0; j < t.nodes(); ++j) {
-    double time = t.NodeTime(z, j);
-    if (!rows.empty() && time <= rows.back().time) time = std::nextafter(rows.back().time, 1e9);
-    rows.push_back({time, model::FieldVector(z[detail::Transcription::Index(j, 3)],
-                                             z[detail::Transcription::Index(j, 4)]) *
-                              detail::kVoltsPerMetrePerUnit});
-  }
-  return model::FieldSchedule(rows);
 }
 
 }  // namespace
@@ -183,16 +144,24 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   auto transcription =
       std::make_unique<detail::Transcription>(scenario, options_, options_.intervals_per_leg);
   Eigen::VectorXd z;
-  bool warm = warm_start && detail::ScheduleGuess(*transcription, scenario, *warm_start, z);
+  // A warm start that reaches only the first waypoints (the rest of a previous solution) is
+  // continued by straight legs.
+  bool warm = warm_start && detail::ContinuationGuess(*transcription, scenario, *warm_start,
+                                                      options_.obstacle_margin, z) > 0;
   // The steered guess is a simulated schedule like a warm start (the same small barrier); when
   // the law gives way (a wall, an obstacle, a loop, a miss), or the first solve from it fails,
   // the straight legs take over.
   bool steered = false;
   if (!warm && options_.initial_guess == Options::InitialGuess::kSteered) {
     std::string why;
-    const std::optional<model::FieldSchedule> law =
+    std::optional<model::FieldSchedule> law =
         detail::SteeredSchedule(scenario, options_.waypoint_margin, options_.obstacle_margin,
                                 options_.chamber_margin, &why);
+    // A schedule that continues another starts from the field it was given: the law's first
+    // field is reached within the rate limit, and the guess is re-simulated from there.
+    if (law && scenario.start_field) {
+      law = detail::RampFrom(*law, *scenario.start_field, scenario.field.max_rate.value_or(0.0));
+    }
     steered = law && detail::ScheduleGuess(*transcription, scenario, *law, z);
     warm = steered;
     if (!steered) {
@@ -202,88 +171,14 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     }
   }
   if (!warm) z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
+  detail::PinStartField(*transcription, scenario, z);
 
   // The fallback guess, tried once when the first solve from the straight legs fails: legs to a
   // waypoint inside the tightest turning circle on its side go round the other side first.
   bool fallback_tried = false;
   for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    app->Options()->SetIntegerValue("print_level", options_.verbose ? 5 : 0);
-    app->Options()->SetStringValue("sb", "yes");
-    app->Options()->SetNumericValue("tol", options_.tolerance);
-    app->Options()->SetIntegerValue("max_iter", options_.max_iterations);
-    // A monotone barrier from μ = 1e-2 (docs/optimal_control.md, "Barrier strategy"): with the
-    // LDLᵀ, on the seven examples 470 iterations against 667 for Ipopt's adaptive strategy, on 60
-    // random three-waypoint chains 7,102 against 8,364 (57 of 60 verified either way) in 5.6 s
-    // against 12.0 s; the quality-function oracle also costs extra solves per iteration.
-    app->Options()->SetStringValue("mu_strategy", "monotone");
-    app->Options()->SetNumericValue("mu_init", warm ? kWarmStartBarrier : kFirstBarrier);
-    app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
-    // Minimum-time problems are flat along the weave directions; accept a point that stays
-    // near-optimal for a few iterations (it is verified on the full model anyway).
-    app->Options()->SetNumericValue("acceptable_tol", 1e3 * options_.tolerance);
-    app->Options()->SetIntegerValue("acceptable_iter", 5);
-    app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-8);
-    app->Options()->SetNumericValue("bound_relax_factor", 0.0);
-    // The transcription is scaled to O(1) (mm, rad, V/cm, s); MUMPS's own scaling of every KKT
-    // matrix then costs more than it gives: 26 % of MUMPS's time over the seven examples (902
-    // against 1,221 ms, medians of 3 interleaved runs), optima equal or better. ipopt_options
-    // can set it back (mumps_scaling 77).
-    app->Options()->SetIntegerValue("mumps_scaling", 0);
-    if (options_.linear_solver == Options::LinearSolver::kSparseLdlt) {
-      detail::InstallKktLdltAsMa27();
-      app->Options()->SetStringValue("linear_solver", "ma27");
-      // MC19 (HSL) is not there to scale the system, and the NLP is scaled already.
-      app->Options()->SetStringValue("linear_system_scaling", "none");
-    }
-    if (attempt > 0) {
-      // A refinement starts next to the coarse optimum: a small fixed barrier and a small push
-      // off the bounds keep it there (the adaptive barrier re-opens the problem: the obstacle
-      // example's second solve on the doubled mesh took 41 iterations with it, 18 so).
-      app->Options()->SetStringValue("mu_strategy", "monotone");
-      app->Options()->SetNumericValue("mu_init", kRefinementBarrier);
-      for (const char* push :
-           {"bound_push", "bound_frac", "slack_bound_push", "slack_bound_frac"}) {
-        app->Options()->SetNumericValue(push, kRefinementBoundPush);
-      }
-    }
-    app->Options()->SetStringValue(
-        "hessian_approximation",
-        options_.hessian == Options::Hessian::kExact ? "exact" : "limited-memory");
-    for (const auto& [name, value] : options_.ipopt_options) {
-      // Ipopt's options are typed: ask its registry for the type and call that setter only (a
-      // setter of the wrong type prints a complaint to stdout before failing).
-      Ipopt::OptionsList& list = *app->Options();
-      const Ipopt::SmartPtr<const Ipopt::RegisteredOption> registered =
-          app->RegOptions()->GetOption(name);
-      bool accepted = false;
-      if (Ipopt::IsValid(registered)) {
-        char* end = nullptr;
-        switch (registered->Type()) {
-          case Ipopt::OT_Number: {
-            const double v = std::strtod(value.c_str(), &end);
-            accepted = !value.empty() && *end == '\0' && list.SetNumericValue(name, v, true, true);
-            break;
-          }
-          case Ipopt::OT_Integer: {
-            const long v = std::strtol(value.c_str(), &end, 10);
-            accepted = !value.empty() && *end == '\0' && v >= INT_MIN && v <= INT_MAX &&
-                       list.SetIntegerValue(name, static_cast<int>(v), true, true);
-            break;
-          }
-          case Ipopt::OT_String:
-            accepted = list.SetStringValue(name, value, true, true);
-            break;
-          default:
-            break;
-        }
-      }
-      if (!accepted) {
-        throw std::invalid_argument("CollocationSolver::Options::ipopt_options: Ipopt rejects " +
-                                    name + " = \"" + value + "\"" +
-                                    (Ipopt::IsValid(registered) ? "" : " (no such option)"));
-      }
-    }
+    detail::ConfigureIpopt(*app, options_, warm, attempt > 0);
     std::string check_file;
     if (options_.check_derivatives && attempt == 0) {
       check_file = (std::filesystem::temp_directory_path() /
@@ -320,7 +215,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       stats->Infeasibilities(dual_inf, constr_viol, complementarity, kkt);
       summary.constraint_violation = constr_viol;
     }
-    const Termination t = FromIpopt(problem->status());
+    const Termination t = detail::FromIpopt(problem->status());
     if (problem->solution().size() != transcription->num_variables()) {
       summary.termination = Termination::kSolverFailure;
       summary.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
@@ -328,7 +223,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     }
     z = problem->solution();
     summary.objective = problem->objective();
-    result.schedule = ToSchedule(*transcription, z);
+    result.schedule = detail::ToSchedule(*transcription, z);
     summary.duration = result.schedule.Duration();
     if (t != Termination::kSuccess) {
       // Say why when the obstacles wall a waypoint off (checked only now: it costs a grid).
@@ -336,6 +231,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       if (attempt == 0 && steered) {
         steered = warm = false;
         z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
+        detail::PinStartField(*transcription, scenario, z);
         fallback_note = std::string("the steered guess ended in ") + TerminationName(t) +
                         "; from the straight legs: ";
         --attempt;  // the same first mesh, with the straight legs' settings
@@ -351,6 +247,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
           // solved from this one (docs/optimal_control.md); since the first leg's guess turns
           // away from a waypoint inside its turning circle, 1 of seeds 1001–1100 (was 3).
           z = std::move(round);
+          detail::PinStartField(*transcription, scenario, z);
           fallback_note += std::string("the straight legs ended in ") + TerminationName(t) +
                            "; from the guess round the far side of " + std::to_string(rounded) +
                            " waypoint(s) inside the turning circle: ";

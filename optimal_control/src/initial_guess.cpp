@@ -233,14 +233,14 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
   return corners;
 }
 
-Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
-                                  double obstacle_margin, bool round_inside, int* legs_rounded) {
-  int rounded = 0;
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(t.num_variables());
-  Eigen::Vector2d from(s.start.x, s.start.y);
-  double heading = s.start.heading;  // unwrapped: φ is a real variable of the NLP
+namespace {
+
+// Straight legs from leg `first` on, starting at `from` with `heading` (StraightLegsGuess).
+void FillStraightLegs(const Transcription& t, const model::Scenario& s, int first,
+                      Eigen::Vector2d from, double heading, double obstacle_margin,
+                      bool round_inside, int* rounded, Eigen::VectorXd& z) {
   const model::TightestTurn turn = model::TightestLeftTurn(s.cell, s.field.max_magnitude);
-  for (int k = 0; k < t.legs(); ++k) {
+  for (int k = first; k < t.legs(); ++k) {
     const Eigen::Vector2d to = s.waypoints[static_cast<std::size_t>(k)].position;
     std::vector<Eigen::Vector2d> corners = LegPolyline(s, from, to, obstacle_margin);
     Track track;
@@ -248,27 +248,27 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
     track.x.push_back({from.x(), from.y(), heading});
     track.e.push_back(AlongHeading(s, heading));
     for (std::size_t c = 1; c < corners.size(); ++c) {
-      AppendTurnThenStraight(s, turn, corners[c], corners.size() == 2, round_inside, &rounded,
+      AppendTurnThenStraight(s, turn, corners[c], corners.size() == 2, round_inside, rounded,
                              k == 0 && c == 1, track, heading);
     }
     FillLeg(t, k, track, z);
     from = to;
   }
-  z[Transcription::Index(0, 2)] = s.start.heading;
-  if (legs_rounded) *legs_rounded = rounded;
-  return z;
 }
 
-bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
-                   const model::FieldSchedule& schedule, Eigen::VectorXd& guess) {
+// The overdamped path of `schedule` from the scenario's start, split at each waypoint's disc in
+// turn: fills the legs it reaches and returns how many.
+int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
+                     const model::FieldSchedule& schedule, Eigen::VectorXd& guess,
+                     OverdampedDynamics::State* end) {
   const OverdampedDynamics dyn(s.cell);
   model::SimulationOptions so;
   so.duration = std::max(schedule.Duration(), 1e-3);
   so.output_interval = 0.005;
   const auto r = model::AdaptiveIntegrator(dyn).Simulate({s.start.x, s.start.y, s.start.heading},
                                                          schedule, so);
-  guess = Eigen::VectorXd::Zero(t.num_variables());
   std::size_t i = 0;
+  int filled = 0;
   for (int k = 0; k < t.legs(); ++k) {
     const model::Waypoint& w = s.waypoints[static_cast<std::size_t>(k)];
     Track track;
@@ -284,10 +284,69 @@ bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
         break;
       }
     }
-    if (!reached || track.t.size() < 2) return false;
+    if (!reached || track.t.size() < 2) break;
     FillLeg(t, k, track, guess);
+    if (end) *end = track.x.back();
+    ++filled;
   }
-  return true;
+  return filled;
+}
+
+}  // namespace
+
+Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
+                                  double obstacle_margin, bool round_inside, int* legs_rounded) {
+  int rounded = 0;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(t.num_variables());
+  // The heading is unwrapped: φ is a real variable of the NLP.
+  FillStraightLegs(t, s, 0, Eigen::Vector2d(s.start.x, s.start.y), s.start.heading, obstacle_margin,
+                   round_inside, &rounded, z);
+  z[Transcription::Index(0, 2)] = s.start.heading;
+  if (legs_rounded) *legs_rounded = rounded;
+  return z;
+}
+
+int ContinuationGuess(const Transcription& t, const model::Scenario& s,
+                      const model::FieldSchedule& schedule, double obstacle_margin,
+                      Eigen::VectorXd& guess) {
+  guess = Eigen::VectorXd::Zero(t.num_variables());
+  OverdampedDynamics::State end;
+  const int filled = FillScheduleLegs(t, s, schedule, guess, &end);
+  if (filled == 0) return 0;
+  int rounded = 0;
+  FillStraightLegs(t, s, filled, end.head<2>(), end[2], obstacle_margin, false, &rounded, guess);
+  return filled;
+}
+
+bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
+                   const model::FieldSchedule& schedule, Eigen::VectorXd& guess) {
+  guess = Eigen::VectorXd::Zero(t.num_variables());
+  return FillScheduleLegs(t, s, schedule, guess, nullptr) == t.legs();
+}
+
+model::FieldSchedule RampFrom(const model::FieldSchedule& schedule, const model::FieldVector& start,
+                              double rate) {
+  if (schedule.empty() || !(rate > 0.0)) return schedule;
+  const double ramp = (schedule.FieldAt(0.0) - start).norm() / rate;
+  if (!(ramp > 0.0)) return schedule;
+  std::vector<model::FieldSchedule::Row> rows;
+  rows.reserve(schedule.rows().size() + 16);
+  constexpr int kRampRows = 16;
+  for (int k = 0; k <= kRampRows; ++k) {
+    const double t = ramp * k / kRampRows;
+    rows.push_back({t, start + (schedule.FieldAt(t) - start) * (t / ramp)});
+  }
+  for (const model::FieldSchedule::Row& row : schedule.rows()) {
+    if (row.time > ramp) rows.push_back(row);
+  }
+  return model::FieldSchedule(std::move(rows));
+}
+
+void PinStartField(const Transcription& t, const model::Scenario& s, Eigen::VectorXd& guess) {
+  (void)t;
+  if (!s.start_field) return;
+  guess[Transcription::Index(0, 3)] = s.start_field->x() / kVoltsPerMetrePerUnit;
+  guess[Transcription::Index(0, 4)] = s.start_field->y() / kVoltsPerMetrePerUnit;
 }
 
 Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,

@@ -35,6 +35,23 @@ Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario&
 bool ScheduleGuess(const Transcription& t, const model::Scenario& s,
                    const model::FieldSchedule& schedule, Eigen::VectorXd& guess);
 
+/// `schedule` changed to start at `start` [V/m] and reach its own values within `rate` [V/m/s]
+/// (0: unlimited, the schedule is returned as it is): over the first t_r = |E(0) − start| / rate
+/// seconds the field is start + (E(t) − start) · t / t_r.
+model::FieldSchedule RampFrom(const model::FieldSchedule& schedule, const model::FieldVector& start,
+                              double rate);
+
+/// Sets node 0's field of the guess to the scenario's start field, when it has one.
+void PinStartField(const Transcription& t, const model::Scenario& s, Eigen::VectorXd& guess);
+
+/// A schedule that reaches the first legs' waypoints and then stops (the rest of a previous
+/// solution, when a window or a re-plan moves on along the route): its simulated nodes for the
+/// legs it reaches, straight legs from where it ends for the others. Returns the number of legs
+/// the schedule covered; 0 (and no guess) when it reaches not even the first waypoint.
+int ContinuationGuess(const Transcription& t, const model::Scenario& s,
+                      const model::FieldSchedule& schedule, double obstacle_margin,
+                      Eigen::VectorXd& guess);
+
 /// The solution `z` of `coarse` on the mesh of `fine` (any mesh of the same legs), by linear
 /// interpolation of states and fields at the fine nodes' places in their legs.
 Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,

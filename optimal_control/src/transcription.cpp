@@ -82,8 +82,15 @@ Transcription::Transcription(const model::Scenario& scenario,
   const double e_min = (1.0 + kBackOff) * scenario.field.min_magnitude / kVoltsPerMetrePerUnit;
   const double e_max = (1.0 - kBackOff) * scenario.field.max_magnitude / kVoltsPerMetrePerUnit;
   rate_limit_ *= 1.0 - kBackOff;
-  for (int j = 0; j < nodes(); ++j)
-    AddRow(Kind::kMagnitude, j, 0, e_min * e_min, e_max * e_max);
+  // A given start field is fixed at node 0 (VariableBounds) and was validated against the
+  // unbacked bounds; its row must not make it infeasible by the back-off.
+  for (int j = 0; j < nodes(); ++j) {
+    if (j == 0 && scenario.start_field) {
+      AddRow(Kind::kMagnitude, j, 0, -kInfinity, kInfinity);
+    } else {
+      AddRow(Kind::kMagnitude, j, 0, e_min * e_min, e_max * e_max);
+    }
+  }
   // |E| ≥ E_min along each interval, not only at its nodes: the linear field between two nodes
   // dips below its ends' magnitudes when it turns. In Bernstein form |E(s)|² = (1−s)²|E_a|² +
   // 2s(1−s) E_a·E_b + s²|E_b|² ≥ min(|E_a|², E_a·E_b, |E_b|²), so E_a·E_b ≥ E_min² (with the
@@ -123,6 +130,65 @@ Transcription::Transcription(const model::Scenario& scenario,
   hessian_.Begin(nullptr);
   EmitHessian(z, 1.0, Eigen::VectorXd::Ones(num_constraints()));
   hessian_.End();
+}
+
+bool Transcription::SameStructure(const model::Scenario& s) const {
+  if (s.waypoints.size() != scenario_.waypoints.size()) return false;
+  for (std::size_t k = 0; k < s.waypoints.size(); ++k) {
+    if (s.waypoints[k].heading.has_value() != scenario_.waypoints[k].heading.has_value()) {
+      return false;
+    }
+  }
+  const auto same_cell = [](const model::CellParameters& a, const model::CellParameters& b) {
+    return a.half_length == b.half_length && a.half_width == b.half_width &&
+           a.boundary_offset == b.boundary_offset && a.viscosity == b.viscosity &&
+           a.density == b.density && a.beta == b.beta && a.f0n == b.f0n && a.delta == b.delta;
+  };
+  const auto same_chamber = [](const std::optional<model::Chamber>& a,
+                               const std::optional<model::Chamber>& b) {
+    return a.has_value() == b.has_value() && (!a || (a->x_min == b->x_min && a->x_max == b->x_max &&
+                                                     a->y_min == b->y_min && a->y_max == b->y_max));
+  };
+  bool same_obstacles = s.obstacles.size() == scenario_.obstacles.size();
+  for (std::size_t o = 0; same_obstacles && o < s.obstacles.size(); ++o) {
+    same_obstacles = s.obstacles[o].centre == scenario_.obstacles[o].centre &&
+                     s.obstacles[o].radius == scenario_.obstacles[o].radius;
+  }
+  return s.start_field.has_value() == scenario_.start_field.has_value() &&
+         s.max_duration.has_value() == scenario_.max_duration.has_value() && same_obstacles &&
+         same_chamber(s.chamber, scenario_.chamber) && same_cell(s.cell, scenario_.cell) &&
+         s.field.max_magnitude == scenario_.field.max_magnitude &&
+         s.field.min_magnitude == scenario_.field.min_magnitude &&
+         s.field.max_rate == scenario_.field.max_rate && s.objective == scenario_.objective;
+}
+
+void Transcription::SetRoute(const model::Scenario& s) {
+  if (!SameStructure(s)) {
+    throw std::invalid_argument("Transcription::SetRoute: the scenario's structure differs");
+  }
+  scenario_.start = s.start;
+  scenario_.start_field = s.start_field;
+  scenario_.waypoints = s.waypoints;
+  scenario_.max_duration = s.max_duration;
+  RouteBounds();
+}
+
+void Transcription::RouteBounds() {
+  const double shrink = 1.0 - options_.waypoint_margin;
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    const Row& row = rows_[i];
+    const auto index = static_cast<Eigen::Index>(i);
+    if (row.kind == Kind::kWaypoint) {
+      const double r =
+          shrink * scenario_.waypoints[static_cast<std::size_t>(row.a)].radius / kMetresPerUnit;
+      upper_[index] = r * r;
+    } else if (row.kind == Kind::kHeading) {
+      lower_[index] =
+          std::cos(shrink * scenario_.waypoints[static_cast<std::size_t>(row.a)].heading_tolerance);
+    } else if (row.kind == Kind::kDuration) {
+      upper_[index] = *scenario_.max_duration;
+    }
+  }
 }
 
 void Transcription::AddRow(Kind kind, int a, int b, double lower, double upper) {
@@ -287,6 +353,10 @@ void Transcription::VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& uppe
                            scenario_.start.heading};
   for (int c = 0; c < 3; ++c)
     lower[Index(0, c)] = upper[Index(0, c)] = start[c];
+  if (scenario_.start_field) {  // a schedule that continues another starts with its field
+    lower[Index(0, 3)] = upper[Index(0, 3)] = scenario_.start_field->x() / kVoltsPerMetrePerUnit;
+    lower[Index(0, 4)] = upper[Index(0, 4)] = scenario_.start_field->y() / kVoltsPerMetrePerUnit;
+  }
   for (int k = 0; k < legs_; ++k) {
     lower[DurationIndex(k)] = 1e-3;
     upper[DurationIndex(k)] = scenario_.max_duration.value_or(1e3);

@@ -108,6 +108,16 @@ class Transcription {
   /// Time of node j [s] for the durations in z.
   double NodeTime(const Eigen::VectorXd& z, int node) const;
 
+  /// True when `scenario` has this transcription's structure: as many waypoints, with headings
+  /// where it has them, a start field and a max_duration_s when it has them, the same obstacles
+  /// (count), chamber, cell, field bounds and objective. SetRoute then re-parameterises it.
+  bool SameStructure(const model::Scenario& scenario) const;
+  /// Takes `scenario`'s start (pose and field), waypoints and max_duration_s (structure as
+  /// SameStructure; throws std::invalid_argument otherwise): the row bounds are recomputed,
+  /// the sparsity is kept.
+  void SetRoute(const model::Scenario& scenario);
+  const model::Scenario& scenario() const { return scenario_; }
+
  private:
   enum class Kind {
     kDefect,
@@ -136,6 +146,8 @@ class Transcription {
   // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T_leg).
   std::array<int, 7> DefectColumns(int interval) const;
   void AddRow(Kind kind, int a, int b, double lower, double upper);
+  // The bounds of the waypoint, heading and duration rows from scenario_.
+  void RouteBounds();
   void EmitJacobian(const Eigen::VectorXd& z) const;
   void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
   Eigen::Matrix<double, 7, 7> DefectHessian(bool hermite_simpson, double fraction, const double* w,

@@ -219,9 +219,16 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
                         KinodynamicPlanner::Result* result) {
   auto& summary = result->summary;
   // Start states of the first leg: the pose at rest and the field at E_max in every direction
-  // (t = 0 is free: the schedule's first row may hold any field).
+  // (t = 0 is free: the schedule's first row may hold any field), or the scenario's start field
+  // when the schedule continues another.
   std::vector<ob::State*> starts;
-  for (unsigned i = 0; i < options.initial_field_directions; ++i) {
+  if (scenario.start_field) {
+    ob::State* s = si->allocState();
+    detail::SetState(s, start_position, model::WrapAngle(scenario.start.heading),
+                     *scenario.start_field);
+    starts.push_back(s);
+  }
+  for (unsigned i = 0; i < options.initial_field_directions && !scenario.start_field; ++i) {
     const Eigen::Vector2d toward = scenario.waypoints.front().position - start_position;
     const double a = std::atan2(toward.y(), toward.x()) +
                      2.0 * std::numbers::pi * i / options.initial_field_directions;

@@ -79,7 +79,8 @@ struct ClosedLoopOptions {
   std::optional<double> timeout;
   /// Record every n-th tick of every cell in CellRecord::trajectory; 0 records none.
   int trajectory_stride = 0;
-  /// The field applied before t = 0 [V/m]; empty: a free start (ControlContext).
+  /// The field applied before t = 0 [V/m]; empty: the scenario's start field, and without one a
+  /// free start (ControlContext).
   std::optional<FieldVector> initial_field;
   /// Called once per cell, in cell order, on the calling thread.
   std::function<void(const CellRecord&)> on_cell;

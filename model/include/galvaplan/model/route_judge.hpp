@@ -14,7 +14,8 @@
 //    it was the next one to reach (segment–point distance), and the heading there.
 //  - PathConstraints: the chamber is checked at every sample (a convex box contains a chord whose
 //    ends it contains); every obstacle against every chord (segment–disc distance), with the
-//    time of first entry and the deepest penetration.
+//    time of first entry and the deepest penetration. Beyond kIndexedObstacles obstacles, each
+//    chord asks an ObstacleIndex (obstacle_index.hpp) for the discs near it.
 //
 // Neither allocates after construction (the per-waypoint and per-obstacle records are sized
 // then); Reset() starts a new path.
@@ -22,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -69,8 +71,13 @@ class WaypointSequence {
   Pose previous_;
 };
 
+class ObstacleIndex;
+
 class PathConstraints {
  public:
+  /// Above this many obstacles the chords are checked through a spatial index.
+  static constexpr std::size_t kIndexedObstacles = 32;
+
   struct ObstacleContact {
     bool touched = false;
     double first_time = 0.0;  ///< first entry [s]
@@ -84,6 +91,8 @@ class PathConstraints {
 
   /// Keeps references to `chamber` and `obstacles`, which must outlive this object.
   PathConstraints(const std::optional<Chamber>& chamber, const std::vector<Obstacle>& obstacles);
+  ~PathConstraints();
+  PathConstraints(PathConstraints&&) noexcept;
 
   void Reset();
   /// The next sample of the path.
@@ -96,8 +105,11 @@ class PathConstraints {
   [[nodiscard]] const std::vector<ObstacleContact>& contacts() const { return contacts_; }
 
  private:
+  void CheckObstacle(std::size_t k, double t, const Pose& p);
+
   const std::optional<Chamber>& chamber_;
   const std::vector<Obstacle>& obstacles_;
+  std::unique_ptr<ObstacleIndex> index_;  // when there are many obstacles
   std::vector<ObstacleContact> contacts_;
   bool touched_any_ = false;
   std::optional<ChamberExit> chamber_exit_;

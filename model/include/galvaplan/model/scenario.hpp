@@ -105,7 +105,12 @@ struct Scenario {
   std::vector<Waypoint> waypoints;  ///< visited in order; at least one
   Objective objective = Objective::kMinTime;
   std::optional<double> max_duration;  ///< bound on the schedule's length [s]
-  PlantOptions plant;                  ///< the closed-loop world of `galvaplan track`
+  /// The field applied at the start [V/m] when the schedule continues another one (a re-plan
+  /// spliced into a running schedule): the schedule must start with it, so the rate limit holds
+  /// across the join. Empty (the default): the first field is free, as when a field is
+  /// switched on. When given, E_min ≤ |E| ≤ E_max.
+  std::optional<Eigen::Vector2d> start_field;
+  PlantOptions plant;  ///< the closed-loop world of `galvaplan track`
 
   using Problem = ScenarioProblem;
   /// Every problem found (empty when valid).

@@ -1,7 +1,8 @@
 // Verification of a field schedule against a scenario by forward simulation of the full model.
 //
 // The schedule is simulated with the full 6-state model (Eq. 10) from the scenario's start, at
-// rest, for the schedule's length (or max_duration_s when the schedule is a single row). Then:
+// rest (or, when the scenario has a start field, already swimming under it), for the schedule's
+// length (or max_duration_s when the schedule is a single row). Then:
 //
 //  - Waypoints, in order (route_judge.hpp): waypoint k is reached at the first time after
 //    waypoint k−1 was reached at which the centre is within its radius (and the heading within
@@ -15,8 +16,8 @@
 //    sample (a convex box contains a chord whose ends it contains).
 //  - The schedule itself, exactly on its piecewise-linear rows: |E| ≤ E_max everywhere;
 //    E_min ≤ |E| wherever the field is on (|E| > 0; a field exactly off is the regular state);
-//    the rate |ΔE|/Δt between rows ≤ max_rate (a jump violates any finite limit); the length
-//    ≤ max_duration_s.
+//    the rate |ΔE|/Δt between rows ≤ max_rate (a jump violates any finite limit; with a start
+//    field, a first row that is not that field is a jump at t = 0); the length ≤ max_duration_s.
 //  - Optionally, a Monte-Carlo run under the sway and noise of Sec. 3.5, each cell with its own
 //    spiral phase: the fraction of cells that reach every waypoint in order without touching an
 //    obstacle or leaving the chamber (reported; it does not decide `passed`). The cells' paths

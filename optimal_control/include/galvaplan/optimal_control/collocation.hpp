@@ -157,7 +157,9 @@ class CollocationSolver {
   CollocationSolver();  ///< default Options
   explicit CollocationSolver(Options options);
 
-  /// Solves the scenario; `warm_start` (e.g. from the OMPL planner) replaces the default guess.
+  /// Solves the scenario; `warm_start` (e.g. from the OMPL planner, or the rest of a previous
+  /// solution) replaces the default guess: simulated from the start, it seeds the legs whose
+  /// waypoints it reaches, straight legs the others.
   /// Throws model::ScenarioError if the scenario is invalid. Solver outcomes are statuses.
   [[nodiscard]] Result Solve(const model::Scenario& scenario,
                              const model::FieldSchedule* warm_start = nullptr) const;

@@ -7,9 +7,16 @@
 //                     three schedules is returned (so never worse than collocation alone, and
 //                     never worse than the planner's feasible schedule), the summary says which
 //
-// Every schedule returned has passed model::VerifySchedule on the full model; the status is a
-// success only then. The command line (`galvaplan plan`) and a user's program call the same
-// function. docs/planning.md compares the methods.
+// Long routes are planned in overlapping windows (receding-window planning): each solve sees
+// the next horizon_waypoints waypoints from the current state — position, heading and the field
+// applied there, so the rate limit holds across every join — and the first commit_waypoints
+// legs of its solution are kept; the next window starts where they end. Only the obstacles near
+// a window enter its problem (ObstacleIndex). Cost and memory then grow linearly with the
+// route; a route within one window is solved whole, as before.
+//
+// Every schedule returned has passed model::VerifySchedule on the full model (the whole route,
+// every obstacle); the status is a success only then. The command line (`galvaplan plan`) and a
+// user's program call the same function. docs/planning.md compares the methods.
 #pragma once
 
 #include <optional>
@@ -34,6 +41,21 @@ struct PlanOptions {
   /// The default: collocation, the best on the benchmarks (docs/performance.md): it solves
   /// every example alone, fastest, and ompl+collocation ends at the same optima.
   Method method = Method::kCollocation;
+  /// Waypoints each window plans for (≥ 2), or 0: every route in one problem. Default 3: on
+  /// seeded random walks the 3-waypoint windows verify every route and give the shortest
+  /// schedules of the sizes tried (docs/planning.md).
+  int horizon_waypoints = 3;
+  /// Legs of each window's solution that are kept (1 … horizon_waypoints − 1); 0 (the
+  /// default): horizon − 2, at least 1. The rest of the window is solved again by the next one,
+  /// which therefore knows what follows the kept legs.
+  int commit_waypoints = 0;
+  /// Routes of up to this many waypoints are solved whole whatever the horizon (default 5:
+  /// every example, each within 100 ms). Longer ones in windows.
+  int whole_route_waypoints = 5;
+  /// A route solved in one problem (horizon 0, or a route within one window) may have at most
+  /// this many waypoints: beyond, the problem's size (and Ipopt's memory) grows without bound.
+  /// Longer routes fail with a status that says to plan in windows.
+  int max_whole_route_waypoints = 200;
   KinodynamicPlanner::Options kinodynamic;
   optimal_control::CollocationSolver::Options collocation;
 
@@ -60,6 +82,8 @@ struct PlanSummary {
   bool kept_planner_schedule = false;
   /// ompl+collocation: which schedule was returned ("the warm-started collocation", ...).
   std::string chosen;
+  /// Windows solved (1 when the route was solved whole).
+  int windows = 0;
   std::optional<KinodynamicPlanner::Summary> kinodynamic;
   std::optional<optimal_control::CollocationSolver::Summary> collocation;
 
