@@ -10,10 +10,12 @@
 // BM_WindowVsWhole/<waypoints>: the same routes planned whole (horizon 0) and in the default
 //   windows; counters ratio (Σ windowed durations / Σ whole, over the routes both verify),
 //   both (routes both verify), whole_s, windowed_s (wall time per route).
+// BM_Replan/<waypoints>/<routes>/<window>: see below.
 // Run: build/bench/route_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -21,8 +23,11 @@
 #include <random>
 #include <string>
 
+#include "galvaplan/model/integrators.hpp"
 #include "galvaplan/model/random_route.hpp"
+#include "galvaplan/model/route_judge.hpp"
 #include "galvaplan/model/scenario.hpp"
+#include "galvaplan/optimal_control/replanning.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 
 namespace {
@@ -108,8 +113,73 @@ void BM_WindowVsWhole(benchmark::State& state) {
   state.counters["windowed_s"] = windowed_wall / routes;
 }
 
+// Re-planning from mid-route: each route is planned (default options), its schedule simulated on
+// the overdamped model, and every 0.1 s the next `window` waypoints are re-planned from the
+// plan's state with the field applied there fixed, warm-started by the ReplanningProblem's own
+// previous solve (the first one by the route's plan, given to Seed). Counters: median_ms, p90_ms
+// (wall time per re-plan), success (fraction verified), max_join (largest |E(0) − start field|
+// [V/m], 0 when every schedule joins), iterations (mean).
+void BM_Replan(benchmark::State& state) {
+  const int waypoints = static_cast<int>(state.range(0));
+  const int routes = static_cast<int>(state.range(1));
+  const int window = static_cast<int>(state.range(2));
+  std::vector<double> times;
+  int ok = 0, solves = 0;
+  long iterations = 0;
+  double max_join = 0.0;
+  for (auto _ : state) {
+    for (int r = 0; r < routes; ++r) {
+      const model::Scenario s = RandomWalk(waypoints, 2000 + static_cast<std::uint64_t>(r));
+      const planners::PlanResult plan = planners::Plan(s);
+      if (!plan.summary.IsSuccess()) continue;
+      model::SimulationOptions so;
+      so.duration = plan.schedule.Duration();
+      so.output_interval = 1e-3;
+      const auto path = model::AdaptiveIntegrator(model::OverdampedDynamics(s.cell))
+                            .Simulate({s.start.x, s.start.y, s.start.heading}, plan.schedule, so);
+      model::WaypointSequence reached(s.waypoints);
+      optimal_control::ReplanningProblem problem(s);
+      problem.Seed(0.0, plan.schedule);
+      std::size_t fed = 0;
+      for (double t = 0.1; t < plan.schedule.Duration() - 0.1; t += 0.1) {
+        const auto i = static_cast<std::size_t>(std::lround(t / 1e-3));
+        for (; fed <= i && fed < path.times.size(); ++fed)
+          reached.Add(path.times[fed], model::PoseOf(path.states[fed]));
+        if (reached.Complete()) break;
+        const auto first = s.waypoints.begin() + static_cast<long>(reached.next());
+        const std::vector<model::Waypoint> ahead(
+            first, first + std::min<long>(window, s.waypoints.end() - first));
+        optimal_control::StartState start;
+        start.pose = model::PoseOf(path.states[i]);
+        start.field = plan.schedule.FieldAt(path.times[i]);
+        start.time = path.times[i];
+        const auto result = problem.Solve(start, ahead);
+        times.push_back(result.summary.solve_time);
+        ++solves;
+        iterations += result.summary.iterations;
+        if (result.summary.IsSuccess()) {
+          ++ok;
+          max_join =
+              std::max(max_join, (result.schedule.rows().front().field - *start.field).norm());
+        }
+      }
+    }
+  }
+  std::sort(times.begin(), times.end());
+  const auto at = [&](double q) {
+    return times.empty() ? 0.0 : times[static_cast<std::size_t>(q * (times.size() - 1))];
+  };
+  state.counters["median_ms"] = 1e3 * at(0.5);
+  state.counters["p90_ms"] = 1e3 * at(0.9);
+  state.counters["success"] = solves > 0 ? static_cast<double>(ok) / solves : 0.0;
+  state.counters["solves"] = solves;
+  state.counters["iterations"] = solves > 0 ? static_cast<double>(iterations) / solves : 0.0;
+  state.counters["max_join"] = max_join;
+}
+
 }  // namespace
 
+BENCHMARK(BM_Replan)->Args({10, 20, 3})->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_RandomWalk)
     ->Args({10, 20})
     ->Args({20, 20})

@@ -9,3 +9,7 @@ target_compile_definitions(plan_route PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SO
 add_executable(plan_then_simulate_noisy plan_then_simulate_noisy.cpp)
 target_link_libraries(plan_then_simulate_noisy PRIVATE galvaplan::galvaplan galvaplan_warnings)
 target_compile_definitions(plan_then_simulate_noisy PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(replan replan.cpp)
+target_link_libraries(replan PRIVATE galvaplan::galvaplan galvaplan_warnings)
+target_compile_definitions(replan PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,6 +6,7 @@ add_library(galvaplan_optimal_control
   src/initial_guess.cpp
   src/guess_path.cpp
   src/mesh_refinement.cpp
+  src/replanning.cpp
   src/steered_guess.cpp
   src/ipopt_options.cpp
   src/ipopt_problem.cpp

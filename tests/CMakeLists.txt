@@ -33,6 +33,10 @@ target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
 target_include_directories(collocation_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)
 target_compile_definitions(collocation_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+galvaplan_add_test(replanning_test replanning_test.cpp)
+target_link_libraries(replanning_test PRIVATE galvaplan::optimal_control)
+target_compile_definitions(replanning_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 galvaplan_add_test(steered_guess_test steered_guess_test.cpp)
 target_link_libraries(steered_guess_test PRIVATE galvaplan::optimal_control)
 target_include_directories(steered_guess_test PRIVATE ${PROJECT_SOURCE_DIR}/optimal_control/src)

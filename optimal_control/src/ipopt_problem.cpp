@@ -91,6 +91,13 @@ bool IpoptProblem::eval_h(Index, const Number* x, bool, Number obj_factor, Index
   return work_.allFinite();
 }
 
+bool IpoptProblem::intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number,
+                                         Number, Number, Number, Number, Number, Index,
+                                         const Ipopt::IpoptData*,
+                                         Ipopt::IpoptCalculatedQuantities*) {
+  return !keep_going || keep_going();
+}
+
 void IpoptProblem::finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x,
                                      const Number*, const Number*, Index, const Number*,
                                      const Number*, Number obj_value, const Ipopt::IpoptData*,

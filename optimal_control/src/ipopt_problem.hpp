@@ -4,6 +4,7 @@
 #include <IpTNLP.hpp>
 
 #include <Eigen/Core>
+#include <functional>
 
 #include "transcription.hpp"
 
@@ -13,6 +14,11 @@ class IpoptProblem : public Ipopt::TNLP {
  public:
   IpoptProblem(const Transcription& transcription, Eigen::VectorXd start)
       : t_(transcription), start_(std::move(start)) {}
+
+  /// A new starting point for the next solve of the same transcription.
+  void SetStart(Eigen::VectorXd start) { start_ = std::move(start); }
+  /// Asked at every iteration; returning false stops Ipopt (USER_REQUESTED_STOP). Empty: never.
+  std::function<bool()> keep_going;
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_hess,
                     IndexStyleEnum& style) override;
@@ -32,6 +38,12 @@ class IpoptProblem : public Ipopt::TNLP {
   bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor,
               Ipopt::Index m, const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess,
               Ipopt::Index* rows, Ipopt::Index* cols, Ipopt::Number* values) override;
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                             Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu,
+                             Ipopt::Number d_norm, Ipopt::Number regularization_size,
+                             Ipopt::Number alpha_du, Ipopt::Number alpha_pr, Ipopt::Index ls_trials,
+                             const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override;
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
                          const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
                          const Ipopt::Number* g, const Ipopt::Number* lambda,

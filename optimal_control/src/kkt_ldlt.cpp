@@ -110,27 +110,44 @@ void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int
     info[kInfoFlag] = kFlagIndexOutOfRange;
     return;
   }
-  // Approximate minimum degree on the pattern of K + Kᵀ. Eigen's AMD needs every diagonal
-  // entry present: without them it returned the identity (12,090 entries in L for the straight
-  // example's 289 rows instead of 1,200).
-  std::vector<Eigen::Triplet<double, int>> entries;
-  entries.reserve(2 * static_cast<std::size_t>(nz) + n);
-  for (int k = 0; k < n; ++k)
-    entries.emplace_back(k, k, 1.0);
-  for (int t = 0; t < nz; ++t) {
-    if (irn[t] == icn[t]) continue;
-    entries.emplace_back(irn[t] - 1, icn[t] - 1, 1.0);
-    entries.emplace_back(icn[t] - 1, irn[t] - 1, 1.0);
-  }
-  Eigen::SparseMatrix<double, Eigen::ColMajor, int> pattern(n, n);
-  pattern.setFromTriplets(entries.begin(), entries.end());
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
-  Eigen::AMDOrdering<int>()(pattern, order);
-  // order.indices()[k] is the original index eliminated k-th.
+  // The order of the last pattern analysed in this thread: a re-plan solves the same KKT
+  // structure again and again (ReplanningProblem), and needs its ordering only once.
+  thread_local struct {
+    int n = -1, nz = -1;
+    std::vector<int> irn, icn, perm;
+  } last;
   int* perm = ikeep;
   int* pinv = ikeep + n;
-  for (int k = 0; k < n; ++k)
-    perm[k] = order.indices()[k];
+  const bool same = last.n == n && last.nz == nz && std::equal(irn, irn + nz, last.irn.begin()) &&
+                    std::equal(icn, icn + nz, last.icn.begin());
+  if (same) {
+    std::copy(last.perm.begin(), last.perm.end(), perm);
+  } else {
+    // Approximate minimum degree on the pattern of K + Kᵀ. Eigen's AMD needs every diagonal
+    // entry present: without them it returned the identity (12,090 entries in L for the
+    // straight example's 289 rows instead of 1,200).
+    std::vector<Eigen::Triplet<double, int>> entries;
+    entries.reserve(2 * static_cast<std::size_t>(nz) + n);
+    for (int k = 0; k < n; ++k)
+      entries.emplace_back(k, k, 1.0);
+    for (int t = 0; t < nz; ++t) {
+      if (irn[t] == icn[t]) continue;
+      entries.emplace_back(irn[t] - 1, icn[t] - 1, 1.0);
+      entries.emplace_back(icn[t] - 1, irn[t] - 1, 1.0);
+    }
+    Eigen::SparseMatrix<double, Eigen::ColMajor, int> pattern(n, n);
+    pattern.setFromTriplets(entries.begin(), entries.end());
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
+    Eigen::AMDOrdering<int>()(pattern, order);
+    // order.indices()[k] is the original index eliminated k-th.
+    for (int k = 0; k < n; ++k)
+      perm[k] = order.indices()[k];
+    last.n = n;
+    last.nz = nz;
+    last.irn.assign(irn, irn + nz);
+    last.icn.assign(icn, icn + nz);
+    last.perm.assign(perm, perm + n);
+  }
   for (int k = 0; k < n; ++k)
     pinv[perm[k]] = k;
 

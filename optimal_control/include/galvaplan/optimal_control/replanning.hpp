@@ -1,0 +1,153 @@
+// Re-planning: a collocation problem built once and solved many times (the acados / Crocoddyl
+// pattern), for controllers that re-plan the rest of a route from the state a cell is in.
+//
+// A ReplanningProblem keeps, per problem structure (the number of waypoints ahead, which of
+// them have heading windows, whether the start carries a field), the transcription — its
+// sparsity recorded once, its automatic-differentiation workspaces — and an initialized Ipopt
+// application; each Solve only re-parameterises them: the start state (position, heading, and
+// the field applied at that moment, fixed at the first node so the schedule joins the one it
+// continues within the rate limit), the waypoints still to reach, and the time already spent
+// against max_duration_s. The KKT ordering (the approximate-minimum-degree permutation of
+// galvaplan's LDLᵀ) is computed once per structure and reused.
+//
+// Warm start. The previous solution, shifted in time to the new start (its schedule from
+// start.time − previous.time on), re-simulated from the new state: it seeds the legs whose
+// waypoints it still reaches, straight legs the rest (e.g. a waypoint that came into the
+// window). Two such candidates are tried — the last successful solve and the schedule given to
+// Seed (the plan a controller starts with, which covers the whole route) — and the one that
+// reaches more of the window's waypoints seeds the solve. With neither, or when neither shift
+// reaches a waypoint, the collocation solver's default guess (steered_guess.hpp, then straight
+// legs) — which a small iteration cap may not be enough for.
+//
+// Budget. An iteration cap (deterministic: the same inputs give the same result whatever the
+// load — the closed-loop simulation uses it), and optionally a wall-clock deadline and a cancel
+// flag, both honoured at Ipopt's next iteration through its intermediate callback (a real rig
+// re-plans in a background thread). A solve stopped by its budget is a status; its schedule is
+// returned unverified for inspection only.
+//
+// Every successful solve is verified on the full model from the start state (verification.hpp,
+// the start field included). Mesh refinement is not done: a re-plan that fails verification is
+// reported as such, and the caller keeps its previous plan.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/simulation.hpp"
+#include "galvaplan/model/verification.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
+
+namespace galvaplan::optimal_control {
+
+/// The state a plan starts from.
+struct StartState {
+  model::Pose pose;  ///< position [m] and heading [rad]
+  /// The field applied at that moment [V/m]; empty: free, as at the start of a run.
+  std::optional<model::FieldVector> field;
+  /// The moment on the caller's clock [s]: the returned schedule's t = 0 is this time; it also
+  /// counts against the scenario's max_duration_s and shifts the previous solution.
+  double time = 0.0;
+};
+
+class ReplanningProblem {
+ public:
+  struct Options {
+    /// Scheme, mesh (intervals_per_leg), margins, tolerance, Ipopt options. Its
+    /// max_iterations and max_refinements are not used: the Budget caps each solve, and
+    /// re-plans are not refined. The tolerance defaults to 1e-5 here (1e-7 for a plan): each
+    /// re-plan is verified on the full model anyway, and on mid-route re-plans of random walks
+    /// it takes 10 % fewer iterations than 1e-7 and verifies as often (docs/planning.md).
+    CollocationSolver::Options collocation = DefaultCollocation();
+    static CollocationSolver::Options DefaultCollocation() {
+      CollocationSolver::Options o;
+      o.tolerance = 1e-5;
+      return o;
+    }
+    /// Verify each converged schedule on the full model (default true).
+    bool verify = true;
+
+    /// Empty when valid; else a message naming the option.
+    [[nodiscard]] std::string ValidationError() const;
+  };
+
+  struct Budget {
+    int max_iterations = 100;  ///< Ipopt iterations, ≥ 1
+    /// Wall-clock limit of the solve [s] from the call; empty: none.
+    std::optional<double> wall_time;
+    /// Set (from any thread) to stop the solve at Ipopt's next iteration; may be null.
+    const std::atomic<bool>* cancel = nullptr;
+  };
+
+  struct Summary {
+    enum class Termination {
+      kSuccess,             ///< converged and verified (or converged, when verify is off)
+      kVerificationFailed,  ///< converged, but the full model misses a waypoint or a bound
+      kIterationLimit,      ///< Budget::max_iterations reached
+      kDeadline,            ///< Budget::wall_time passed
+      kCancelled,           ///< Budget::cancel was set
+      kInfeasible,          ///< Ipopt found the constraints locally infeasible
+      kSolverFailure,       ///< any other Ipopt failure
+      kInvalidProblem,      ///< the start or the waypoints break the scenario's rules
+    };
+    Termination termination = Termination::kSolverFailure;
+    std::string message;
+    int iterations = 0;
+    double solve_time = 0.0;    ///< wall time of the call [s]
+    bool warm_started = false;  ///< seeded by the previous solution
+    bool built = false;         ///< this structure's transcription was built by this call
+    int legs = 0;               ///< waypoints planned for
+
+    [[nodiscard]] bool IsSuccess() const { return termination == Termination::kSuccess; }
+    [[nodiscard]] std::string BriefReport() const;
+    [[nodiscard]] std::string FullReport() const;
+  };
+
+  struct Result {
+    /// From t = 0 (= start.time); its first row is the start field when one was given. Empty
+    /// when the solve produced no iterate.
+    model::FieldSchedule schedule;
+    model::VerificationReport verification;  ///< when verified
+    Summary summary;
+  };
+
+  /// The scenario gives the cell, the field bounds, the chamber, the obstacles, the objective
+  /// and max_duration_s; its start and waypoints are replaced by each Solve's. Throws
+  /// model::ScenarioError when it is invalid and std::invalid_argument on invalid options.
+  ReplanningProblem(const model::Scenario& scenario, Options options);
+  explicit ReplanningProblem(const model::Scenario& scenario);  ///< default Options
+  ~ReplanningProblem();
+  ReplanningProblem(const ReplanningProblem&) = delete;
+  ReplanningProblem& operator=(const ReplanningProblem&) = delete;
+
+  /// Plans from `start` through `waypoints` (in order, at least one) within `budget`. Throws
+  /// std::invalid_argument for an invalid budget; every other outcome is a status.
+  [[nodiscard]] Result Solve(const StartState& start, const std::vector<model::Waypoint>& waypoints,
+                             const Budget& budget);
+  /// Solve with the default Budget (100 iterations, no deadline).
+  [[nodiscard]] Result Solve(const StartState& start,
+                             const std::vector<model::Waypoint>& waypoints);
+  /// Forgets the previous solve and the seed: the next solve starts from the default guess.
+  void Reset();
+  /// Takes `schedule`, starting at `time` on the caller's clock, as the route's plan — the plan
+  /// a controller starts with — a warm start for every later solve (see above); forgets the
+  /// previous solve.
+  void Seed(double time, const model::FieldSchedule& schedule);
+
+  /// Problem structures built so far (each kept for later solves).
+  [[nodiscard]] int structures() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// "success", "verification_failed", "iteration_limit", "deadline", "cancelled", "infeasible",
+/// "solver_failure", "invalid_problem".
+const char* TerminationName(ReplanningProblem::Summary::Termination termination);
+
+}  // namespace galvaplan::optimal_control

@@ -1,0 +1,306 @@
+// The re-planning problem; what it keeps and how it warm-starts is at the top of replanning.hpp.
+#include "galvaplan/optimal_control/replanning.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "initial_guess.hpp"
+#include "ipopt_options.hpp"
+#include "ipopt_problem.hpp"
+#include "steered_guess.hpp"
+#include "transcription.hpp"
+
+namespace galvaplan::optimal_control {
+
+using Termination = ReplanningProblem::Summary::Termination;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// One problem structure: its transcription, its Ipopt application and the TNLP that joins them.
+struct Structure {
+  std::unique_ptr<detail::Transcription> transcription;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  Ipopt::SmartPtr<detail::IpoptProblem> problem;
+};
+
+// The previous solution, for the warm start.
+struct Previous {
+  double time = 0.0;
+  model::FieldSchedule schedule;
+};
+
+// `schedule` from `offset` on, with times shifted to start at 0 (empty when nothing is left).
+model::FieldSchedule ShiftedBy(const model::FieldSchedule& schedule, double offset) {
+  if (schedule.empty() || !(offset < schedule.Duration())) return {};
+  std::vector<model::FieldSchedule::Row> rows;
+  rows.push_back({0.0, schedule.FieldAt(std::max(0.0, offset))});
+  for (const model::FieldSchedule::Row& row : schedule.rows()) {
+    if (row.time > offset) rows.push_back({row.time - offset, row.field});
+  }
+  if (rows.size() < 2) return {};
+  return model::FieldSchedule(std::move(rows));
+}
+
+}  // namespace
+
+struct ReplanningProblem::Impl {
+  model::Scenario base;
+  Options options;
+  std::vector<Structure> structures;
+  std::optional<Previous> previous;  // the last successful solve
+  std::optional<Previous> seed;      // the plan given to Seed
+};
+
+std::string ReplanningProblem::Options::ValidationError() const {
+  return collocation.ValidationError();
+}
+
+const char* TerminationName(Termination termination) {
+  switch (termination) {
+    case Termination::kSuccess:
+      return "success";
+    case Termination::kVerificationFailed:
+      return "verification_failed";
+    case Termination::kIterationLimit:
+      return "iteration_limit";
+    case Termination::kDeadline:
+      return "deadline";
+    case Termination::kCancelled:
+      return "cancelled";
+    case Termination::kInfeasible:
+      return "infeasible";
+    case Termination::kSolverFailure:
+      return "solver_failure";
+    case Termination::kInvalidProblem:
+      return "invalid_problem";
+  }
+  return "unknown";
+}
+
+std::string ReplanningProblem::Summary::BriefReport() const {
+  std::ostringstream os;
+  os.precision(4);
+  os << "re-plan: " << TerminationName(termination) << ", " << legs << " waypoint(s), "
+     << iterations << " Ipopt iterations, " << solve_time * 1e3 << " ms"
+     << (warm_started ? ", warm-started" : ", from the default guess")
+     << (built ? ", structure built" : "");
+  return os.str();
+}
+
+std::string ReplanningProblem::Summary::FullReport() const {
+  return BriefReport() + "\n  message: " + message + "\n";
+}
+
+ReplanningProblem::ReplanningProblem(const model::Scenario& scenario, Options options)
+    : impl_(std::make_unique<Impl>()) {
+  scenario.Validate();
+  if (const std::string e = options.ValidationError(); !e.empty()) {
+    throw std::invalid_argument("ReplanningProblem::Options: " + e);
+  }
+  impl_->base = scenario;
+  impl_->options = std::move(options);
+}
+
+ReplanningProblem::ReplanningProblem(const model::Scenario& scenario)
+    : ReplanningProblem(scenario, Options{}) {}
+
+ReplanningProblem::~ReplanningProblem() = default;
+
+ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
+                                                   const std::vector<model::Waypoint>& waypoints) {
+  return Solve(start, waypoints, Budget{});
+}
+
+void ReplanningProblem::Reset() {
+  impl_->previous.reset();
+  impl_->seed.reset();
+}
+
+void ReplanningProblem::Seed(double time, const model::FieldSchedule& schedule) {
+  if (!std::isfinite(time))
+    throw std::invalid_argument("ReplanningProblem::Seed: time must be finite");
+  impl_->seed = Previous{time, schedule};
+  impl_->previous.reset();
+}
+
+int ReplanningProblem::structures() const {
+  return static_cast<int>(impl_->structures.size());
+}
+
+ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
+                                                   const std::vector<model::Waypoint>& waypoints,
+                                                   const Budget& budget) {
+  if (budget.max_iterations < 1) {
+    throw std::invalid_argument("ReplanningProblem::Budget: max_iterations must be >= 1");
+  }
+  if (budget.wall_time && !(std::isfinite(*budget.wall_time) && *budget.wall_time >= 0.0)) {
+    throw std::invalid_argument("ReplanningProblem::Budget: wall_time must be finite and >= 0");
+  }
+  const auto t0 = Clock::now();
+  Result result;
+  Summary& summary = result.summary;
+  summary.legs = static_cast<int>(waypoints.size());
+  auto finish = [&]() -> Result& {
+    summary.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
+    return result;
+  };
+
+  // The problem of this solve: the base world from `start` through `waypoints`.
+  model::Scenario s = impl_->base;
+  s.start = start.pose;
+  s.start.heading = std::remainder(start.pose.heading, 2.0 * std::numbers::pi);
+  s.start_field = start.field;
+  s.waypoints = waypoints;
+  if (impl_->base.max_duration) s.max_duration = *impl_->base.max_duration - start.time;
+  if (!std::isfinite(start.time)) {
+    summary.termination = Termination::kInvalidProblem;
+    summary.message = "the start time must be finite";
+    return finish();
+  }
+  if (const auto problems = s.Problems(); !problems.empty()) {
+    summary.termination = Termination::kInvalidProblem;
+    summary.message = problems.front().key + ": " + problems.front().message;
+    return finish();
+  }
+  if (s.objective == model::Objective::kMinEnergy && !s.max_duration) {
+    summary.termination = Termination::kInvalidProblem;
+    summary.message = "min_energy needs max_duration_s";
+    return finish();
+  }
+
+  // The structure: found, or built once.
+  const CollocationSolver::Options& copt = impl_->options.collocation;
+  Structure* structure = nullptr;
+  for (Structure& candidate : impl_->structures) {
+    if (candidate.transcription->SameStructure(s)) {
+      structure = &candidate;
+      break;
+    }
+  }
+  if (structure == nullptr) {
+    Structure built;
+    built.transcription = std::make_unique<detail::Transcription>(s, copt, copt.intervals_per_leg);
+    built.app = IpoptApplicationFactory();
+    built.problem = new detail::IpoptProblem(*built.transcription, Eigen::VectorXd());
+    impl_->structures.push_back(std::move(built));
+    structure = &impl_->structures.back();
+    summary.built = true;
+  } else {
+    structure->transcription->SetRoute(s);
+  }
+  const detail::Transcription& t = *structure->transcription;
+
+  // The guess: the previous solution shifted to this start, else the default guess.
+  Eigen::VectorXd z;
+  bool from_schedule = false;  // a guess that obeys the dynamics: the small first barrier
+  // Of the previous solve and the seed, shifted to this start, the one that reaches more of the
+  // window's waypoints when re-simulated from here (the previous solve on a tie).
+  int covered = 0;
+  for (const std::optional<Previous>* candidate : {&impl_->previous, &impl_->seed}) {
+    if (!candidate->has_value()) continue;
+    const model::FieldSchedule shifted =
+        ShiftedBy((*candidate)->schedule, start.time - (*candidate)->time);
+    if (shifted.empty()) continue;
+    Eigen::VectorXd guess;
+    const int legs = detail::ContinuationGuess(t, s, shifted, copt.obstacle_margin, guess);
+    if (legs > covered) {
+      covered = legs;
+      z = std::move(guess);
+    }
+  }
+  summary.warm_started = covered > 0;
+  if (!summary.warm_started) {
+    std::optional<model::FieldSchedule> law =
+        copt.initial_guess == CollocationSolver::Options::InitialGuess::kSteered
+            ? detail::SteeredSchedule(s, copt.waypoint_margin, copt.obstacle_margin,
+                                      copt.chamber_margin)
+            : std::nullopt;
+    if (law && s.start_field) {
+      law = detail::RampFrom(*law, *s.start_field, s.field.max_rate.value_or(0.0));
+    }
+    from_schedule = law && detail::ScheduleGuess(t, s, *law, z);
+    if (!from_schedule) z = detail::StraightLegsGuess(t, s, copt.obstacle_margin);
+  }
+  from_schedule = from_schedule || summary.warm_started;
+  detail::PinStartField(t, s, z);
+
+  // The solve, within the budget.
+  Ipopt::IpoptApplication& app = *structure->app;
+  detail::ConfigureIpopt(app, copt, from_schedule, /*refinement=*/false);
+  app.Options()->SetIntegerValue("max_iter", budget.max_iterations);
+  if (app.Initialize(std::string()) != Ipopt::Solve_Succeeded) {
+    summary.termination = Termination::kSolverFailure;
+    summary.message = "Ipopt failed to initialize";
+    return finish();
+  }
+  detail::IpoptProblem& problem = *structure->problem;
+  problem.SetStart(std::move(z));
+  bool deadline_hit = false, cancelled = false;
+  problem.keep_going = [&] {
+    if (budget.cancel && budget.cancel->load(std::memory_order_relaxed)) {
+      cancelled = true;
+      return false;
+    }
+    if (budget.wall_time &&
+        std::chrono::duration<double>(Clock::now() - t0).count() > *budget.wall_time) {
+      deadline_hit = true;
+      return false;
+    }
+    return true;
+  };
+  const Ipopt::ApplicationReturnStatus status = app.OptimizeTNLP(structure->problem);
+  problem.keep_going = nullptr;
+  if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics(); IsValid(stats)) {
+    summary.iterations = stats->IterationCount();
+  }
+  if (problem.solution().size() != t.num_variables()) {
+    summary.termination = Termination::kSolverFailure;
+    summary.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
+    return finish();
+  }
+  result.schedule = detail::ToSchedule(t, problem.solution());
+  if (cancelled || deadline_hit) {
+    summary.termination = cancelled ? Termination::kCancelled : Termination::kDeadline;
+    summary.message = cancelled ? "cancelled" : "stopped at the wall-clock deadline";
+    return finish();
+  }
+  switch (detail::FromIpopt(problem.status())) {
+    case CollocationSolver::Summary::Termination::kSuccess:
+      break;
+    case CollocationSolver::Summary::Termination::kIterationLimit:
+      summary.termination = Termination::kIterationLimit;
+      summary.message =
+          "stopped at the iteration cap (" + std::to_string(budget.max_iterations) + ")";
+      return finish();
+    case CollocationSolver::Summary::Termination::kInfeasible:
+      summary.termination = Termination::kInfeasible;
+      summary.message = "Ipopt: locally infeasible";
+      return finish();
+    default:
+      summary.termination = Termination::kSolverFailure;
+      summary.message = "Ipopt: application status " + std::to_string(status);
+      return finish();
+  }
+  if (impl_->options.verify) {
+    result.verification = model::VerifySchedule(s, result.schedule);
+    if (!result.verification.passed) {
+      summary.termination = Termination::kVerificationFailed;
+      summary.message = "converged, but " + result.verification.BriefReport();
+      return finish();
+    }
+  }
+  summary.termination = Termination::kSuccess;
+  summary.message = "converged" + (impl_->options.verify ? "; " + result.verification.BriefReport()
+                                                         : std::string(" (not verified)"));
+  impl_->previous = Previous{start.time, result.schedule};
+  return finish();
+}
+
+}  // namespace galvaplan::optimal_control

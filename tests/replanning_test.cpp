@@ -1,0 +1,160 @@
+// The re-planning problem: built once, re-parameterised, warm-started, within its budget; a
+// re-plan joins the schedule it continues within the rate limit.
+#include "galvaplan/optimal_control/replanning.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <string>
+
+#include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/route_judge.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+
+namespace galvaplan::optimal_control {
+namespace {
+
+using Termination = ReplanningProblem::Summary::Termination;
+
+model::Scenario Example(const std::string& name) {
+  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
+                                 ".yaml");
+}
+
+// The zigzag's plan and its overdamped path at 1 ms, to re-plan from.
+struct Planned {
+  model::Scenario scenario = Example("zigzag5");
+  CollocationSolver::Result plan = CollocationSolver().Solve(scenario);
+  model::SimulationResult<model::OverdampedDynamics::State> path = [&] {
+    model::SimulationOptions so;
+    so.duration = plan.schedule.Duration();
+    so.output_interval = 1e-3;
+    return model::AdaptiveIntegrator(model::OverdampedDynamics(scenario.cell))
+        .Simulate({scenario.start.x, scenario.start.y, scenario.start.heading}, plan.schedule, so);
+  }();
+
+  // The start state at t and the waypoints not yet reached there.
+  std::pair<StartState, std::vector<model::Waypoint>> At(double t) const {
+    const auto i = static_cast<std::size_t>(std::lround(t / 1e-3));
+    model::WaypointSequence reached(scenario.waypoints);
+    for (std::size_t k = 0; k <= i; ++k)
+      reached.Add(path.times[k], model::PoseOf(path.states[k]));
+    StartState start;
+    start.pose = model::PoseOf(path.states[i]);
+    start.field = plan.schedule.FieldAt(path.times[i]);
+    start.time = path.times[i];
+    return {start, std::vector<model::Waypoint>(scenario.waypoints.begin() + reached.next(),
+                                                scenario.waypoints.end())};
+  }
+};
+
+const Planned& Zigzag() {
+  static const Planned planned;
+  return planned;
+}
+
+TEST(ReplanningProblem, AReplanJoinsTheScheduleItContinuesWithinTheRateLimit) {
+  const Planned& p = Zigzag();
+  ASSERT_TRUE(p.plan.summary.IsSuccess());
+  ReplanningProblem problem(p.scenario);
+  problem.Seed(0.0, p.plan.schedule);
+  for (double t : {0.6, 1.7, 2.9}) {
+    const auto [start, ahead] = p.At(t);
+    const auto r = problem.Solve(start, ahead);
+    ASSERT_TRUE(r.summary.IsSuccess()) << t << ": " << r.summary.message;
+    EXPECT_TRUE(r.summary.warm_started);
+    // The first row is the field applied at the join; from there the rate limit holds.
+    EXPECT_EQ(r.schedule.rows().front().field, *start.field);
+    EXPECT_LE(model::PeakRate(r.schedule).rate, *p.scenario.field.max_rate * (1 + 1e-6));
+    EXPECT_TRUE(r.verification.passed);
+    // The rest of an optimal plan, re-planned from its own state, is about as long (the plans
+    // differ by the mesh: 20 intervals per remaining leg against the whole route's).
+    EXPECT_NEAR(r.schedule.Duration(), p.plan.schedule.Duration() - start.time, 0.05);
+  }
+}
+
+TEST(ReplanningProblem, KeepsItsStructureAndBuildsOnlyForANewOne) {
+  const Planned& p = Zigzag();
+  ReplanningProblem problem(p.scenario);
+  problem.Seed(0.0, p.plan.schedule);
+  const auto [a, ahead_a] = p.At(0.3);
+  const auto [b, ahead_b] = p.At(0.4);
+  ASSERT_EQ(ahead_a.size(), ahead_b.size());
+  const auto first = problem.Solve(a, ahead_a);
+  const auto second = problem.Solve(b, ahead_b);
+  EXPECT_TRUE(first.summary.built);
+  EXPECT_FALSE(second.summary.built);
+  EXPECT_EQ(problem.structures(), 1);
+  const auto [c, ahead_c] = p.At(3.4);  // fewer waypoints ahead: another structure
+  ASSERT_LT(ahead_c.size(), ahead_a.size());
+  EXPECT_TRUE(problem.Solve(c, ahead_c).summary.built);
+  EXPECT_EQ(problem.structures(), 2);
+}
+
+TEST(ReplanningProblem, TheWarmStartTakesFewerIterationsThanTheDefaultGuess) {
+  const Planned& p = Zigzag();
+  const auto [start, ahead] = p.At(1.1);
+  ReplanningProblem warm(p.scenario), cold(p.scenario);
+  warm.Seed(0.0, p.plan.schedule);
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 300;
+  const auto w = warm.Solve(start, ahead, budget);
+  const auto c = cold.Solve(start, ahead, budget);
+  ASSERT_TRUE(w.summary.IsSuccess());
+  EXPECT_TRUE(w.summary.warm_started);
+  EXPECT_FALSE(c.summary.warm_started);
+  EXPECT_LT(w.summary.iterations, c.summary.iterations);
+}
+
+TEST(ReplanningProblem, TheBudgetStopsASolveAndSaysWhy) {
+  const Planned& p = Zigzag();
+  const auto [start, ahead] = p.At(0.8);
+  ReplanningProblem problem(p.scenario);  // no seed: from the default guess, many iterations
+  ReplanningProblem::Budget budget;
+  budget.wall_time = 0.0;
+  EXPECT_EQ(problem.Solve(start, ahead, budget).summary.termination, Termination::kDeadline);
+  budget.wall_time.reset();
+  std::atomic<bool> cancel{true};
+  budget.cancel = &cancel;
+  EXPECT_EQ(problem.Solve(start, ahead, budget).summary.termination, Termination::kCancelled);
+  budget.cancel = nullptr;
+  budget.max_iterations = 2;
+  const auto capped = problem.Solve(start, ahead, budget);
+  EXPECT_EQ(capped.summary.termination, Termination::kIterationLimit);
+  EXPECT_EQ(capped.summary.iterations, 2);
+  budget.max_iterations = 0;
+  EXPECT_THROW((void)problem.Solve(start, ahead, budget), std::invalid_argument);
+}
+
+TEST(ReplanningProblem, ABadStartIsAStatus) {
+  const Planned& p = Zigzag();
+  ReplanningProblem problem(p.scenario);
+  StartState outside;
+  outside.pose = {-5e-3, 0.0, 0.0};  // beyond the chamber's x_min
+  const auto r = problem.Solve(outside, p.scenario.waypoints);
+  EXPECT_EQ(r.summary.termination, Termination::kInvalidProblem);
+  EXPECT_NE(r.summary.message.find("start"), std::string::npos);
+  StartState weak = p.At(1.0).first;
+  weak.field = model::FieldVector(10.0, 0.0);  // below E_min
+  EXPECT_EQ(problem.Solve(weak, p.At(1.0).second).summary.termination,
+            Termination::kInvalidProblem);
+  EXPECT_EQ(problem.Solve(p.At(1.0).first, {}).summary.termination, Termination::kInvalidProblem);
+}
+
+TEST(ReplanningProblem, TheSameInputsGiveTheSameSchedule) {
+  const Planned& p = Zigzag();
+  const auto [start, ahead] = p.At(2.2);
+  ReplanningProblem a(p.scenario), b(p.scenario);
+  a.Seed(0.0, p.plan.schedule);
+  b.Seed(0.0, p.plan.schedule);
+  const auto ra = a.Solve(start, ahead), rb = b.Solve(start, ahead);
+  ASSERT_EQ(ra.schedule.rows().size(), rb.schedule.rows().size());
+  for (std::size_t i = 0; i < ra.schedule.rows().size(); ++i) {
+    EXPECT_EQ(ra.schedule.rows()[i].time, rb.schedule.rows()[i].time);
+    EXPECT_EQ(ra.schedule.rows()[i].field, rb.schedule.rows()[i].field);
+  }
+}
+
+}  // namespace
+}  // namespace galvaplan::optimal_control
