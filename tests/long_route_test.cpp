@@ -123,8 +123,32 @@ TEST(Windows, TheExamplesAreSolvedWholeAsBefore) {
   }
 }
 
+TEST(Windows, ATwoHundredWaypointRoutePlansAndVerifies) {
+  const model::Scenario s = RandomWalk(200, 4242);
+  const PlanResult r = Plan(s);
+  ASSERT_TRUE(r.summary.IsSuccess()) << r.summary.message;
+  EXPECT_EQ(r.verification.waypoints.size(), 200u);
+  EXPECT_TRUE(r.verification.passed);
+}
+
+TEST(Windows, ObstaclesFarFromEveryWindowAreLeftOutAndStillVerified) {
+  // 100,000 discs, all at least 5 mm from a 12-waypoint route (within ~4 mm of the origin):
+  // no window's problem sees one, verification checks the path against all of them.
+  model::Scenario s = RandomWalk(12, 99);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  while (s.obstacles.size() < 100000) {
+    const Eigen::Vector2d c(0.03 * u(rng), 0.03 * u(rng));
+    if (c.norm() > 0.01) s.obstacles.push_back({c, 20e-6});
+  }
+  const PlanResult r = Plan(s);
+  ASSERT_TRUE(r.summary.IsSuccess()) << r.summary.message;
+  EXPECT_TRUE(r.verification.passed);
+  EXPECT_EQ(r.verification.violations.size(), 0u);
+}
+
 TEST(Windows, AWholeRouteBeyondTheCapIsAStatusNotACrash) {
-  const model::Scenario s = RandomWalk(300, 7);
+  const model::Scenario s = RandomWalk(10000, 7);
   PlanOptions whole;
   whole.horizon_waypoints = 0;
   const PlanResult r = Plan(s, whole);

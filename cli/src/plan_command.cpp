@@ -80,8 +80,13 @@ int RunPlan(const PlanFlags& o) {
   options.kinodynamic.time_limit = o.time_limit;
   options.kinodynamic.verbose = o.verbose;
   const planners::PlanResult result = planners::Plan(scenario, options);
-  std::cout << result.summary.FullReport() << result.verification.FullReport();
   if (!result.summary.IsSuccess()) {
+    std::cout << result.summary.FullReport();
+    // The figures of a failed plan are those of the last schedule tried, which is not written.
+    if (!result.verification.waypoints.empty()) {
+      std::cout << "the last schedule tried (not written), on the full model:\n"
+                << result.verification.FullReport();
+    }
     std::cerr << "galvaplan plan: failed: " << result.summary.message << "; nothing was written to "
               << o.out << "\n";
     // Collocation's guesses know the obstacles only as geometry; where no guess leads round them
@@ -95,6 +100,8 @@ int RunPlan(const PlanFlags& o) {
     }
     return kExitJobFailed;
   }
+  if (o.verbose) std::cout << result.summary.FullReport();
+  std::cout << result.verification.FullReport();
   const PlanInfo info{o.method, "success", result.summary.solve_time, result.summary.iterations};
   WritePlanOutputs(o.out, scenario, result.schedule, result.verification, info);
   std::cout << result.summary.BriefReport() << "\nschedule: " << o.out

@@ -167,6 +167,19 @@ RatePeak PeakRate(const FieldSchedule& schedule) {
   return peak;
 }
 
+FullDynamics::State InitialFullState(const Scenario& scenario) {
+  FullDynamics::State q =
+      FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
+  if (scenario.start_field) {
+    const OverdampedDynamics::State rates =
+        OverdampedDynamics(scenario.cell).Rates(scenario.start.heading, *scenario.start_field);
+    q[FullDynamics::kVelocityX] = rates[0];
+    q[FullDynamics::kVelocityY] = rates[1];
+    q[FullDynamics::kAngularVelocity] = rates[2];
+  }
+  return q;
+}
+
 VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,
                                   const VerificationOptions& options) {
   scenario.Validate();
@@ -184,17 +197,7 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
   SimulationOptions so;
   so.duration = rep.duration;
   so.output_interval = options.sample_interval;
-  // From rest; a schedule that continues another starts with the cell already swimming under
-  // the start field (the overdamped velocities, which the full model relaxes to in M/D).
-  FullDynamics::State start =
-      FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
-  if (scenario.start_field) {
-    const OverdampedDynamics::State rates =
-        OverdampedDynamics(scenario.cell).Rates(scenario.start.heading, *scenario.start_field);
-    start[FullDynamics::kVelocityX] = rates[0];
-    start[FullDynamics::kVelocityY] = rates[1];
-    start[FullDynamics::kAngularVelocity] = rates[2];
-  }
+  const FullDynamics::State start = InitialFullState(scenario);
   rep.trajectory = sim.Simulate(start, schedule, so);
   const std::vector<Pose> poses = Poses(rep.trajectory);
   rep.waypoints = CheckWaypoints(scenario, rep.trajectory.times, poses);
@@ -257,7 +260,7 @@ std::string VerificationReport::FullReport() const {
     os << "  waypoint " << w.index << ": ";
     if (w.reached) {
       os << "reached at t = " << Fmt(w.time, 6) << " s, heading "
-         << Fmt(units::ToDegrees(w.heading)) << " deg\n";
+         << Fmt(units::ToDegrees(std::remainder(w.heading, 2.0 * std::numbers::pi))) << " deg\n";
     } else {
       if (w.attempted) {
         os << "NOT reached; closest approach " << Um(w.closest) << " (missed by " << Um(w.miss)

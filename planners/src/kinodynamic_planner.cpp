@@ -114,6 +114,7 @@ std::string Seconds(double s) {
 std::string KinodynamicPlanner::Options::ValidationError() const {
   auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!finite_positive(time_limit)) return "time_limit must be finite and > 0 s";
+  if (max_iterations_per_leg < 0) return "max_iterations_per_leg must be >= 0";
   if (!finite_positive(propagation_step) || propagation_step > 0.1) {
     return "propagation_step must be in (0, 0.1] s";
   }
@@ -288,8 +289,17 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
                                      std::chrono::duration<double>(share));
     }
     const bool improve = options.improve_until_time_limit;
-    const ob::PlannerTerminationCondition ptc([leg_deadline, improve, &goal] {
-      return Clock::now() >= leg_deadline || (!improve && goal->reached());
+    // The planner asks once per iteration: counting the questions is counting the work.
+    long iterations = 0;
+    const long cap = improve ? 0 : options.max_iterations_per_leg;
+    bool out_of_work = false;
+    const ob::PlannerTerminationCondition ptc([&] {
+      if (!improve && goal->reached()) return true;
+      if (cap > 0 && ++iterations > cap) {
+        out_of_work = true;
+        return true;
+      }
+      return Clock::now() >= leg_deadline;
     });
     planner->solve(ptc);
     const double leg_time = std::chrono::duration<double>(Clock::now() - leg_start).count();
@@ -299,8 +309,9 @@ Termination PlanAllLegs(const KinodynamicPlanner::Options& options, const model:
     summary.tree_states += static_cast<long>(data.numVertices());
     if (!pdef->hasExactSolution()) {
       summary.message = "no solution for leg " + std::to_string(leg) + " (to waypoint " +
-                        std::to_string(leg) + ") within the time limit of " +
-                        Seconds(options.time_limit);
+                        std::to_string(leg) + ") within " +
+                        (out_of_work ? std::to_string(cap) + " planner iterations"
+                                     : "the time limit of " + Seconds(options.time_limit));
       // Between two checked states the cell moves up to v_max h: a disc much smaller than that
       // is hit only by luck.
       if ((1.0 - options.waypoint_margin) * scenario.waypoints[leg].radius <

@@ -229,6 +229,9 @@ PlanResult PlanWindowed(const model::Scenario& scenario, const PlanOptions& opti
   window.obstacles.clear();
   std::vector<model::FieldSchedule::Row> rows;
   model::FieldSchedule rest;  // the previous window's schedule after its cut, from 0
+  // The cell on the full model, as verification will see it, at the current window's start.
+  const model::ExponentialIntegrator cell(model::FullDynamics(scenario.cell), {1e-3});
+  model::FullDynamics::State cell_state = model::InitialFullState(scenario);
   double elapsed = 0.0;
   int next = 0;
   // The window of waypoints [next, next + k) from the current start.
@@ -282,9 +285,11 @@ PlanResult PlanWindowed(const model::Scenario& scenario, const PlanOptions& opti
     }
     const bool last = next + k == n;
     const int commit_here = last ? k : std::min(commit, std::max(1, k - 1));
-    // Keep the window's first `commit` legs: up to where its path (overdamped, as planned)
-    // enters the disc of waypoint next + commit − 1 (the window's verification has seen the
-    // full model reach each of them).
+    // Keep the window's first `commit` legs: up to where the cell, simulated on the full model
+    // from where the kept legs so far left it, enters the disc of waypoint next + commit − 1.
+    // The next window starts from that full-model state: over a long route the full model's
+    // small lag behind the overdamped one (≲ 0.5 µm, verification.hpp) would otherwise add up
+    // window after window (a 1000-waypoint walk drifted out of waypoint 525's disc so).
     double cut = part.schedule.Duration();
     model::Pose end;
     if (!last) {
@@ -293,26 +298,22 @@ PlanResult PlanWindowed(const model::Scenario& scenario, const PlanOptions& opti
       model::SimulationOptions so;
       so.duration = part.schedule.Duration();
       so.output_interval = 1e-3;
-      const auto path =
-          model::AdaptiveIntegrator(model::OverdampedDynamics(scenario.cell))
-              .Simulate({window.start.x, window.start.y, window.start.heading}, part.schedule, so);
+      const auto path = cell.Simulate(cell_state, part.schedule, so);
       model::WaypointSequence sequence(kept);
       for (std::size_t i = 0; i < path.times.size() && !sequence.Complete(); ++i)
         sequence.Add(path.times[i], model::PoseOf(path.states[i]));
       if (!sequence.Complete()) {
         s.message = "the window of waypoints " + std::to_string(next) + "-" +
-                    std::to_string(next + k - 1) + ": its schedule does not reach waypoint " +
-                    std::to_string(next + sequence.next()) + " when re-simulated";
+                    std::to_string(next + k - 1) + ": the full model under its schedule misses " +
+                    "waypoint " + std::to_string(next + sequence.next());
         break;
       }
       cut = sequence.results().back().time;
       // The state at the cut, exactly: the next window starts there.
       model::SimulationOptions to_cut;
       to_cut.duration = cut;
-      const auto at_cut = model::AdaptiveIntegrator(model::OverdampedDynamics(scenario.cell))
-                              .Simulate({window.start.x, window.start.y, window.start.heading},
-                                        part.schedule, to_cut);
-      end = model::PoseOf(at_cut.final_state);
+      cell_state = cell.Simulate(cell_state, part.schedule, to_cut).final_state;
+      end = model::PoseOf(cell_state);
       end.heading = std::remainder(end.heading, 2.0 * std::numbers::pi);
     }
     for (const model::FieldSchedule::Row& row : part.schedule.rows()) {

@@ -76,6 +76,10 @@ struct VerificationReport {
   [[nodiscard]] std::string FullReport() const;
 };
 
+/// The full state verification starts from: the scenario's start at rest, or, with a start
+/// field, already swimming under it (the overdamped velocities).
+FullDynamics::State InitialFullState(const Scenario& scenario);
+
 /// Throws ScenarioError if the scenario is invalid, std::invalid_argument on bad options.
 VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,
                                   const VerificationOptions& options = {});

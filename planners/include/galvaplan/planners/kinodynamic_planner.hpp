@@ -50,8 +50,14 @@ class KinodynamicPlanner {
     ControlMode control = ControlMode::kTargetField;
     /// Seed of every random choice; the same seed gives the same schedule.
     std::uint64_t seed = 1;
-    /// Wall-clock budget for all legs together [s]; a leg not solved by then is a failure.
+    /// Wall-clock budget for all legs together [s]; a leg not solved by then is a failure. An
+    /// outer cap: the work budget below binds first on any machine this is tuned for, so the
+    /// same seed gives the same schedule whatever the load.
     double time_limit = 10.0;
+    /// Work budget of a leg: planner iterations (one sample, one extension each), counted, so
+    /// a leg's outcome does not depend on the machine's speed or load. 0: none (only the time
+    /// limit, as with improve_until_time_limit).
+    long max_iterations_per_leg = 4000;
     /// OMPL's propagation step h [s]: validity and goals are checked at every step. 10 ms: a
     /// cell moves ≤ 17 µm and the field ≤ ρh = 0.25 V/cm (at 25 V/cm/s) between checks.
     double propagation_step = 0.01;
