@@ -66,3 +66,7 @@ foreach(cli_suite cli_test cli_scenario_test cli_track_test)
     GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 target_link_libraries(cli_track_test PRIVATE nlohmann_json::nlohmann_json)
+
+galvaplan_add_test(tracking_test tracking_test.cpp allocation_counter.cpp)
+target_link_libraries(tracking_test PRIVATE galvaplan::control galvaplan::planners)
+target_compile_definitions(tracking_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -27,6 +27,8 @@ void ControlContext::Validate() const {
   non_negative("camera_latency", camera_latency);
   non_negative("position_noise", position_noise);
   non_negative("angle_noise", angle_noise);
+  non_negative("response_lag", response_lag);
+  if (sway) sway->Validate();
   if (initial_field && !initial_field->allFinite()) {
     throw std::invalid_argument("ControlContext: initial_field must be finite");
   }

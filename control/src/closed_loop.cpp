@@ -92,14 +92,8 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
   const std::optional<FieldVector> initial =
       options.initial_field ? options.initial_field : scenario.start_field;
   plant.Reset(record.cell, initial);
-  ControlContext context;
-  context.scenario = &scenario;
-  context.tick_period = plant.period();
+  ControlContext context = PlantContext(scenario);
   context.initial_field = initial;
-  context.camera_period = 1.0 / scenario.plant.camera_rate;
-  context.camera_latency = scenario.plant.camera_latency;
-  context.position_noise = scenario.plant.position_noise;
-  context.angle_noise = scenario.plant.angle_noise;
   controller.Reset(context);
 
   const int stride = options.trajectory_stride;
@@ -119,6 +113,7 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
     const FieldVector command = controller.Update(m);
     const auto t1 = std::chrono::steady_clock::now();
     stats.AddUpdate(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
+    controller.BackgroundWork();
 
     const double t = plant.time();
     const double x = plant.state()[model::FullDynamics::kX];
@@ -209,6 +204,26 @@ std::string Seconds(double s) {
 }
 
 }  // namespace
+
+ControlContext PlantContext(const model::Scenario& scenario) {
+  ControlContext context;
+  context.scenario = &scenario;
+  context.tick_period = 1.0 / scenario.plant.actuator_rate;
+  context.initial_field = scenario.start_field;
+  context.camera_period = 1.0 / scenario.plant.camera_rate;
+  context.camera_latency = scenario.plant.camera_latency;
+  context.position_noise = scenario.plant.position_noise;
+  context.angle_noise = scenario.plant.angle_noise;
+  context.response_lag = scenario.plant.response_lag;
+  if (scenario.plant.sway) {
+    model::SwayParameters sway;  // the nominal sway; each cell's phase is its own
+    sway.angular_velocity = scenario.plant.sway_angular_velocity;
+    sway.amplitude_y = scenario.plant.sway_amplitude;
+    sway.noise_magnitude = scenario.plant.noise_magnitude;
+    context.sway = sway;
+  }
+  return context;
+}
 
 double DefaultTimeout(const model::Scenario& scenario) {
   double length = 0.0;

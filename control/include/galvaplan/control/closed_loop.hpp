@@ -44,6 +44,11 @@ inline constexpr double kFinishGrace = 0.5;
 /// through the waypoints.
 double DefaultTimeout(const model::Scenario& scenario);
 
+/// What a controller is told of the scenario's plant (its loop, camera, sway and lag, the
+/// scenario's start field as the initial field): the context RunClosedLoop Resets each cell's
+/// controller with, and what a program that steps a Plant itself gives its controller.
+ControlContext PlantContext(const model::Scenario& scenario);
+
 /// The Wilson score interval of `successes` out of `trials` at z = 1.96 (95 %): [low, high].
 std::array<double, 2> WilsonInterval(long successes, long trials);
 

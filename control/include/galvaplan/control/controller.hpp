@@ -21,6 +21,7 @@
 
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/sway.hpp"
 
 namespace galvaplan::control {
 
@@ -49,6 +50,12 @@ struct ControlContext {
   double camera_latency = 0.01;  ///< how late a frame arrives [s]
   double position_noise = 2e-6;  ///< standard deviation per axis [m]
   double angle_noise = 0.0349;   ///< standard deviation of the body angle [rad]
+  // What the rig knows of its cell.
+  /// The sway of the body axis (ω and amplitudes; the phase is each cell's own and unknown);
+  /// empty: the axis does not sway (or the controller is not told).
+  std::optional<model::SwayParameters> sway;
+  /// First-order lag of the field the cell acts on behind the applied one [s] (0: none).
+  double response_lag = 0.0;
 
   /// Throws std::invalid_argument naming the field when invalid (no scenario, a period ≤ 0, a
   /// non-finite field...).
@@ -69,6 +76,12 @@ class Controller {
   /// True once the controller considers its job done (an open-loop schedule played out, the
   /// last waypoint seen reached); the closed-loop judge then leaves the cell a short grace.
   [[nodiscard]] virtual bool Finished() const noexcept { return false; }
+  /// The closed-loop simulation calls this after every Update, outside Update's timing: the
+  /// deterministic stand-in for a background thread (a re-planning controller solves here,
+  /// and hands the result to a later Update after its modelled latency). A rig does not call
+  /// it; a controller that needs background work there runs its own thread. May allocate;
+  /// must not throw.
+  virtual void BackgroundWork() noexcept {}
 };
 
 }  // namespace galvaplan::control

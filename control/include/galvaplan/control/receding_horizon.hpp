@@ -1,0 +1,118 @@
+// RecedingHorizonController: re-plans the rest of the route from the estimated state and
+// tracks each new plan.
+//
+// Every replan_period it asks for a plan of the next horizon_waypoints waypoints (those the
+// tracker's own judge has not yet seen passed) from the estimated state at that tick — the
+// centre, the body axis b as the planner's heading (the axis the cilia act at), and the field
+// just commanded as the start field, fixed in the transcription so the new plan starts exactly
+// where the electrodes are (ReplanningProblem, optimal_control/replanning.hpp: built once,
+// warm-started from the previous solution and seeded with the first plan). A converged,
+// verified plan becomes a ReferencePath (tracking.hpp) and is handed to the tracker by a
+// pointer swap; the tracker's progress search then finds where the cell has got to on it, and
+// its field moves to the new plan's within the rate limit — every tick, splices included,
+// obeys the electrodes' limits by construction.
+//
+// Where the work runs.
+//  - Deterministic (the default; the closed-loop simulation): the solve runs in
+//    BackgroundWork(), after the Update that asked for it, capped by max_iterations; its result
+//    is usable from the request's time + `latency` (a modelled solve time), so the same seed
+//    gives the same bytes under any load.
+//  - Threaded (a rig): a worker thread solves under a wall-clock deadline (`deadline`) and the
+//    result is usable as soon as it is ready. Update only reads an atomic flag and swaps
+//    pointers: it never waits for the solver.
+// A result is refused as stale when it arrives more than max_age after its request, or when the
+// tracker has passed the waypoint it started from in the meantime; a failed solve (iteration
+// limit, deadline, infeasible, not verified) keeps the previous plan. Both are counted.
+//
+// Update allocates nothing and throws nothing; Reset may allocate (it builds the first
+// reference and seeds the problem).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "galvaplan/control/tracking.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
+#include "galvaplan/optimal_control/replanning.hpp"
+
+namespace galvaplan::control {
+
+class RecedingHorizonController final : public Controller {
+ public:
+  struct Options {
+    double replan_period = 0.1;  ///< between re-plan requests [s]
+    int horizon_waypoints = 3;   ///< waypoints each re-plan covers (≥ 1)
+    int max_iterations = 150;    ///< Ipopt iterations per re-plan (deterministic budget)
+    double latency =
+        0.05;  ///< deterministic mode: a result is usable this long after its request [s]
+    double max_age = 0.3;    ///< a result older than this on arrival is refused [s]
+    bool threaded = false;   ///< solve in a worker thread (a rig) instead of BackgroundWork
+    double deadline = 0.08;  ///< threaded mode: wall-clock limit of a solve [s]
+    TrackingController::Options tracking;
+    /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
+    TrackingReserve reserve;
+    optimal_control::ReplanningProblem::Options replanning;
+    /// Throws std::invalid_argument naming the option when invalid.
+    void Validate() const;
+  };
+
+  struct Counters {
+    long requested = 0;  ///< re-plans asked for
+    long installed = 0;  ///< handed to the tracker
+    long failed = 0;     ///< solver or verification failed: the previous plan kept
+    long stale = 0;      ///< refused on arrival
+  };
+
+  /// Keeps a reference to `scenario` (which must outlive the controller) and a copy of the first
+  /// plan (a verified schedule from the scenario's start, planned on TrackingScenario(scenario,
+  /// options.reserve)); builds the re-planning problem on that scenario.
+  RecedingHorizonController(const model::Scenario& scenario, model::FieldSchedule plan,
+                            const Options& options);
+  ~RecedingHorizonController() override;
+
+  [[nodiscard]] const char* name() const noexcept override { return "receding-horizon"; }
+  void Reset(const ControlContext& context) override;
+  FieldVector Update(const Measurement& measurement) noexcept override;
+  [[nodiscard]] bool Finished() const noexcept override { return tracker_.Finished(); }
+  void BackgroundWork() noexcept override;
+
+  /// Since the last Reset.
+  [[nodiscard]] Counters counters() const;
+  [[nodiscard]] const TrackingController& tracker() const { return tracker_; }
+
+ private:
+  enum State : int { kIdle = 0, kRequested = 1, kReady = 2 };
+  struct Request {
+    double time = 0.0;
+    model::Pose pose;
+    FieldVector field = FieldVector::Zero();
+    std::size_t next_waypoint = 0;
+  };
+  void Solve(bool threaded) noexcept;  // the request → spare_ (or a failure)
+  void StopWorker();
+
+  const model::Scenario& scenario_;
+  model::Scenario planning_;  // TrackingScenario(scenario_, reserve)
+  model::FieldSchedule plan_;
+  Options options_;
+  TrackingController tracker_;
+  std::unique_ptr<optimal_control::ReplanningProblem> problem_;
+  std::unique_ptr<ReferencePath> spare_;
+  std::vector<model::Waypoint> ahead_;
+  Request request_;
+  std::atomic<int> state_{kIdle};
+  double ready_at_ = 0.0;
+  double next_request_ = 0.0;
+  std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0};
+  // Threaded mode.
+  std::thread worker_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace galvaplan::control

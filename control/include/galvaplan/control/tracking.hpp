@@ -1,0 +1,189 @@
+// TrackingController: follows a verified plan with a swaying, mismatched cell seen by a camera.
+//
+// The reference. The plan's schedule E_p(t) run on the nominal overdamped model (dynamics.hpp)
+// from the plan's start pose, sampled every h (reference_step): p_i, φ_i, the turning rate
+// ω_i = φ̇_i, the speed v_i and the field magnitude m_i = |E_p(t_i)|; after the plan's end it
+// goes on straight along φ_N for `extension` seconds (a cell a little short of the last disc
+// carries on into it). The reference is indexed by progress, not by the clock: each tick the
+// index i advances (never back) to the sample nearest the estimated centre within
+// `search_window` seconds ahead, so a late cell is steered along the path, not toward where
+// the plan would be by now.
+//
+// The feedback: a time-varying LQR on the path-frame error. With the cross-track error
+// e_y = (p − p_i)·n_i (n_i the left normal) and the heading error e_φ = b − φ_i of the body
+// axis b (the axis the cilia act at: it is what moves the cell, sway or not), the overdamped
+// model linearized along the reference is the double integrator of the plan's speed,
+//   ė_y = v_i e_φ,   ė_φ = u,   u = ḃ − ω_i,
+// discretized over h (A_i = [1, v_i h; 0, 1], B_i = [v_i h²/2; h]). One backward Riccati pass
+// over the whole reference (extension included, so the gains at the plan's end are those of a
+// long horizon) gives K_i for the cost Σ (e_y/ŷ)² + (e_φ/φ̂)² + (u/û)², and the commanded turn
+// rate of the body axis is ḃ* = ω_i − K_i (e_y, e_φ), within ± max_turn_rate.
+//
+// The field that gives it. The estimator (state_estimator.hpp) says how fast the sway turns
+// the axis, φ̄'(t), and how strong the cell's torque is, k_τ; the cilia must supply
+//   τ* = D' (ḃ* − φ̄'(t)) / k_τ                                                          (Eq. 9)
+// — the sway is cancelled, not fought by feedback. At the plan's magnitude m = m_i (clamped to
+// [E_min, E_max]) τ(α, m) is odd in the relative angle α = b − ψ and |τ| rises on [0, α*] to
+// its peak (Eq. 5), so α = −sign(τ*) τ⁻¹(|τ*|) by bisection on [0, α*] (α* when |τ*| is beyond
+// the peak), and the target field is E* = m (cos ψ, sin ψ), ψ = b − α.
+//
+// The limits by construction. The command moves from the last one toward E* by at most
+// max_rate·Δ (a straight line in the field plane) and is then projected onto |E| ≤ E_max, the
+// plant's own rule (plant.hpp): the electrodes never clip it. A free start (no field before
+// t = 0) applies the first command whole, as a plan's first field is.
+//
+// Why not an LQR on the field itself (the field in the state, its rate as the input)? The sway
+// turns the axis by up to ±63° at up to 4 rad/s (Sec. 3.5's ω = 2, V_Ȳ/V_X̄ = 1): cancelling it
+// needs the field's direction to swing with it, far from the plan's field, where a
+// linearization about the plan does not hold. Inverting the torque (exact, Eq. 5) keeps the
+// body axis on the plan and leaves the LQR the small path-frame errors it linearizes well.
+//
+// Before the first frame the plan's field is played open loop. Finished() turns true when the
+// progress index has reached the plan's end and the estimated centre has passed every
+// waypoint in order (the controller's own judge, on the estimate), or the extension runs out.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "galvaplan/control/controller.hpp"
+#include "galvaplan/control/state_estimator.hpp"
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/route_judge.hpp"
+
+namespace galvaplan::control {
+
+/// What a plan meant to be tracked leaves in reserve: a swaying, mismatched cell needs room to
+/// be corrected. TrackingScenario applies it to a scenario, and that scenario is planned.
+struct TrackingReserve {
+  /// Waypoints reached within this fraction of their radius and of their heading window.
+  double waypoint_fraction = 0.5;
+  /// Added to every obstacle's radius and kept from every wall [m].
+  double clearance = 25e-6;
+  /// Share of the cell's turning authority the plan may not use (its rotational drag is
+  /// planned × 1 / (1 − turn_reserve)): the sway and a weaker cell need it. Swimming speed is
+  /// unchanged.
+  double turn_reserve = 0.25;
+  /// Share of the field's rate limit the plan may not use.
+  double rate_reserve = 0.3;
+  /// The plan's field magnitude is kept ≥ this fraction of E_max (and ≥ E_min): the torque, and
+  /// with it the authority to cancel the sway, falls with |E| (τ ∝ 1 + β|E|, Eq. 5), and a plan
+  /// that drops |E| to swing the field round quickly leaves the tracker none.
+  double min_field_fraction = 0.6;
+  /// Throws std::invalid_argument naming the member when invalid.
+  void Validate() const;
+};
+
+/// The scenario with `reserve` taken out: smaller waypoint discs and heading windows, larger
+/// obstacles, a smaller chamber, a cell that turns more slowly, a lower rate limit. Throws
+/// std::invalid_argument when the reserve is invalid, model::ScenarioError when what is left is
+/// not a valid scenario (a chamber narrower than twice the clearance, ...).
+model::Scenario TrackingScenario(const model::Scenario& scenario,
+                                 const TrackingReserve& reserve = {});
+
+/// A plan as the tracker follows it: samples of the nominal path, with their LQR gains.
+class ReferencePath {
+ public:
+  struct Sample {
+    double time;              ///< plan time [s]
+    double x, y, heading;     ///< p_i [m], φ_i [rad] (continuous)
+    double turn_rate;         ///< ω_i [rad/s]
+    double speed;             ///< v_i [m/s]
+    double magnitude;         ///< m_i [V/m]
+    double gain_y, gain_phi;  ///< K_i
+  };
+  struct Weights {
+    double cross_track = 20e-6;  ///< ŷ [m]
+    double heading = 0.5;        ///< φ̂ [rad]
+    double turn_rate = 2.0;      ///< û [rad/s]
+  };
+
+  /// Samples `schedule` from `start` on the nominal model of `cell` every `step` seconds, adds
+  /// `extension` seconds straight, and runs the Riccati pass. Allocates; throws
+  /// std::invalid_argument on an empty schedule or invalid numbers.
+  void Build(const model::CellParameters& cell, const model::Pose& start,
+             const model::FieldSchedule& schedule, double step, double extension,
+             const Weights& weights);
+
+  [[nodiscard]] const std::vector<Sample>& samples() const { return samples_; }
+  [[nodiscard]] std::size_t plan_samples() const {
+    return plan_samples_;
+  }  ///< before the extension
+  [[nodiscard]] double step() const { return step_; }
+  [[nodiscard]] double duration() const { return duration_; }  ///< the plan's
+
+ private:
+  std::vector<Sample> samples_;
+  std::size_t plan_samples_ = 0;
+  double step_ = 0.0, duration_ = 0.0;
+};
+
+class TrackingController final : public Controller {
+ public:
+  struct Options {
+    double reference_step = 2e-3;  ///< h [s]
+    double extension = 2.0;        ///< straight reference after the plan's end [s]
+    double search_window = 0.25;   ///< how far ahead the progress index looks [s]
+    ReferencePath::Weights weights;
+    double max_turn_rate = 8.0;  ///< bound on the feedback's share of ḃ*, |ḃ* − ω_i| [rad/s]
+    /// The approach angle to the path far from it [rad] (default 60°).
+    double max_approach_angle = 1.0471975511965976;
+    /// Cancel the sway with the estimator's φ̄' once its phase confidence reaches this (0: always).
+    double sway_confidence = 0.5;
+    bool cancel_sway = true;
+    StateEstimator::Options estimator;
+    /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
+    std::optional<model::CellParameters> plan_cell;
+    /// Throws std::invalid_argument naming the option when invalid.
+    void Validate() const;
+  };
+
+  /// Keeps a copy of the plan (a verified schedule from the scenario's start).
+  explicit TrackingController(model::FieldSchedule plan);
+  TrackingController(model::FieldSchedule plan, const Options& options);
+  ~TrackingController() override;
+
+  [[nodiscard]] const char* name() const noexcept override { return "tracking"; }
+  void Reset(const ControlContext& context) override;
+  FieldVector Update(const Measurement& measurement) noexcept override;
+  [[nodiscard]] bool Finished() const noexcept override { return finished_; }
+
+  /// Follows `reference` from now on (its first sample near the cell), handing the one
+  /// followed so far back in `reference`: a pointer swap, no allocation.
+  void SwapReference(std::unique_ptr<ReferencePath>& reference) noexcept;
+  [[nodiscard]] const ReferencePath& reference() const { return *reference_; }
+  [[nodiscard]] const StateEstimator& estimator() const { return estimator_; }
+  /// The next waypoint by the controller's own judge (== count when all are passed).
+  [[nodiscard]] std::size_t next_waypoint() const;
+  /// The last field commanded [V/m].
+  [[nodiscard]] const FieldVector& field() const { return field_; }
+  [[nodiscard]] std::size_t progress() const { return index_; }
+  [[nodiscard]] const Options& options() const { return options_; }
+
+  /// τ⁻¹: the relative angle α = b − ψ at which the nominal cell's torque is `torque` at field
+  /// magnitude `magnitude` (the peak's angle beyond the peak). Public for the tests.
+  [[nodiscard]] double RelativeAngleForTorque(double torque, double magnitude) const noexcept;
+
+ private:
+  model::FieldSchedule plan_;
+  Options options_;
+  const model::Scenario* scenario_ = nullptr;
+  std::unique_ptr<ReferencePath> reference_;
+  StateEstimator estimator_;
+  std::optional<model::LudloffForces> forces_;
+  double rotational_drag_ = 0.0;
+  double peak_angle_ = 0.0;        // α*: |τ| is largest there
+  double peak_torque_unit_ = 0.0;  // |τ(α*, m)| / (1 + β m)
+  double max_step_ = 0.0;          // largest field change per tick [V/m]
+  double tick_ = 1e-3;
+  FieldVector field_ = FieldVector::Zero();
+  bool free_start_ = true, first_ = true;
+  std::size_t index_ = 0;
+  double clock_ = 0.0;  // plan time of the open-loop start
+  std::optional<model::WaypointSequence> judge_;
+  bool finished_ = false;
+};
+
+}  // namespace galvaplan::control

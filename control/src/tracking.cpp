@@ -1,0 +1,314 @@
+#include "galvaplan/control/tracking.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "galvaplan/model/dynamics.hpp"
+#include "galvaplan/model/field.hpp"
+
+namespace galvaplan::control {
+namespace {
+
+bool PositiveFinite(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
+
+// The first search after a new reference looks this far ahead [s]: the cell has moved on by
+// the re-plan's latency since the reference's start.
+constexpr double kSwapSearch = 1.0;
+
+}  // namespace
+
+void TrackingReserve::Validate() const {
+  auto fraction = [](const char* name, double v, double hi) {
+    if (!(std::isfinite(v) && v >= 0.0 && v < hi)) {
+      throw std::invalid_argument(std::string("tracking reserve: ") + name + " must be in [0, " +
+                                  std::to_string(hi) + ")");
+    }
+  };
+  if (!(std::isfinite(waypoint_fraction) && waypoint_fraction > 0.0 && waypoint_fraction <= 1.0)) {
+    throw std::invalid_argument("tracking reserve: waypoint_fraction must be in (0, 1]");
+  }
+  if (!(std::isfinite(clearance) && clearance >= 0.0 && clearance <= 1e-3)) {
+    throw std::invalid_argument("tracking reserve: clearance must be in [0, 1e-3] m");
+  }
+  fraction("turn_reserve", turn_reserve, 0.9);
+  fraction("rate_reserve", rate_reserve, 0.9);
+  fraction("min_field_fraction", min_field_fraction, 1.0);
+}
+
+model::Scenario TrackingScenario(const model::Scenario& scenario, const TrackingReserve& reserve) {
+  reserve.Validate();
+  model::Scenario s = scenario;
+  for (model::Waypoint& w : s.waypoints) {
+    w.radius *= reserve.waypoint_fraction;
+    w.heading_tolerance *= reserve.waypoint_fraction;
+  }
+  for (model::Obstacle& o : s.obstacles)
+    o.radius += reserve.clearance;
+  if (s.chamber) {
+    s.chamber->x_min += reserve.clearance;
+    s.chamber->x_max -= reserve.clearance;
+    s.chamber->y_min += reserve.clearance;
+    s.chamber->y_max -= reserve.clearance;
+  }
+  s.cell.delta /= 1.0 - reserve.turn_reserve;
+  if (s.field.max_rate) *s.field.max_rate *= 1.0 - reserve.rate_reserve;
+  s.field.min_magnitude =
+      std::max(s.field.min_magnitude, reserve.min_field_fraction * s.field.max_magnitude);
+  s.Validate();
+  return s;
+}
+
+void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
+                          const model::FieldSchedule& schedule, double step, double extension,
+                          const Weights& weights) {
+  if (schedule.empty()) throw std::invalid_argument("reference path: the schedule is empty");
+  if (!PositiveFinite(step)) throw std::invalid_argument("reference path: step must be > 0");
+  if (!(std::isfinite(extension) && extension >= 0.0)) {
+    throw std::invalid_argument("reference path: extension must be >= 0");
+  }
+  if (!PositiveFinite(weights.cross_track) || !PositiveFinite(weights.heading) ||
+      !PositiveFinite(weights.turn_rate)) {
+    throw std::invalid_argument("reference path: weights must be > 0");
+  }
+  const model::OverdampedDynamics dynamics(cell);
+  step_ = step;
+  duration_ = schedule.Duration();
+  const auto n = static_cast<std::size_t>(std::ceil(duration_ / step)) + 1;
+  const auto n_ext = static_cast<std::size_t>(std::ceil(extension / step));
+  samples_.clear();
+  samples_.reserve(n + n_ext);
+  model::OverdampedDynamics::State x(start.x, start.y, start.heading);
+  std::size_t hint = 0;
+  auto field = [&](double t) { return schedule.FieldAt(std::min(t, duration_), &hint); };
+  auto sample = [&](double t, const model::OverdampedDynamics::State& s) {
+    const model::FieldVector e = field(t);
+    const auto d = dynamics.Derivative(s, e);
+    samples_.push_back({t, s[0], s[1], s[2], d[2], std::hypot(d[0], d[1]), e.norm(), 0.0, 0.0});
+  };
+  // RK4 with two sub-steps per sample.
+  constexpr int kSub = 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = std::min(static_cast<double>(i) * step, duration_);
+    sample(t, x);
+    if (i + 1 == n) break;
+    const double t_next = std::min(static_cast<double>(i + 1) * step, duration_);
+    const double hs = (t_next - t) / kSub;
+    for (int k = 0; k < kSub; ++k) {
+      const double tk = t + k * hs;
+      const auto k1 = dynamics.Derivative(x, field(tk));
+      const auto k2 = dynamics.Derivative(x + 0.5 * hs * k1, field(tk + 0.5 * hs));
+      const auto k3 = dynamics.Derivative(x + 0.5 * hs * k2, field(tk + 0.5 * hs));
+      const auto k4 = dynamics.Derivative(x + hs * k3, field(tk + hs));
+      x += hs / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+  }
+  plan_samples_ = samples_.size();
+  const Sample last = samples_.back();
+  const double v = std::max(last.speed, 1e-9);
+  for (std::size_t j = 1; j <= n_ext; ++j) {
+    const double dt = static_cast<double>(j) * step;
+    samples_.push_back({last.time + dt, last.x + v * dt * std::cos(last.heading),
+                        last.y + v * dt * std::sin(last.heading), last.heading, 0.0, v,
+                        last.magnitude, 0.0, 0.0});
+  }
+  // The Riccati pass, backward from P_N = Q.
+  const Eigen::Matrix2d Q = Eigen::Vector2d(1.0 / (weights.cross_track * weights.cross_track),
+                                            1.0 / (weights.heading * weights.heading))
+                                .asDiagonal() *
+                            step;
+  const double R = step / (weights.turn_rate * weights.turn_rate);
+  Eigen::Matrix2d P = Q;
+  for (std::size_t k = samples_.size(); k-- > 0;) {
+    const double vk = samples_[k].speed;
+    Eigen::Matrix2d A;
+    A << 1.0, vk * step, 0.0, 1.0;
+    const Eigen::Vector2d B(0.5 * vk * step * step, step);
+    const double denominator = R + B.dot(P * B);
+    const Eigen::RowVector2d K = (B.transpose() * P * A) / denominator;
+    samples_[k].gain_y = K[0];
+    samples_[k].gain_phi = K[1];
+    P = Q + A.transpose() * P * (A - B * K);
+    P = 0.5 * (P + P.transpose()).eval();
+  }
+}
+
+void TrackingController::Options::Validate() const {
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("tracking controller: " + what);
+  };
+  if (!PositiveFinite(reference_step) || reference_step > 0.1) {
+    fail("reference_step must be in (0, 0.1] s");
+  }
+  if (!(std::isfinite(extension) && extension >= 0.0 && extension <= 60.0)) {
+    fail("extension must be in [0, 60] s");
+  }
+  if (!PositiveFinite(search_window)) fail("search_window must be > 0");
+  if (!PositiveFinite(weights.cross_track) || !PositiveFinite(weights.heading) ||
+      !PositiveFinite(weights.turn_rate)) {
+    fail("weights must be > 0");
+  }
+  if (!PositiveFinite(max_turn_rate)) fail("max_turn_rate must be > 0");
+  if (!(PositiveFinite(max_approach_angle) && max_approach_angle < 1.5708)) {
+    fail("max_approach_angle must be in (0, pi/2) rad");
+  }
+  if (!(std::isfinite(sway_confidence) && sway_confidence >= 0.0 && sway_confidence <= 1.0)) {
+    fail("sway_confidence must be in [0, 1]");
+  }
+  estimator.Validate();
+}
+
+TrackingController::TrackingController(model::FieldSchedule plan)
+    : TrackingController(std::move(plan), Options{}) {}
+
+TrackingController::TrackingController(model::FieldSchedule plan, const Options& options)
+    : plan_(std::move(plan)), options_(options), reference_(std::make_unique<ReferencePath>()) {
+  options_.Validate();
+  if (plan_.empty()) throw std::invalid_argument("tracking controller: the plan is empty");
+}
+
+TrackingController::~TrackingController() = default;
+
+void TrackingController::Reset(const ControlContext& context) {
+  context.Validate();
+  scenario_ = context.scenario;
+  const model::Scenario& s = *scenario_;
+  reference_->Build(options_.plan_cell.value_or(s.cell), s.start, plan_, options_.reference_step,
+                    options_.extension, options_.weights);
+  estimator_.Reset(context, options_.estimator);
+  forces_.emplace(s.cell);
+  rotational_drag_ = s.cell.RotationalDrag();
+  // α*: where |τ| peaks on (0, π) (independent of |E|: τ ∝ 1 + β|E|), by a scan and golden
+  // section.
+  {
+    const double m = s.field.max_magnitude;
+    double best = 0.0, best_torque = 0.0;
+    for (int k = 1; k < 3600; ++k) {
+      const double a = std::numbers::pi * k / 3600.0;
+      const double t = -forces_->Torque(a, m);
+      if (t > best_torque) best_torque = t, best = a;
+    }
+    peak_angle_ = best;
+    peak_torque_unit_ = best_torque / (1.0 + s.cell.beta * m);
+  }
+  tick_ = context.tick_period;
+  max_step_ = s.field.max_rate ? *s.field.max_rate * tick_ * (1.0 - 1e-9)
+                               : std::numeric_limits<double>::infinity();
+  free_start_ = !context.initial_field.has_value();
+  field_ = context.initial_field.value_or(FieldVector::Zero());
+  first_ = true;
+  index_ = 0;
+  judge_.emplace(s.waypoints);
+  finished_ = false;
+}
+
+void TrackingController::SwapReference(std::unique_ptr<ReferencePath>& reference) noexcept {
+  reference_.swap(reference);
+  index_ = std::numeric_limits<std::size_t>::max();  // search the new one from its start
+}
+
+std::size_t TrackingController::next_waypoint() const {
+  return judge_ ? judge_->next() : 0;
+}
+
+double TrackingController::RelativeAngleForTorque(double torque, double magnitude) const noexcept {
+  // T(α) = −τ(α, m) rises from 0 at α = 0 to its peak at α*.
+  const double target = std::abs(torque);
+  double lo = 0.0, hi = peak_angle_;
+  if (-forces_->Torque(hi, magnitude) <= target) {
+    lo = hi;
+  } else {
+    for (int k = 0; k < 40; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      if (-forces_->Torque(mid, magnitude) < target) {
+        lo = mid;
+      } else {
+        hi = mid;
+      }
+    }
+  }
+  const double alpha = 0.5 * (lo + hi);
+  return torque > 0.0 ? -alpha : alpha;
+}
+
+FieldVector TrackingController::Update(const Measurement& m) noexcept {
+  const model::Scenario& s = *scenario_;
+  const StateEstimate& est = estimator_.Update(m);
+  const std::vector<ReferencePath::Sample>& ref = reference_->samples();
+  FieldVector target;
+  if (!est.valid) {
+    // Before the first frame: the plan's field, open loop.
+    target = plan_.FieldAt(m.time);
+  } else {
+    // Progress: the nearest sample ahead within the window.
+    const bool swapped = index_ == std::numeric_limits<std::size_t>::max();
+    const std::size_t from = swapped ? 0 : index_;
+    const double window = swapped ? kSwapSearch : options_.search_window;
+    const std::size_t to = std::min(
+        ref.size() - 1, from + static_cast<std::size_t>(std::ceil(window / reference_->step())));
+    std::size_t best = from;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::size_t j = from; j <= to; ++j) {
+      const double d = (est.position - Eigen::Vector2d(ref[j].x, ref[j].y)).squaredNorm();
+      if (d < best_d) best_d = d, best = j;
+    }
+    index_ = best;
+    const ReferencePath::Sample& r = ref[index_];
+    const Eigen::Vector2d normal(-std::sin(r.heading), std::cos(r.heading));
+    const double ey = (est.position - Eigen::Vector2d(r.x, r.y)).dot(normal);
+    const double ephi = model::WrapAngle(est.body_angle - r.heading);
+    // The LQR law u = −K_y e_y − K_φ e_φ = −K_φ (e_φ − χ(e_y)) with χ = −(K_y / K_φ) e_y, the
+    // approach angle, saturated smoothly at ± max_approach_angle so that a cell far off the
+    // path heads back to it at a bounded angle instead of turning round.
+    const double chi_max = options_.max_approach_angle;
+    const double slope = r.gain_phi > 0.0 ? r.gain_y / r.gain_phi : 0.0;
+    const double chi = -chi_max * (2.0 / std::numbers::pi) *
+                       std::atan((std::numbers::pi / 2.0) * slope * ey / chi_max);
+    const double u = std::clamp(-r.gain_phi * model::WrapAngle(ephi - chi), -options_.max_turn_rate,
+                                options_.max_turn_rate);
+    const double rate = r.turn_rate + u;
+    const bool cancel = options_.cancel_sway && est.phase_confidence >= options_.sway_confidence;
+    const double sway_rate = cancel ? est.sway_rate : 0.0;
+    const double k_torque = std::clamp(est.torque_scale, 0.5, 1.5);
+    const double torque = rotational_drag_ * (rate - sway_rate) / k_torque;
+    // The plan's magnitude, raised where the torque asked for needs more (τ_peak ∝ 1 + β|E|),
+    // with a tenth in hand.
+    const double needed =
+        (std::abs(torque) / (0.9 * peak_torque_unit_) - 1.0) / std::max(s.cell.beta, 1e-12);
+    const double magnitude =
+        std::clamp(std::max(r.magnitude, needed), s.field.min_magnitude, s.field.max_magnitude);
+    const double alpha = RelativeAngleForTorque(torque, magnitude);
+    const double psi = est.body_angle - alpha;
+    target = magnitude * FieldVector(std::cos(psi), std::sin(psi));
+
+    judge_->Add(m.time, model::Pose{est.position.x(), est.position.y(), est.body_angle});
+    if (index_ + 1 >= ref.size() ||
+        (index_ + 1 >= reference_->plan_samples() && judge_->Complete())) {
+      finished_ = true;
+    }
+  }
+  if (!target.allFinite()) target = field_;
+  // The electrodes' rules, by construction: the step toward the target within max_rate·Δ
+  // (the straight line in the field plane, as the plan's own field moves between its nodes),
+  // then E_max.
+  FieldVector command = target;
+  if (!(first_ && free_start_)) {
+    const FieldVector step = target - field_;
+    const double n = step.norm();
+    if (n > max_step_) command = field_ + step * (max_step_ / n);
+  }
+  const double cn = command.norm();
+  if (cn > s.field.max_magnitude) command *= s.field.max_magnitude / cn;
+  first_ = false;
+  field_ = command;
+  estimator_.Applied(command);
+  return command;
+}
+
+}  // namespace galvaplan::control

@@ -1,0 +1,399 @@
+// The state estimator, the tracking controller and the receding-horizon controller.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "allocation_counter.hpp"
+#include "galvaplan/control/baselines.hpp"
+#include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/receding_horizon.hpp"
+#include "galvaplan/control/state_estimator.hpp"
+#include "galvaplan/control/tracking.hpp"
+#include "galvaplan/model/field.hpp"
+#include "galvaplan/model/plant.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/planners/pipeline.hpp"
+#include "test_support.hpp"
+
+#ifndef GALVAPLAN_SOURCE_DIR
+#define GALVAPLAN_SOURCE_DIR "."
+#endif
+
+namespace galvaplan::control {
+namespace {
+
+using model::FieldVector;
+using model::Scenario;
+
+constexpr double kPi = std::numbers::pi;
+const Measurement kProbe{};  // for noexcept checks
+
+Scenario Example(const std::string& name, const std::string& plant = "") {
+  Scenario s = model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" +
+                                       name + ".yaml");
+  if (!plant.empty())
+    s.plant =
+        model::ParseScenario(
+            "start: {x_um: 0, y_um: 0, heading_deg: 0}\nwaypoints: [{x_um: 1, y_um: 0}]\n" + plant,
+            "plant")
+            .plant;
+  return s;
+}
+
+ControlContext ContextFor(const Scenario& s) {
+  return PlantContext(s);
+}
+
+Measurement Frame(const model::Plant& plant) {
+  Measurement m;
+  m.time = plant.time();
+  if (const model::CameraFrame* f = plant.latest_frame()) {
+    m.valid = true;
+    m.frame_time = f->time;
+    m.position = f->position;
+    m.body_angle = f->body_angle;
+  }
+  return m;
+}
+
+// The plan a tracker follows: planned on TrackingScenario (which the tests check is plannable).
+model::FieldSchedule TrackingPlan(const Scenario& s) {
+  const planners::PlanResult plan = planners::Plan(TrackingScenario(s), planners::PlanOptions{});
+  EXPECT_TRUE(plan.summary.IsSuccess()) << plan.summary.message;
+  return plan.schedule;
+}
+
+ControllerFactory Tracking(const Scenario& s, const model::FieldSchedule& plan) {
+  TrackingController::Options o;
+  o.plan_cell = TrackingScenario(s).cell;
+  return [plan, o] { return std::make_unique<TrackingController>(plan, o); };
+}
+
+TEST(StateEstimator, TheJacobianMatchesFiniteDifferences) {
+  const Scenario s = Example("straight");
+  const ControlContext c = ContextFor(s);
+  StateEstimator estimator;
+  estimator.Reset(c);
+  StateEstimator::State x;
+  x << 1e-4, -2e-4, 0.7, 1.1, 1.05, 0.93;
+  const FieldVector e(320.0, -180.0);
+  const double t = 0.37;
+  StateEstimator::Covariance j;
+  (void)estimator.Derivative(x, e, t, &j);
+  StateEstimator::Covariance* const none = nullptr;
+  for (int i = 0; i < StateEstimator::kStateSize; ++i) {
+    // Richardson-extrapolated central differences (test_support.hpp), scaled per coordinate.
+    const double scale = i < 2 ? 1e-4 : 1.0;
+    const auto column = testing::RichardsonDifference(
+        [&](const StateEstimator::State& v) { return estimator.Derivative(v, e, t, none); }, x, i,
+        scale);
+    for (int r = 0; r < StateEstimator::kStateSize; ++r) {
+      const double tol = testing::kRichardsonRelTol * (std::abs(column[r]) + 1.0);
+      EXPECT_NEAR(j(r, i), column[r], tol) << "row " << r << ", column " << i;
+    }
+  }
+}
+
+// A swaying cell under a constant 5 V/cm, seen by the reference camera (2 µm, 2°, 100 Hz, 10 ms
+// late), no mismatch: after 1.5 s the estimate is within bounds set by the camera's noise.
+TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
+  Scenario s = Example("straight", "plant: {mismatch_fraction: 0}\n");
+  s.max_duration = 10.0;
+  const ControlContext c = ContextFor(s);
+  constexpr int kSeeds = 20;
+  // Bounds: the camera's 2 µm / 2° per frame, averaged over ~10 frames by the filter and
+  // predicted 10 ms ahead: RMS within 2 µm and 2° of the truth; the sway's mean axis (which
+  // needs the phase) within 4°.
+  constexpr double kPositionRms = 2e-6, kBodyRms = 2.0 * kPi / 180, kMeanAxisRms = 4.0 * kPi / 180;
+  int good = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    model::Plant plant(s, 4.0);
+    plant.Reset(model::DrawPlantCell(s, static_cast<std::uint64_t>(seed), 0));
+    StateEstimator estimator;
+    estimator.Reset(c);
+    double sp = 0, sb = 0, sm = 0;
+    int n = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const StateEstimate& e = estimator.Update(Frame(plant));
+      const FieldVector field(500.0, 0.0);
+      estimator.Applied(field);
+      if (plant.time() >= 1.5) {
+        const auto& q = plant.state();
+        sp += (e.position - Eigen::Vector2d(q[0], q[1])).squaredNorm() / 2;
+        sb += std::pow(model::WrapAngle(e.body_angle - plant.body_angle()), 2);
+        sm += std::pow(model::WrapAngle(e.mean_axis - q[model::FullDynamics::kHeading]), 2);
+        ++n;
+      }
+      plant.Step(field);
+    }
+    const bool ok = std::sqrt(sp / n) < kPositionRms && std::sqrt(sb / n) < kBodyRms &&
+                    std::sqrt(sm / n) < kMeanAxisRms;
+    good += ok ? 1 : 0;
+  }
+  // The phase locks on the wrong mode now and then: at least 18 of 20 seeds.
+  EXPECT_GE(good, 18);
+}
+
+TEST(StateEstimator, UpdateNeitherAllocatesNorThrows) {
+  const Scenario s = Example("straight");
+  const ControlContext c = ContextFor(s);
+  StateEstimator estimator;
+  estimator.Reset(c);
+  model::Plant plant(s, 3.0);
+  plant.Reset(model::DrawPlantCell(s, 1, 0));
+  const long before = testing::AllocationCount();
+  for (int k = 0; k < 2000; ++k) {
+    static_assert(noexcept(estimator.Update(kProbe)));
+    (void)estimator.Update(Frame(plant));
+    estimator.Applied(FieldVector(0.0, 400.0));
+    plant.Step(FieldVector(0.0, 400.0));
+  }
+  EXPECT_EQ(testing::AllocationCount(), before);
+}
+
+TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
+  const Scenario s = Example("straight");
+  TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)));
+  tc.Reset(ContextFor(s));
+  const model::LudloffForces forces(s.cell);
+  for (double m : {60.0, 250.0, 500.0}) {
+    double peak = 0.0;
+    for (int k = 1; k < 3600; ++k)
+      peak = std::max(peak, -forces.Torque(kPi * k / 3600, m));
+    for (double f : {-0.99, -0.5, -0.1, 0.0, 0.2, 0.7, 0.98}) {
+      const double torque = f * peak;
+      const double alpha = tc.RelativeAngleForTorque(torque, m);
+      // Bisection to 2^-40 of the peak's angle.
+      EXPECT_NEAR(forces.Torque(alpha, m), torque, 1e-6 * peak) << "m " << m << ", f " << f;
+    }
+    // Beyond the peak: the peak's angle, on the side that gives the sign.
+    EXPECT_NEAR(-forces.Torque(tc.RelativeAngleForTorque(-2.0 * peak, m), m), peak, 1e-6 * peak);
+    EXPECT_GT(tc.RelativeAngleForTorque(-2.0 * peak, m), 0.0);
+  }
+}
+
+TEST(ReferencePath, FollowsTheNominalModelAndItsGainsStabilizeTheErrorModel) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = TrackingPlan(s);
+  ReferencePath ref;
+  ref.Build(s.cell, s.start, plan, 2e-3, 1.0, {});
+  // An independent integration: the overdamped model by Euler at 1 µs (error O(h) ~ 1e-3 µm).
+  const model::OverdampedDynamics dyn(s.cell);
+  model::OverdampedDynamics::State x(s.start.x, s.start.y, s.start.heading);
+  const double h = 1e-6;
+  std::size_t hint = 0;
+  for (double t = 0.0; t < plan.Duration() - 0.5 * h; t += h)
+    x += h * dyn.Derivative(x, plan.FieldAt(t, &hint));
+  const auto& end = ref.samples()[ref.plan_samples() - 1];
+  constexpr double kPositionTol = 0.05e-6;  // RK4 at 1 ms vs Euler at 1 µs: both ≪ 0.05 µm
+  EXPECT_NEAR(end.x, x[0], kPositionTol);
+  EXPECT_NEAR(end.y, x[1], kPositionTol);
+  EXPECT_NEAR(end.heading, x[2], 1e-6);
+  // Every sample's gain makes the discretized error model A − B K stable (|eigenvalues| < 1).
+  for (const auto& r : ref.samples()) {
+    Eigen::Matrix2d A;
+    A << 1.0, r.speed * ref.step(), 0.0, 1.0;
+    const Eigen::Vector2d B(0.5 * r.speed * ref.step() * ref.step(), ref.step());
+    const Eigen::Matrix2d closed = A - B * Eigen::RowVector2d(r.gain_y, r.gain_phi);
+    const auto eigen = closed.eigenvalues();
+    EXPECT_LT(std::abs(eigen[0]), 1.0);
+    EXPECT_LT(std::abs(eigen[1]), 1.0);
+  }
+}
+
+TEST(TrackingScenario, TakesTheReserveOutAndRejectsABadOne) {
+  const Scenario s = Example("obstacle");
+  const Scenario t = TrackingScenario(s);
+  EXPECT_DOUBLE_EQ(t.waypoints[0].radius, 0.5 * s.waypoints[0].radius);
+  EXPECT_DOUBLE_EQ(t.obstacles[0].radius, s.obstacles[0].radius + 25e-6);
+  EXPECT_DOUBLE_EQ(t.cell.delta, s.cell.delta / 0.75);
+  EXPECT_DOUBLE_EQ(*t.field.max_rate, 0.7 * *s.field.max_rate);
+  EXPECT_DOUBLE_EQ(t.field.min_magnitude, 0.6 * s.field.max_magnitude);
+  TrackingReserve bad;
+  bad.turn_reserve = -0.1;
+  try {
+    (void)TrackingScenario(s, bad);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("turn_reserve"), std::string::npos) << e.what();
+  }
+}
+
+// Without sway the tracker reaches the waypoints of three examples on most cells (measured 94-98 %
+// on 100 cells each, docs/control.md): at p = 0.94 fewer than 30 of 40 cells has probability
+// < 1e-3, so 75 % over 40 seeded cells fails only when the controller breaks.
+TEST(TrackingController, ReachesTheWaypointsOfThreeExamplesWithoutSway) {
+  for (const char* name : {"turn90", "uturn", "narrow_chamber"}) {
+    const Scenario s = Example(name, "plant: {sway: none}\n");
+    ClosedLoopOptions o;
+    o.cells = 40;
+    o.seed = 3;
+    const ClosedLoopSummary r = RunClosedLoop(s, Tracking(s, TrackingPlan(s)), o);
+    EXPECT_GE(r.success_fraction, 0.75) << name << ": " << r.BriefReport();
+    // The limits held by construction: the electrodes never clipped a command.
+    EXPECT_EQ(r.clipped_ticks, 0) << name;
+  }
+}
+
+// Under the reference condition (sway, mismatch, camera) the tracker beats the 2005 rig's
+// pointing on the U-turn (measured 85 % against 42 %, docs/control.md).
+TEST(TrackingController, BeatsPointingUnderTheReferenceCondition) {
+  const Scenario s = Example("uturn");
+  ClosedLoopOptions o;
+  o.cells = 60;
+  o.seed = 5;
+  const ClosedLoopSummary tracked = RunClosedLoop(s, Tracking(s, TrackingPlan(s)), o);
+  const ClosedLoopSummary pointed = RunClosedLoop(
+      s, [] { return std::make_unique<PointAtWaypointController>(); }, o);
+  EXPECT_GE(tracked.success_fraction, 0.6) << tracked.BriefReport();
+  EXPECT_GT(tracked.success_fraction, pointed.success_fraction + 0.15)
+      << tracked.BriefReport() << " / " << pointed.BriefReport();
+  EXPECT_EQ(tracked.clipped_ticks, 0);
+}
+
+TEST(TrackingController, UpdateNeitherAllocatesNorThrows) {
+  const Scenario s = Example("turn90");
+  TrackingController::Options to;
+  to.plan_cell = TrackingScenario(s).cell;
+  TrackingController tc(TrackingPlan(s), to);
+  tc.Reset(ContextFor(s));
+  model::Plant plant(s, 5.0);
+  plant.Reset(model::DrawPlantCell(s, 1, 0), s.start_field);
+  const long before = testing::AllocationCount();
+  for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    static_assert(noexcept(tc.Update(kProbe)));
+    plant.Step(tc.Update(Frame(plant)));
+  }
+  EXPECT_EQ(testing::AllocationCount(), before);
+}
+
+TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
+  TrackingController::Options o;
+  o.max_approach_angle = 2.0;
+  try {
+    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_approach_angle"), std::string::npos) << e.what();
+  }
+}
+
+ControllerFactory Receding(const Scenario& s, const model::FieldSchedule& plan,
+                           const RecedingHorizonController::Options& o) {
+  return [&s, plan, o] { return std::make_unique<RecedingHorizonController>(s, plan, o); };
+}
+
+// Re-plans are installed, every splice keeps the rate limit (the electrodes clip nothing, and
+// the command's change on every tick is within max_rate·Δ), and the run is the same on 1 and 2
+// threads.
+TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = TrackingPlan(s);
+  RecedingHorizonController::Options o;
+  RecedingHorizonController rhc(s, plan, o);
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 8.0);
+  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
+  const double step = *s.field.max_rate / s.plant.actuator_rate;
+  std::optional<FieldVector> last;
+  double worst = 0.0;
+  for (int k = 0; k < 6000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    const FieldVector e = rhc.Update(Frame(plant));
+    rhc.BackgroundWork();
+    if (last) worst = std::max(worst, (e - *last).norm());
+    last = e;
+    plant.Step(e);
+  }
+  const auto c = rhc.counters();
+  EXPECT_GT(c.requested, 3);
+  EXPECT_GT(c.installed, 0) << "failed " << c.failed << ", stale " << c.stale;
+  EXPECT_LE(worst, step * (1.0 + 1e-9));
+  EXPECT_EQ(plant.clipped_ticks(), 0);
+
+  ClosedLoopOptions run;
+  run.cells = 4;
+  run.seed = 11;
+  std::vector<CellRecord> one, two;
+  run.threads = 1;
+  run.on_cell = [&](const CellRecord& r) { one.push_back(r); };
+  const ClosedLoopSummary a = RunClosedLoop(s, Receding(s, plan, o), run);
+  run.threads = 2;
+  run.on_cell = [&](const CellRecord& r) { two.push_back(r); };
+  const ClosedLoopSummary b = RunClosedLoop(s, Receding(s, plan, o), run);
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].outcome, two[i].outcome);
+    EXPECT_EQ(one[i].time, two[i].time);
+    EXPECT_EQ(one[i].ticks, two[i].ticks);
+  }
+  EXPECT_EQ(a.succeeded, b.succeeded);
+  EXPECT_EQ(a.clipped_ticks, 0);
+}
+
+// A result that arrives later than max_age after its request is refused, and counted.
+TEST(RecedingHorizonController, RefusesAStaleReplan) {
+  const Scenario s = Example("turn90");
+  RecedingHorizonController::Options o;
+  o.latency = 0.5;
+  o.max_age = 0.3;
+  RecedingHorizonController rhc(s, TrackingPlan(s), o);
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 8.0);
+  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
+  for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    const FieldVector e = rhc.Update(Frame(plant));
+    rhc.BackgroundWork();
+    plant.Step(e);
+  }
+  const auto c = rhc.counters();
+  EXPECT_EQ(c.installed, 0);
+  EXPECT_GT(c.stale, 0);
+}
+
+TEST(RecedingHorizonController, UpdateNeitherAllocatesNorThrows) {
+  const Scenario s = Example("turn90");
+  RecedingHorizonController rhc(s, TrackingPlan(s), RecedingHorizonController::Options{});
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 8.0);
+  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
+  long update_allocations = 0;
+  for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    static_assert(noexcept(rhc.Update(kProbe)));
+    const long before = testing::AllocationCount();
+    const FieldVector e = rhc.Update(Frame(plant));
+    update_allocations += testing::AllocationCount() - before;
+    rhc.BackgroundWork();  // the solver's work: allocates, outside Update
+    plant.Step(e);
+  }
+  EXPECT_GT(rhc.counters().installed, 0);
+  EXPECT_EQ(update_allocations, 0);
+}
+
+TEST(RecedingHorizonController, ThreadedModeInstallsPlansWithoutBlockingUpdate) {
+  const Scenario s = Example("turn90");
+  RecedingHorizonController::Options o;
+  o.threaded = true;
+  o.deadline = 0.5;  // generous: the test machine is shared
+  o.max_age = 1.0;
+  RecedingHorizonController rhc(s, TrackingPlan(s), o);
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 8.0);
+  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
+  for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    plant.Step(rhc.Update(Frame(plant)));
+    if (k % 100 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_GT(rhc.counters().requested, 0);
+  EXPECT_GT(rhc.counters().installed + rhc.counters().failed + rhc.counters().stale, 0);
+  EXPECT_EQ(plant.clipped_ticks(), 0);
+}
+
+}  // namespace
+}  // namespace galvaplan::control
