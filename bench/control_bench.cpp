@@ -4,6 +4,10 @@
 // plant: block defaults): counters success (fraction), ci_low, ci_high (Wilson 95 %),
 // median_s (completion, successful cells), nominal_s (the collocation plan's duration),
 // clipped (electrode ticks clipped per cell).
+// The tracking controller (tracking) and the receding-horizon one (receding-horizon, 50 cells:
+// every cell re-plans every 100 ms) follow the plan made on TrackingScenario; tracked_s is its
+// duration, ratio = median_s / nominal_s. BM_NoSway/<example>/tracking: the reference condition
+// with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
 // mismatch, start error or camera; everything else off), 200 cells: success.
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
@@ -20,6 +24,8 @@
 
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/receding_horizon.hpp"
+#include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/monte_carlo.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/planners/pipeline.hpp"
@@ -49,7 +55,39 @@ const model::FieldSchedule& NominalPlan(const std::string& name) {
   return it->second;
 }
 
+// The plan a tracker follows: made on TrackingScenario (the default reserve), once.
+const model::FieldSchedule& TrackedPlan(const std::string& name) {
+  static std::map<std::string, model::FieldSchedule> plans;
+  auto it = plans.find(name);
+  if (it == plans.end()) {
+    const planners::PlanResult r = planners::Plan(control::TrackingScenario(Example(name)));
+    it = plans.emplace(name, r.schedule).first;
+  }
+  return it->second;
+}
+
+const Scenario& StoredExample(const std::string& name) {
+  static std::map<std::string, Scenario> scenarios;
+  auto it = scenarios.find(name);
+  if (it == scenarios.end()) it = scenarios.emplace(name, Example(name)).first;
+  return it->second;
+}
+
 control::ControllerFactory Factory(const std::string& controller, const std::string& example) {
+  if (controller == "tracking") {
+    const model::FieldSchedule& plan = TrackedPlan(example);
+    control::TrackingController::Options o;
+    o.plan_cell = control::TrackingScenario(Example(example)).cell;
+    return [&plan, o] { return std::make_unique<control::TrackingController>(plan, o); };
+  }
+  if (controller == "receding-horizon") {
+    const model::FieldSchedule& plan = TrackedPlan(example);
+    const Scenario& scenario = StoredExample(example);
+    return [&plan, &scenario] {
+      return std::make_unique<control::RecedingHorizonController>(
+          scenario, plan, control::RecedingHorizonController::Options{});
+    };
+  }
   if (controller == "open-loop") {
     const model::FieldSchedule& plan = NominalPlan(example);
     return [&plan] { return std::make_unique<control::OpenLoopController>(plan); };
@@ -64,19 +102,24 @@ void Report(benchmark::State& state, const control::ClosedLoopSummary& s, double
   state.counters["median_s"] = s.completion_median;
   state.counters["nominal_s"] = nominal;
   state.counters["clipped"] = static_cast<double>(s.clipped_ticks) / s.cells;
+  state.counters["ratio"] = nominal > 0.0 ? s.completion_median / nominal : 0.0;
 }
 
 void BM_Reference(benchmark::State& state, const std::string& example,
                   const std::string& controller) {
-  const Scenario scenario = Example(example);
+  Scenario scenario = StoredExample(example);
+  if (state.range(0) == 1) scenario.plant.sway = false;
   const double nominal = NominalPlan(example).Duration();
   control::ClosedLoopOptions o;
-  o.cells = kCells;
+  o.cells = controller == "receding-horizon" ? 50 : kCells;
   o.seed = 1;
   control::ClosedLoopSummary s;
   for (auto _ : state)
     s = control::RunClosedLoop(scenario, Factory(controller, example), o);
   Report(state, s, nominal);
+  if (controller == "tracking" || controller == "receding-horizon") {
+    state.counters["tracked_s"] = TrackedPlan(example).Duration();
+  }
 }
 
 // Every perturbation off, then the one named on.
@@ -174,13 +217,20 @@ void Register() {
       ->Unit(benchmark::kMillisecond)
       ->Iterations(3);
   for (const char* example : kExamples) {
-    for (const char* controller : {"open-loop", "point"}) {
+    for (const char* controller : {"open-loop", "point", "tracking", "receding-horizon"}) {
       benchmark::RegisterBenchmark(
           ("BM_Reference/" + std::string(example) + "/" + controller).c_str(),
           [example, controller](benchmark::State& s) { BM_Reference(s, example, controller); })
+          ->Arg(0)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
+    benchmark::RegisterBenchmark(
+        ("BM_NoSway/" + std::string(example) + "/tracking").c_str(),
+        [example](benchmark::State& s) { BM_Reference(s, example, "tracking"); })
+        ->Arg(1)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
   }
   for (const char* example : kExamples) {
     for (const char* perturbation : {"sway", "mismatch", "start", "camera"}) {

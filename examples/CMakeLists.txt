@@ -13,3 +13,6 @@ target_compile_definitions(plan_then_simulate_noisy PRIVATE GALVAPLAN_SOURCE_DIR
 add_executable(replan replan.cpp)
 target_link_libraries(replan PRIVATE galvaplan::galvaplan galvaplan_warnings)
 target_compile_definitions(replan PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(closed_loop closed_loop.cpp)
+target_link_libraries(closed_loop PRIVATE galvaplan::galvaplan galvaplan_warnings)
+target_compile_definitions(closed_loop PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

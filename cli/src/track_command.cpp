@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -16,6 +17,8 @@
 #include "commands.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/receding_horizon.hpp"
+#include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/units.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 #include "inputs.hpp"
@@ -38,6 +41,7 @@ struct TrackFlags {
   std::uint64_t seed = 1;
   int threads = 0;
   int trajectory_every = 1;
+  double replan_period_ms = 100.0;
   bool no_plot = false;
   // Plant overrides (file units).
   std::optional<std::string> sway;
@@ -99,7 +103,8 @@ json PlantJson(const PlantOptions& p) {
 }
 
 json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
-                   const Scenario& scenario, std::optional<double> nominal) {
+                   const Scenario& scenario, std::optional<double> nominal,
+                   std::optional<double> tracked_duration) {
   json completion = nullptr;
   if (s.succeeded > 0) {
     completion = {
@@ -118,6 +123,7 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
             {"timeout", s.timeout}}},
           {"completion_time_s", completion},
           {"nominal_duration_s", nominal ? json(*nominal) : json(nullptr)},
+          {"tracked_plan_duration_s", tracked_duration ? json(*tracked_duration) : json(nullptr)},
           {"deadline_s", s.deadline},
           {"clipped_ticks", s.clipped_ticks},
           {"ticks", s.ticks},
@@ -148,29 +154,39 @@ class ProgressBar {
 };
 
 int RunTrack(const TrackFlags& o) {
-  if (o.controller != "open-loop" && o.controller != "point") {
-    throw UsageError("--controller must be open-loop or point, got '" + o.controller + "'");
+  if (o.controller != "open-loop" && o.controller != "point" && o.controller != "tracking" &&
+      o.controller != "receding-horizon") {
+    throw UsageError("--controller must be open-loop, point, tracking or receding-horizon, got '" +
+                     o.controller + "'");
   }
   if (o.cells < 1 || o.cells > 1'000'000) throw UsageError("--cells must be in [1, 1000000]");
   if (o.threads < 0 || o.threads > 1024) throw UsageError("--threads must be in [0, 1024]");
   if (o.trajectory_every < 0) {
     throw UsageError("--trajectory-every must be >= 0 ticks (0 writes no trajectories.csv)");
   }
-  if (!o.schedule.empty() && o.controller != "open-loop") {
-    throw UsageError("--schedule is for --controller open-loop");
+  if (!o.schedule.empty() && o.controller == "point") {
+    throw UsageError("--schedule is for --controller open-loop, tracking or receding-horizon");
+  }
+  if (!(std::isfinite(o.replan_period_ms) && o.replan_period_ms >= 1.0 &&
+        o.replan_period_ms <= 60000.0)) {
+    throw UsageError("--replan-period-ms must be in [1, 60000]");
   }
   Scenario scenario = LoadScenario(o.scenario);
   ApplyPlantFlags(o, scenario);
   StagedDirectory out(o.out);  // checked before any work
+  const bool tracked = o.controller == "tracking" || o.controller == "receding-horizon";
 
   // The nominal plan: what open-loop plays, and the duration every controller is compared with.
   std::optional<FieldSchedule> schedule;
+  std::optional<double> nominal;
   if (!o.schedule.empty()) {
     schedule = LoadSchedule(o.schedule);
+    nominal = schedule->Duration();
   } else {
     const planners::PlanResult plan = planners::Plan(scenario, planners::PlanOptions{});
     if (plan.summary.IsSuccess()) {
-      schedule = plan.schedule;
+      nominal = plan.schedule.Duration();
+      if (!tracked) schedule = plan.schedule;
       std::cout << "nominal plan: " << plan.summary.BriefReport() << "\n";
     } else if (o.controller == "open-loop") {
       std::cerr << "galvaplan track: failed: no nominal plan to play (" << plan.summary.message
@@ -180,12 +196,57 @@ int RunTrack(const TrackFlags& o) {
       std::cout << "nominal plan: none (" << plan.summary.message << ")\n";
     }
   }
-  std::optional<double> nominal;
-  if (schedule) nominal = schedule->Duration();
+  // The plan a tracker follows keeps a reserve (tracking.hpp); when the planner cannot find one
+  // with the default reserve, half of it, then none.
+  control::TrackingReserve reserve;
+  if (tracked && !schedule) {
+    const control::TrackingReserve full;
+    control::TrackingReserve half = full;
+    half.waypoint_fraction = 0.75;
+    half.clearance *= 0.5;
+    half.turn_reserve *= 0.5;
+    half.rate_reserve *= 0.5;
+    half.min_field_fraction *= 0.5;
+    const control::TrackingReserve none{1.0, 0.0, 0.0, 0.0, 0.0};
+    std::string why;
+    for (const control::TrackingReserve& r : {full, half, none}) {
+      const planners::PlanResult plan =
+          planners::Plan(control::TrackingScenario(scenario, r), planners::PlanOptions{});
+      if (plan.summary.IsSuccess()) {
+        schedule = plan.schedule;
+        reserve = r;
+        std::cout << "plan to track (turn reserve " << r.turn_reserve << ", rate reserve "
+                  << r.rate_reserve << "): " << plan.summary.BriefReport() << "\n";
+        break;
+      }
+      why = plan.summary.message;
+    }
+    if (!schedule) {
+      std::cerr << "galvaplan track: failed: no plan to track (" << why
+                << "); give one with --schedule; nothing was written to " << o.out << "\n";
+      return kExitJobFailed;
+    }
+  }
+  std::optional<double> tracked_duration;
+  if (tracked) tracked_duration = schedule->Duration();
 
   control::ControllerFactory factory;
   if (o.controller == "open-loop") {
     factory = [&] { return std::make_unique<control::OpenLoopController>(*schedule); };
+  } else if (o.controller == "tracking") {
+    control::TrackingController::Options to;
+    to.plan_cell = control::TrackingScenario(scenario, reserve).cell;
+    factory = [&schedule, to] {
+      return std::make_unique<control::TrackingController>(*schedule, to);
+    };
+  } else if (o.controller == "receding-horizon") {
+    control::RecedingHorizonController::Options rho;
+    rho.replan_period = o.replan_period_ms * 1e-3;
+    rho.reserve = reserve;
+    rho.Validate();
+    factory = [&scenario, &schedule, rho] {
+      return std::make_unique<control::RecedingHorizonController>(scenario, *schedule, rho);
+    };
   } else {
     factory = [] { return std::make_unique<control::PointAtWaypointController>(); };
   }
@@ -245,7 +306,7 @@ int RunTrack(const TrackFlags& o) {
   }
   {
     std::ofstream j(summary_path);
-    j << SummaryToJson(summary, o, scenario, nominal).dump(2) << "\n";
+    j << SummaryToJson(summary, o, scenario, nominal, tracked_duration).dump(2) << "\n";
     trajectories.close();
     paths.close();
     if (!j || (!trajectories_path.empty() && !trajectories) || !paths) {
@@ -274,8 +335,10 @@ Command AddTrackCommand(CLI::App& parent) {
       "error, camera, electrodes; the plant: block, or the reference condition) steered by a "
       "controller. Writes DIR/summary.json, trajectories.csv and plot.png.");
   app->add_option("scenario", o->scenario, "scenario file (YAML)")->required();
-  app->add_option("--controller", o->controller,
-                  "open-loop (plays a schedule) or point (aims the field at the next waypoint)")
+  app->add_option(
+         "--controller", o->controller,
+         "open-loop (plays a schedule), point (aims the field at the next waypoint), tracking "
+         "(follows a plan) or receding-horizon (re-plans and follows)")
       ->capture_default_str();
   app->add_option("--schedule", o->schedule,
                   "schedule for open-loop (CSV); default: plan the scenario with collocation");
@@ -286,6 +349,9 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--threads", o->threads, "worker threads (0: all cores)")->capture_default_str();
   app->add_option("--trajectory-every", o->trajectory_every,
                   "write every n-th controller tick to trajectories.csv (0: no file)")
+      ->capture_default_str();
+  app->add_option("--replan-period-ms", o->replan_period_ms,
+                  "receding-horizon: time between re-plans [ms]")
       ->capture_default_str();
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
   app->add_option("--sway", o->sway, "plant: paper or none");
