@@ -103,6 +103,22 @@ TEST_F(CliTrack, PlantFlagsOverrideTheScenario) {
   EXPECT_EQ(summary["plant"]["camera_hz"], 50.0);
 }
 
+TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
+  for (const char* controller : {"tracking", "receding-horizon"}) {
+    const CliResult r = RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller " +
+                               controller + " --cells 2 --no-plot --trajectory-every 0 " +
+                               "--replan-period-ms 200 --out " + Path(controller));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("plan to track"), std::string::npos) << r.output;
+    const auto summary = nlohmann::json::parse(Read(Path(controller) + "/summary.json"));
+    EXPECT_EQ(summary["controller"], controller);
+    // The tracked plan keeps a reserve, so it is longer than the nominal one.
+    EXPECT_GT(summary["tracked_plan_duration_s"].get<double>(),
+              summary["nominal_duration_s"].get<double>());
+    EXPECT_EQ(summary["clipped_ticks"], 0);
+  }
+}
+
 struct BadTrack {
   const char* name;
   const char* args;  // after "track <straight.yaml> "
@@ -131,7 +147,11 @@ INSTANTIATE_TEST_SUITE_P(
                       BadTrack{"ScheduleForPoint",
                                "--controller point --schedule " GALVAPLAN_SOURCE_DIR
                                "/examples/schedules/straight.csv",
-                               "--schedule is for --controller open-loop"},
+                               "--schedule is for --controller open-loop, tracking or"},
+                      BadTrack{"ZeroReplanPeriod",
+                               "--controller receding-horizon "
+                               "--replan-period-ms 0",
+                               "--replan-period-ms must be in"},
                       BadTrack{"MissingSchedule",
                                "--controller open-loop --schedule /nonexistent.csv",
                                "/nonexistent.csv"}),
