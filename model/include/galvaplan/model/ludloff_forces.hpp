@@ -1,8 +1,9 @@
 // Torque and propulsion produced by the cilia under the Ludloff phenomenon, in closed form.
 //
 // Ogawa et al. (2006), Secs. 2.3–2.4. φ is the cell axis relative to the field direction
-// (φ = heading − ψ, design.md §2), s = sin φ, c = cos φ, θ = −φ the field angle in the cell frame.
-// With the ciliary force per unit edge length n f = (1 + β|E|) f0n and a = L² − R²:
+// (φ = heading − ψ, docs/architecture.md, units and conventions), s = sin φ, c = cos φ, θ = −φ the
+// field angle in the cell frame. With the ciliary force per unit edge length n f = (1 + β|E|) f0n
+// and a = L² − R²:
 //
 //   Δ = L²c² + R²s² = R² + a c²          (the coefficient of x² in Eq. 3)
 //   x_a = l L² c / Δ                       (Eq. 4, midpoint of the roots x±)
@@ -24,11 +25,13 @@
 // F is continuous with a kink at |cos φ| = l/L (φ ≈ ±78.5° for Table 1). τ is smooth; both are
 // proportional to (1 + β|E|). Derivatives with respect to φ and |E| are exact.
 //
-// Zero field (design.md §2): the paper's torque is defined only for E ≠ 0. At |E| = 0 the cell
-// is in the regular state: τ = 0 and F = 2 f0n l, independent of φ (all derivatives zero).
+// Zero field (docs/architecture.md, units and conventions): the paper's torque is defined only for
+// E ≠ 0. At |E| = 0 the cell is in the regular state: τ = 0 and F = 2 f0n l, independent of φ (all
+// derivatives zero).
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 #include <utility>
 
 #include "galvaplan/model/cell_parameters.hpp"
@@ -80,22 +83,63 @@ class LudloffForces {
   };
   template <typename T>
   [[nodiscard]] ForcesT<T> EvaluateT(const T& c, const T& s, const T& field_magnitude) const {
+    return Evaluate(shape_, c, s, field_magnitude);
+  }
+
+  /// The shape's constants, for any scalar type K: what the closed form needs of L, R, l, f0n
+  /// and β. A calibration differentiates the forces with respect to the cell's parameters by
+  /// making them of an automatic-differentiation type (calibration/).
+  template <typename K>
+  struct Shape {
+    K f0n, beta;
+    K r2, a, l2, al2, big_l2;  // R², L² − R², l², (L² − R²) l², L²
+    K torque_coefficient;      // 4 L R²
+    K l_big_l2;                // l L²
+    K two_l, two_rl;           // 2L, 2RL
+    K regular_propulsion;      // 2 f0n l
+    double kink_band = 0.0;    // kink_smoothing · l² [m²]
+  };
+  /// The constants of half-length L, half-width R, boundary offset l [m], f0n [N/m] and β [m/V].
+  template <typename K>
+  static Shape<K> MakeShape(const K& L, const K& R, const K& l, const K& f0n, const K& beta,
+                            double kink_smoothing) {
+    Shape<K> k;
+    k.f0n = f0n;
+    k.beta = beta;
+    k.r2 = R * R;
+    k.big_l2 = L * L;
+    k.a = k.big_l2 - k.r2;
+    k.l2 = l * l;
+    k.al2 = k.a * k.l2;
+    k.torque_coefficient = 4.0 * L * k.r2;
+    k.l_big_l2 = l * k.big_l2;
+    k.two_l = 2.0 * L;
+    k.two_rl = 2.0 * R * L;
+    k.regular_propulsion = 2.0 * f0n * l;
+    k.kink_band = kink_smoothing * Value(k.l2);
+    return k;
+  }
+  /// The closed form above at (cos φ, sin φ) and |E| for the constants `k`: the one place the
+  /// formulas are written. T is the arguments' (and the result's) scalar; K, the constants',
+  /// converts to T.
+  template <typename T, typename K>
+  static ForcesT<T> Evaluate(const Shape<K>& k, const T& c, const T& s, const T& field_magnitude) {
     using std::sqrt;
     // |x| by its sign (Eigen's abs does not compile for nested AutoDiff scalars).
     const auto abs = [](const T& x) { return x < 0.0 ? T(-x) : T(x); };
-    if (!(field_magnitude > 0.0)) return {T(0.0 * c), T(0.0 * c + regular_propulsion_)};
-    const T nf = f0n_ * (1.0 + beta_ * field_magnitude);
+    if (!(field_magnitude > 0.0)) return {T(0.0 * c), T(0.0 * c + k.regular_propulsion)};
+    const T nf = k.f0n * (1.0 + k.beta * field_magnitude);
     const T cc = c * c;
-    const T delta = r2_ + a_ * cc;
-    const T g = delta - l2_;
-    const T h = delta * delta - al2_ * cc;
-    ForcesT<T> out{-torque_coefficient_ * nf * s * sqrt(g / h), T(0.0 * c)};
-    const T z = big_l2_ * cc - l2_;  // > 0: the |L cos θ| > l branch of Eq. 6
-    const auto outer = [&] { return T(2.0 * nf * l_big_l2_ * abs(c) / delta); };
-    const auto inner = [&] { return T(nf * (two_l_ - two_rl_ * abs(s) * sqrt(g) / delta)); };
-    if (kink_band_ > 0.0 && abs(z) < kink_band_) {
+    const T delta = k.r2 + k.a * cc;
+    const T g = delta - k.l2;
+    const T h = delta * delta - k.al2 * cc;
+    ForcesT<T> out{-k.torque_coefficient * nf * s * sqrt(g / h), T(0.0 * c)};
+    const T z = k.big_l2 * cc - k.l2;  // > 0: the |L cos θ| > l branch of Eq. 6
+    const auto outer = [&] { return T(2.0 * nf * k.l_big_l2 * abs(c) / delta); };
+    const auto inner = [&] { return T(nf * (k.two_l - k.two_rl * abs(s) * sqrt(g) / delta)); };
+    if (k.kink_band > 0.0 && abs(z) < k.kink_band) {
       // C² quintic smoothstep σ from the inner (z = −band) to the outer (z = +band) branch.
-      const T t = 0.5 * (z / kink_band_ + 1.0);
+      const T t = 0.5 * (z / k.kink_band + 1.0);
       const T sigma = t * t * t * (t * (6.0 * t - 15.0) + 10.0);
       out.propulsion = sigma * outer() + (1.0 - sigma) * inner();
     } else {
@@ -121,18 +165,21 @@ class LudloffForces {
   /// |φ| ∈ (0, π/2) where |L cos φ| = l: the kink of F (Eq. 6), acos(l/L).
   [[nodiscard]] double KinkAngle() const;
   /// F in the regular state (|E| = 0): 2 f0n l [N].
-  [[nodiscard]] double RegularPropulsion() const { return regular_propulsion_; }
+  [[nodiscard]] double RegularPropulsion() const { return shape_.regular_propulsion; }
   [[nodiscard]] const CellParameters& parameters() const { return params_; }
 
  private:
+  template <typename K>
+  static double Value(const K& v) {
+    if constexpr (std::is_arithmetic_v<K>) {
+      return static_cast<double>(v);
+    } else {
+      return Value(v.value());
+    }
+  }
+
   CellParameters params_;
-  double f0n_, beta_;
-  double r2_, a_, l2_, al2_, big_l2_;
-  double torque_coefficient_;  // 4 L R²
-  double l_big_l2_;            // l L²
-  double two_l_, two_rl_;      // 2L, 2RL
-  double regular_propulsion_;  // 2 f0n l
-  double kink_band_ = 0.0;     // kink_smoothing · l² [m²]
+  Shape<double> shape_;
 };
 
 }  // namespace galvaplan::model
