@@ -48,6 +48,7 @@ add_subdirectory(model)
 add_subdirectory(optimal_control)
 add_subdirectory(planners)
 add_subdirectory(control)
+add_subdirectory(calibration)
 add_subdirectory(cli)
 add_subdirectory(examples)
 
@@ -55,7 +56,7 @@ add_subdirectory(examples)
 add_library(galvaplan INTERFACE)
 add_library(galvaplan::galvaplan ALIAS galvaplan)
 target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control
-                      galvaplan::planners galvaplan::control)
+                      galvaplan::planners galvaplan::control galvaplan::calibration)
 
 if(GALVAPLAN_BUILD_TESTS)
   enable_testing()

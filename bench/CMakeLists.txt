@@ -23,3 +23,6 @@ target_compile_definitions(control_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT
 
 galvaplan_add_benchmark(route_bench route_bench.cpp)
 target_link_libraries(route_bench PRIVATE galvaplan::planners)
+
+galvaplan_add_benchmark(calibration_bench calibration_bench.cpp)
+target_link_libraries(calibration_bench PRIVATE galvaplan::calibration)

@@ -1,6 +1,7 @@
 add_executable(galvaplan_cli
   src/main.cpp
   src/atomic_file.cpp
+  src/calibrate_command.cpp
   src/cell_options.cpp
   src/inputs.cpp
   src/outputs.cpp
@@ -17,9 +18,9 @@ add_executable(galvaplan_cli
 target_compile_definitions(galvaplan_cli PRIVATE
   GALVAPLAN_SOURCE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 set_target_properties(galvaplan_cli PROPERTIES OUTPUT_NAME galvaplan)
-target_link_libraries(galvaplan_cli PRIVATE galvaplan::model galvaplan::optimal_control galvaplan::planners galvaplan::control CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(galvaplan_cli PRIVATE galvaplan::model galvaplan::optimal_control galvaplan::planners galvaplan::control galvaplan::calibration CLI11::CLI11 nlohmann_json::nlohmann_json
                                             galvaplan_warnings)
 install(TARGETS galvaplan_cli RUNTIME DESTINATION bin)
 install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_figure.py ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py
-              ${PROJECT_SOURCE_DIR}/scripts/plot_track.py
+              ${PROJECT_SOURCE_DIR}/scripts/plot_track.py ${PROJECT_SOURCE_DIR}/scripts/plot_fit.py
         DESTINATION share/galvaplan)

@@ -15,6 +15,7 @@ packages=(
   coinor-libipopt-dev liblapack-dev libblas-dev  # Ipopt (its pkg-config links -llapack -lblas)
   # OMPL 1.5; its CMake config also wants Boost's serialization, filesystem and system libraries
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
+  libnlopt-cxx-dev     # calibration: SLSQP, L-BFGS, MMA, BOBYQA
   # tests and benchmarks (Boost.Odeint is the independent reference and the baseline)
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   # make fuzz: libFuzzer comes with clang's runtime

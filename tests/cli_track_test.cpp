@@ -119,6 +119,70 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
   }
 }
 
+// The loop closes: simulate cells (track --track-files), calibrate on their tracks, and the
+// fitted cell is a cell: block a scenario takes.
+TEST_F(CliTrack, TrackFilesCalibrateIntoACellBlock) {
+  ASSERT_EQ(RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller point --cells 2 " +
+                   "--sway none --mismatch-fraction 0 --no-plot --trajectory-every 2 " +
+                   "--track-files --out " + Path("sim"))
+                .status,
+            0);
+  ASSERT_TRUE(fs::exists(Path("sim") + "/track_000001.csv"));
+  const CliResult r = RunCli("calibrate " + Path("sim") + "/track_000000.csv " + Path("sim") +
+                             "/track_000001.csv --fit f0n_N_per_m,delta --out " + Path("cal"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"cell.yaml", "summary.json", "fit.png"})
+    EXPECT_TRUE(fs::exists(Path("cal") + "/" + f)) << f;
+  const auto summary = nlohmann::json::parse(Read(Path("cal") + "/summary.json"));
+  for (const char* key : {"parameters", "correlation", "rms_residual_um", "evaluations",
+                          "algorithm", "status", "warnings"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  // Noise-free tracks of the nominal cell: Table 1's values come back (to the model's own
+  // error, the overdamped fit against the full model's tracks).
+  EXPECT_NEAR(summary["parameters"]["f0n_N_per_m"]["value"].get<double>(), 4.71e-6,
+              0.005 * 4.71e-6);
+  EXPECT_NEAR(summary["parameters"]["delta"]["value"].get<double>(), 7.5, 0.005 * 7.5);
+  // The cell block goes into a scenario as it is.
+  std::ofstream scenario(Path("fitted.yaml"));
+  scenario << "start: {x_um: 0, y_um: 0, heading_deg: 0}\nwaypoints: [{x_um: 500, y_um: 0}]\n"
+           << Read(Path("cal") + "/cell.yaml");
+  scenario.close();
+  const CliResult plan = RunCli("plan " + Path("fitted.yaml") + " --out " + Path("plan"));
+  EXPECT_EQ(plan.status, 0) << plan.output;
+  // Too few evaluations: not converged, exit 1, outputs still written.
+  const CliResult short_run =
+      RunCli("calibrate " + Path("sim") + "/track_000000.csv --max-evaluations 2 --no-plot --out " +
+             Path("short"));
+  EXPECT_EQ(short_run.status, 1) << short_run.output;
+}
+
+class CliBadCalibrate : public CliTrack,
+                        public ::testing::WithParamInterface<std::pair<std::string, std::string>> {
+};
+
+TEST_P(CliBadCalibrate, ExitsTwoNamingTheFileAndLineAndWritesNothing) {
+  const std::string file = Path("bad.csv");
+  std::ofstream(file) << GetParam().first;
+  const CliResult r = RunCli("calibrate " + file + " --out " + Path("out"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(file + GetParam().second), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Path("out") + "/summary.json"));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Tracks, CliBadCalibrate,
+    ::testing::Values(
+        std::make_pair(std::string("t_s,X_um,Y_um,phi_deg,Ex_V_per_cm,Ey_V_per_cm\n0,0,0,0,1,0\n"),
+                       std::string(": a track needs at least two rows")),
+        std::make_pair(std::string("t_s,X_um,Y_um,Ex_V_per_cm,Ey_V_per_cm\n0,0,0,1,0\n"
+                                   "0.2,1,0,1,0\n0.1,2,0,1,0\n"),
+                       std::string(":4: t_s must increase")),
+        std::make_pair(std::string("t_s,X_um,Y_um,Ex_V_per_cm,Ey_V_per_cm\n0,0,0,1,0\n"
+                                   "0.1,NaN,0,1,0\n"),
+                       std::string(":3: column X_um")),
+        std::make_pair(std::string("t_s,X_um,Y_um,phi_deg\n0,0,0,0\n0.1,1,0,0\n"),
+                       std::string(":1: expected the header"))));
+
 struct BadTrack {
   const char* name;
   const char* args;  // after "track <straight.yaml> "

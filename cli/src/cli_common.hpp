@@ -1,4 +1,4 @@
-// Shared pieces of the `galvaplan` command: exit statuses (design.md §4) and usage errors.
+// Shared pieces of the `galvaplan` command: exit statuses (docs/architecture.md, the command line) and usage errors.
 #pragma once
 
 #include <stdexcept>
@@ -6,7 +6,7 @@
 
 namespace galvaplan::cli {
 
-/// Exit statuses of every subcommand (design.md §4).
+/// Exit statuses of every subcommand (docs/architecture.md, the command line).
 enum ExitStatus : int {
   kExitSuccess = 0,    ///< the job ran and succeeded
   kExitJobFailed = 1,  ///< the job ran but failed (no plan, verification failed)

@@ -20,5 +20,6 @@ Command AddSimulateCommand(CLI::App& parent);
 Command AddVerifyCommand(CLI::App& parent);
 Command AddPlanCommand(CLI::App& parent);
 Command AddTrackCommand(CLI::App& parent);
+Command AddCalibrateCommand(CLI::App& parent);
 
 }  // namespace galvaplan::cli

@@ -1,5 +1,5 @@
-// galvaplan SUBCOMMAND [options] — see `galvaplan --help` and design.md §4.
-// Exit status: 0 success, 1 the job ran but failed, 2 bad input or usage.
+// galvaplan SUBCOMMAND [options] — see `galvaplan --help` and docs/architecture.md, the command
+// line. Exit status: 0 success, 1 the job ran but failed, 2 bad input or usage.
 #include <malloc.h>
 
 #include <CLI/CLI.hpp>
@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   std::vector<Command> commands = {AddProfileCommand(app),   AddUTurnCommand(app),
                                    AddReproduceCommand(app), AddSimulateCommand(app),
                                    AddVerifyCommand(app),    AddPlanCommand(app),
-                                   AddTrackCommand(app)};
+                                   AddTrackCommand(app),     AddCalibrateCommand(app)};
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string name = argv[1];

@@ -15,6 +15,7 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "galvaplan/calibration/track.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
 #include "galvaplan/control/receding_horizon.hpp"
@@ -42,6 +43,7 @@ struct TrackFlags {
   int threads = 0;
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
+  bool track_files = false;
   bool no_plot = false;
   // Plant overrides (file units).
   std::optional<std::string> sway;
@@ -161,6 +163,9 @@ int RunTrack(const TrackFlags& o) {
   }
   if (o.cells < 1 || o.cells > 1'000'000) throw UsageError("--cells must be in [1, 1000000]");
   if (o.threads < 0 || o.threads > 1024) throw UsageError("--threads must be in [0, 1024]");
+  if (o.track_files && o.trajectory_every < 1) {
+    throw UsageError("--track-files needs --trajectory-every >= 1 (the ticks each track keeps)");
+  }
   if (o.trajectory_every < 0) {
     throw UsageError("--trajectory-every must be >= 0 ticks (0 writes no trajectories.csv)");
   }
@@ -277,6 +282,24 @@ int RunTrack(const TrackFlags& o) {
   ProgressBar bar;
   options.progress = [&](int done, int total) { bar.Update(done, total); };
   options.on_cell = [&](const control::CellRecord& r) {
+    if (o.track_files) {
+      // The cell as a track file (calibration/track.hpp): its true centre and body angle and
+      // the applied field at every recorded tick.
+      char name[64];
+      std::snprintf(name, sizeof name, "track_%06d.csv", r.index);
+      calibration::Track t;
+      for (const control::TrajectoryRow& row : r.trajectory) {
+        t.time.push_back(row.time);
+        t.position.emplace_back(row.x, row.y);
+        t.body_angle.push_back(row.body_angle);
+        t.field.emplace_back(row.ex, row.ey);
+      }
+      if (t.size() >= 2) {
+        std::ofstream tf(out.Stage(name));
+        tf << calibration::TrackToCsv(t);
+        if (!tf) throw std::runtime_error("cannot write " + out.Target(name));
+      }
+    }
     if (trajectories.is_open()) {
       for (const control::TrajectoryRow& row : r.trajectory) {
         std::snprintf(line, sizeof line, "%d,%.6f,%.6f,%.6f,%.6f,%.8g,%.8g\n", r.index, row.time,
@@ -354,6 +377,9 @@ Command AddTrackCommand(CLI::App& parent) {
                   "receding-horizon: time between re-plans [ms]")
       ->capture_default_str();
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
+  app->add_flag("--track-files", o->track_files,
+                "also write each cell as DIR/track_NNNNNN.csv (a track file for calibrate: the "
+                "true centre, body angle and applied field at every --trajectory-every tick)");
   app->add_option("--sway", o->sway, "plant: paper or none");
   app->add_option("--sway-omega-rad-per-s", o->sway_omega, "plant: the sway's omega [rad/s]");
   app->add_option("--sway-amplitude", o->sway_amplitude, "plant: the sway's V_Ybar / V_Xbar");
