@@ -98,7 +98,7 @@ TEST(TerminalSpeed, MatchesThePaperAndHandDerivations) {
   const CellParameters p;
   // Eq. 11–12: the regular speed is ~400 µm/s (f0n rounded to 4.71e-6: 0.1 %).
   EXPECT_NEAR(TerminalSpeed(p, 0.0, 0.0), 400e-6, 0.4e-6);
-  // Aligned at 5 V/cm: 1 + βE = 2, so twice the regular speed (design.md: 800 µm/s).
+  // Aligned at 5 V/cm: 1 + βE = 2, so twice the regular speed (docs/architecture.md: 800 µm/s).
   EXPECT_NEAR(TerminalSpeed(p, 0.0, 500.0), 2.0 * p.RegularSpeed(), 1e-15);
   // φ = 90°: |w| = 2L√(R² − l²)/R = 60 µm, so F = n f (2L − |w|) = 2 f0n · 40 µm at
   // 5 V/cm, four times the regular F = 2 f0n · 10 µm.

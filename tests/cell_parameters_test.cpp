@@ -37,7 +37,7 @@ TEST(CellParameters, DerivedCoefficientsMatchSection25) {
   EXPECT_NEAR(p.TranslationalDrag() / 2.35619e-7, 1.0, kSixFigures);
   EXPECT_NEAR(p.RotationalDrag() / 2.94524e-15, 1.0, kSixFigures);
   EXPECT_NEAR(p.MomentOfInertia() / 5.46171e-20, 1.0, kSixFigures);
-  // design.md §5: M/D ≈ 0.14 ms and I/D' ≈ 19 µs (two significant figures).
+  // docs/architecture.md, model facts: M/D ≈ 0.14 ms and I/D' ≈ 19 µs (two significant figures).
   EXPECT_NEAR(p.TranslationalRelaxationTime(), 0.14e-3, 0.005e-3);
   EXPECT_NEAR(p.RotationalRelaxationTime(), 19e-6, 0.5e-6);
 }

@@ -121,7 +121,7 @@ TEST_F(CliTest, UTurnPrintsTheTimeAsJson) {
   const std::string key = "{\"uturn_time_s\":";
   ASSERT_EQ(r.output.substr(0, key.size()), key) << r.output;
   const double t = std::stod(r.output.substr(key.size()));
-  EXPECT_NEAR(t, 1.5, 0.1);  // design.md §5: U-turn ≈ 1.5 s at 5 V/cm
+  EXPECT_NEAR(t, 1.5, 0.1);  // docs/architecture.md, model facts: U-turn ≈ 1.5 s at 5 V/cm
 }
 
 TEST_F(CliTest, UTurnThatNeverCompletesExitsOne) {

@@ -17,7 +17,7 @@ double UTurn(const CellParameters& p, double field_v_per_cm, double from_deg) {
 }
 
 TEST(UTurnTime, AtTheDefaultsIsAboutOneAndAHalfSeconds) {
-  // design.md §5: "U-turn ≈ 1.5 s at 5 V/cm" (165° → 15°, Table 1).
+  // docs/architecture.md, model facts: "U-turn ≈ 1.5 s at 5 V/cm" (165° → 15°, Table 1).
   EXPECT_NEAR(UTurn(CellParameters{}, 5.0, 165.0), 1.5, 0.1);
 }
 
