@@ -9,6 +9,7 @@
 
 #include "galvaplan/calibration/calibration.hpp"
 #include "galvaplan/calibration/track.hpp"
+#include "galvaplan/model/field.hpp"
 #include "galvaplan/model/field_schedule.hpp"
 #include "galvaplan/model/integrators.hpp"
 
@@ -100,9 +101,10 @@ TEST(CalibrationObjective, TheGradientMatchesFiniteDifferences) {
   o.loss = CalibrationOptions::Loss::kHuber;  // the loss's derivative too
   model::CellParameters cell;
   const double lag = 0.05;
-  std::vector<std::array<double, 3>> poses = {{1e-6, -2e-6, 0.7}, {0.0, 1e-6, 0.3}};
+  o.track_model.response_lag = lag;
+  std::vector<TrackPose> poses = {{1e-6, -2e-6, 0.7, 0.0}, {0.0, 1e-6, 0.3, 0.0}};
   Eigen::VectorXd g;
-  const double f0 = CalibrationObjective(tracks, cell, lag, poses, o, &g);
+  const double f0 = CalibrationObjective(tracks, cell, poses, o, &g);
   ASSERT_TRUE(std::isfinite(f0));
   ASSERT_EQ(g.size(), 7 + 6);
   // Steps relative to each variable's scale; the cost is smooth there (no kink crossed: the
@@ -122,7 +124,7 @@ TEST(CalibrationObjective, TheGradientMatchesFiniteDifferences) {
                              1.0};
   auto cost_at = [&](int i, double step) {
     model::CellParameters c = cell;
-    double l = lag;
+    CalibrationOptions oo = o;
     auto p = poses;
     switch (i) {
       case 0:
@@ -144,13 +146,16 @@ TEST(CalibrationObjective, TheGradientMatchesFiniteDifferences) {
         c.boundary_offset += step;
         break;
       case 6:
-        l += step;
+        oo.track_model.response_lag += step;
         break;
-      default:
-        p[(i - 7) / 3][(i - 7) % 3] += step;
+      default: {
+        TrackPose& q = p[(i - 7) / 3];
+        double* fields[3] = {&q.x0, &q.y0, &q.heading0};
+        *fields[(i - 7) % 3] += step;
         break;
+      }
     }
-    return CalibrationObjective(tracks, c, l, p, o, nullptr);
+    return CalibrationObjective(tracks, c, p, oo, nullptr);
   };
   for (int i = 0; i < 13; ++i) {
     const double h = 1e-4 * scales[i];
@@ -211,7 +216,9 @@ TEST(Calibrate, TheStandardErrorsAreHonest) {
         t.field.emplace_back(i < 20 ? 0.0 : -410.0, 0.0);
         t.position.emplace_back(0.0, 0.0);
       }
-      const SimulatedTrack s = SimulateTrack(t, truth, 0.0, 0.0, 0.0, deg * kPi / 180, 1e-4);
+      TrackModel fine;
+      fine.max_step = 1e-4;
+      const SimulatedTrack s = SimulateTrack(t, truth, {0.0, 0.0, deg * kPi / 180, 0.0}, fine);
       for (std::size_t i = 0; i < t.size(); ++i) {
         t.position[i] = s.position[i] + 2e-6 * Eigen::Vector2d(g(rng), g(rng));
         t.body_angle.push_back(s.heading[i] + 2.0 * kPi / 180 * g(rng));
@@ -278,7 +285,83 @@ TEST(Calibrate, FitsTracksWithoutAngles) {
   EXPECT_NEAR(s.cell.f0n / truth.f0n, 1.0, 0.01);
   EXPECT_NEAR(s.cell.delta / truth.delta, 1.0, 0.01);
   for (std::size_t k = 0; k < 4; ++k)
-    EXPECT_NEAR(s.tracks[k].heading0, angles[k] * kPi / 180, 3.0 * kPi / 180);
+    EXPECT_NEAR(s.tracks[k].pose.heading0, angles[k] * kPi / 180, 3.0 * kPi / 180);
+}
+
+// Swaying tracks (Sec. 3.5): the sway's ω and amplitude, each track's phase and the cell's f0n
+// and δ. The gradient first, then the recovery.
+TEST(Calibrate, FitsTheSwayWithAPhasePerTrack) {
+  model::CellParameters truth = Truth();
+  TrackModel sway;
+  sway.sway = true;
+  sway.sway_angular_velocity = 2.2;
+  sway.sway_amplitude = 0.9;
+  TrackModel fine = sway;
+  fine.max_step = 1e-4;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g;
+  std::vector<Track> tracks;
+  const double phases[3] = {0.4, 2.5, -1.9};
+  for (int k = 0; k < 3; ++k) {
+    Track t;
+    t.name = "sway" + std::to_string(k);
+    for (int i = 0; i <= 600; ++i) {
+      t.time.push_back(0.005 * i);
+      t.field.emplace_back(i < 60 ? 0.0 : (k == 1 ? -200.0 : -410.0), 0.0);
+      t.position.emplace_back(0.0, 0.0);
+    }
+    const SimulatedTrack sim = SimulateTrack(t, truth, {0.0, 0.0, 0.5 + 0.2 * k, phases[k]}, fine);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      t.position[i] = sim.position[i] + 2e-6 * Eigen::Vector2d(g(rng), g(rng));
+      t.body_angle.push_back(sim.heading[i] + 2.0 * kPi / 180 * g(rng));
+    }
+    tracks.push_back(t);
+  }
+  CalibrationOptions o;
+  o.fit = {Parameter::kF0n, Parameter::kDelta, Parameter::kSwayFrequency,
+           Parameter::kSwayAmplitude};
+  o.track_model.sway = true;  // the paper's ω = 2, V_Ȳ = 1 to start from
+  // The gradient against Richardson differences (f0n, δ, ω, amplitude, then a pose with phase).
+  {
+    model::CellParameters cell = truth;
+    std::vector<TrackPose> poses = {
+        {1e-6, 0.0, 0.45, 0.5}, {0.0, 0.0, 0.7, 2.4}, {0.0, -1e-6, 0.9, -1.8}};
+    Eigen::VectorXd grad;
+    const double f0 = CalibrationObjective(tracks, cell, poses, o, &grad);
+    auto at = [&](int i, double step) {
+      model::CellParameters c = cell;
+      CalibrationOptions oo = o;
+      auto p = poses;
+      if (i == 0) c.f0n += step;
+      if (i == 1) c.delta += step;
+      if (i == 2) oo.track_model.sway_angular_velocity += step;
+      if (i == 3) oo.track_model.sway_amplitude += step;
+      if (i == 4) p[0].heading0 += step;
+      if (i == 5) p[0].sway_phase += step;
+      return CalibrationObjective(tracks, c, p, oo, nullptr);
+    };
+    const double scales[6] = {cell.f0n, cell.delta, 2.0, 1.0, 1.0, 1.0};
+    const int index[6] = {0, 1, 2, 3, 4 + 2, 4 + 3};  // the first track's heading and phase
+    for (int i = 0; i < 6; ++i) {
+      const double h = 1e-4 * scales[i];
+      const double d1 = (at(i, h) - at(i, -h)) / (2 * h);
+      const double d2 = (at(i, 0.5 * h) - at(i, -0.5 * h)) / h;
+      const double fd = (4 * d2 - d1) / 3;
+      EXPECT_NEAR(grad[index[i]], fd, 1e-5 * (std::abs(fd) + std::abs(f0) / scales[i] * 1e-3))
+          << "variable " << i;
+    }
+  }
+  model::CellParameters initial = truth;  // β known; f0n and δ start at Table 1's
+  initial.f0n = model::CellParameters{}.f0n;
+  initial.delta = model::CellParameters{}.delta;
+  const CalibrationSummary s = Calibrate(tracks, initial, o);
+  ASSERT_TRUE(s.IsConverged()) << s.FullReport();
+  EXPECT_NEAR(s.cell.f0n / truth.f0n, 1.0, 0.02) << s.FullReport();
+  EXPECT_NEAR(s.cell.delta / truth.delta, 1.0, 0.02) << s.FullReport();
+  EXPECT_NEAR(s.track_model.sway_angular_velocity, 2.2, 0.02 * 2.2) << s.FullReport();
+  EXPECT_NEAR(s.track_model.sway_amplitude, 0.9, 0.02 * 0.9) << s.FullReport();
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(model::WrapAngle(s.tracks[k].pose.sway_phase - phases[k]), 0.0, 0.05) << k;
 }
 
 TEST(CalibrationOptions, NameTheBadOption) {
@@ -288,6 +371,9 @@ TEST(CalibrationOptions, NameTheBadOption) {
   o = CalibrationOptions{};
   o.position_noise = -1;
   EXPECT_NE(o.ValidationError().find("position_noise"), std::string::npos);
+  o = CalibrationOptions{};
+  o.fit = {Parameter::kSwayAmplitude};
+  EXPECT_NE(o.ValidationError().find("needs the sway"), std::string::npos);
   EXPECT_THROW((void)Calibrate({}, model::CellParameters{}, CalibrationOptions{}),
                std::invalid_argument);
 }

@@ -20,8 +20,9 @@
 namespace galvaplan::calibration {
 namespace {
 
-constexpr int kParameters = 7;  // every Parameter
-constexpr int kMaxDerivatives = kParameters + 3;
+constexpr int kParameters = 9;  // every Parameter
+constexpr int kMaxPose = 4;     // X0, Y0, φ0 and, with the sway, its phase
+constexpr int kMaxDerivatives = kParameters + kMaxPose;
 using Derivatives = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>;
 using Jet = Eigen::AutoDiffScalar<Derivatives>;
 constexpr double kPi = std::numbers::pi;
@@ -30,15 +31,31 @@ constexpr double kPositionScale = 1e-5;  // positions are optimized in units of 
 double ValueOf(double v) {
   return v;
 }
+// arctan (Eigen's AutoDiffScalar has none): d atan(v) = dv / (1 + v²).
+double Atan(double v) {
+  return std::atan(v);
+}
+Jet Atan(const Jet& v) {
+  return Jet(std::atan(v.value()), v.derivatives() / (1.0 + v.value() * v.value()));
+}
 double ValueOf(const Jet& v) {
   return v.value();
 }
 
 // The cell's parameters in the order of Parameter.
 using Values = std::array<double, kParameters>;
+using Pose = std::array<double, kMaxPose>;
 
-Values ValuesOf(const model::CellParameters& c, double lag) {
-  return {c.beta, c.f0n, c.delta, 2.0 * c.half_length, 2.0 * c.half_width, c.boundary_offset, lag};
+Values ValuesOf(const model::CellParameters& c, const TrackModel& m) {
+  return {c.beta,
+          c.f0n,
+          c.delta,
+          2.0 * c.half_length,
+          2.0 * c.half_width,
+          c.boundary_offset,
+          m.response_lag,
+          m.sway_angular_velocity,
+          m.sway_amplitude};
 }
 model::CellParameters CellOf(Values v, const model::CellParameters& base) {
   model::CellParameters c = base;
@@ -52,7 +69,7 @@ model::CellParameters CellOf(Values v, const model::CellParameters& base) {
 }
 bool ValidShape(const Values& v) {
   return v[0] >= 0.0 && v[1] > 0.0 && v[2] > 0.0 && v[5] > 0.0 && v[5] < 0.5 * v[4] &&
-         v[4] < v[3] && v[6] >= 0.0;
+         v[4] < v[3] && v[6] >= 0.0 && v[7] >= 0.0 && v[8] >= 0.0;
 }
 
 // The model for scalar S (double, or Jet for the sensitivities).
@@ -60,8 +77,13 @@ template <typename S>
 struct Model {
   model::LudloffForces::Shape<S> shape;
   S inv_drag, inv_rotational_drag, lag;
+  bool sway;
+  S omega, slope;  // the sway's ω and ω V_Ȳ / V_X̄ (V_X̄ = 1)
 
-  Model(const std::array<S, kParameters>& p, double viscosity) {
+  Model(const std::array<S, kParameters>& p, double viscosity, bool with_sway) {
+    sway = with_sway;
+    omega = p[7];
+    slope = p[7] * p[8];
     const S L = 0.5 * p[3], R = 0.5 * p[4];
     shape = model::LudloffForces::MakeShape<S>(L, R, p[5], p[1], p[0], 0.0);
     inv_drag = 1.0 / (6.0 * kPi * viscosity * R);
@@ -87,16 +109,24 @@ struct Model {
   }
 };
 
-// Simulates `track` from (x0, y0, h0); calls visit(i, X, Y, φ) at every sample.
+// Simulates `track` from (x0, y0, h0) with the sway's phase θ; calls visit(i, X, Y, b) at every
+// sample, b the body axis (φ plus the sway's φ̄(t) = arctan(−a sin(ω t + θ)) when modelled).
 template <typename S, typename Visit>
 void Run(const Track& track, const Model<S>& m, const S& x0, const S& y0, const S& h0,
-         double max_step, Visit&& visit) {
+         const S& phase, double max_step, Visit&& visit) {
   using std::exp;
+  using std::sin;
+  const auto body = [&](const S& heading, double t) {
+    if (!m.sway) return heading;
+    const S u = m.omega * t + phase;
+    const S v = -m.slope * sin(u);
+    return S(heading + Atan(v));
+  };
   Eigen::Matrix<S, 3, 1> x(x0, y0, h0);
   const bool lagged = ValueOf(m.lag) > 0.0;
   S ecx = S(track.field[0].x()), ecy = S(track.field[0].y());
   for (std::size_t i = 0; i < track.size(); ++i) {
-    visit(i, x[0], x[1], x[2]);
+    visit(i, x[0], x[1], body(x[2], track.time[i]));
     if (i + 1 == track.size()) break;
     const double ex = track.field[i].x(), ey = track.field[i].y();
     const double span = track.time[i + 1] - track.time[i];
@@ -115,9 +145,10 @@ void Run(const Track& track, const Model<S>& m, const S& x0, const S& y0, const 
         mx = ex + (ecx - ex) * decay_half;
         my = ey + (ecy - ey) * decay_half;
       }
-      const Eigen::Matrix<S, 3, 1> k1 = m.Rates(x[2], ax, ay);
+      const double t = track.time[i] + k * h;
+      const Eigen::Matrix<S, 3, 1> k1 = m.Rates(body(x[2], t), ax, ay);
       const Eigen::Matrix<S, 3, 1> mid = x + (0.5 * h) * k1;
-      const Eigen::Matrix<S, 3, 1> k2 = m.Rates(mid[2], mx, my);
+      const Eigen::Matrix<S, 3, 1> k2 = m.Rates(body(mid[2], t + 0.5 * h), mx, my);
       x += h * k2;
       if (lagged) {
         ecx = ex + (ecx - ex) * decay;
@@ -150,12 +181,17 @@ struct TrackEval {
   double squared = 0.0;      // Σ r² (no loss)
   double position_sq = 0.0;  // Σ of squared position residuals [m²]
   long residuals = 0;
-  Eigen::VectorXd gradient;  // nf + 3
-  Eigen::MatrixXd jtj;       // (nf + 3)²
+  Eigen::VectorXd gradient;  // nf + pose size
+  Eigen::MatrixXd jtj;       // (nf + pose size)²
 };
 
+// The pose's size: X0, Y0, φ0, and the sway's phase when the sway is modelled.
+int PoseSize(const CalibrationOptions& o) {
+  return o.track_model.sway ? 4 : 3;
+}
+
 TrackEval EvaluateTrack(const Track& track, const Values& values, const std::vector<int>& fitted,
-                        const std::array<double, 3>& pose, const model::CellParameters& base,
+                        const Pose& pose, const model::CellParameters& base,
                         const CalibrationOptions& o, bool jets) {
   TrackEval out;
   const double sp = o.position_noise, sa = o.angle_noise;
@@ -163,8 +199,8 @@ TrackEval EvaluateTrack(const Track& track, const Values& values, const std::vec
   if (!jets) {
     std::array<double, kParameters> p;
     std::copy(values.begin(), values.end(), p.begin());
-    const Model<double> m(p, base.viscosity);
-    Run(track, m, pose[0], pose[1], pose[2], o.max_step,
+    const Model<double> m(p, base.viscosity, o.track_model.sway);
+    Run(track, m, pose[0], pose[1], pose[2], pose[3], o.track_model.max_step,
         [&](std::size_t i, double x, double y, double h) {
           const double rx = (x - track.position[i].x()) / sp;
           const double ry = (y - track.position[i].y()) / sp;
@@ -182,17 +218,20 @@ TrackEval EvaluateTrack(const Track& track, const Values& values, const std::vec
     return out;
   }
   const int nf = static_cast<int>(fitted.size());
-  const int n = nf + 3;
+  const int ps = PoseSize(o);
+  const int n = nf + ps;
   std::array<Jet, kParameters> p;
   for (int j = 0; j < kParameters; ++j)
     p[j] = Jet(values[j], Derivatives::Zero(n));
   for (int a = 0; a < nf; ++a)
     p[fitted[a]].derivatives()[a] = 1.0;
-  const Model<Jet> m(p, base.viscosity);
+  const Model<Jet> m(p, base.viscosity, o.track_model.sway);
   const Jet x0(pose[0], n, nf), y0(pose[1], n, nf + 1), h0(pose[2], n, nf + 2);
+  const Jet phase =
+      o.track_model.sway ? Jet(pose[3], n, nf + 3) : Jet(pose[3], Derivatives::Zero(n));
   out.gradient = Eigen::VectorXd::Zero(n);
   out.jtj = Eigen::MatrixXd::Zero(n, n);
-  Run(track, m, x0, y0, h0, o.max_step,
+  Run(track, m, x0, y0, h0, phase, o.track_model.max_step,
       [&](std::size_t i, const Jet& x, const Jet& y, const Jet& h) {
         const double rx = (x.value() - track.position[i].x()) / sp;
         const double ry = (y.value() - track.position[i].y()) / sp;
@@ -228,24 +267,27 @@ struct Problem {
   int threads = 1;
   int evaluations = 0;
 
-  [[nodiscard]] int size() const { return static_cast<int>(fitted.size() + 3 * tracks.size()); }
+  [[nodiscard]] int pose_size() const { return PoseSize(options); }
+  [[nodiscard]] int size() const {
+    return static_cast<int>(fitted.size() + pose_size() * tracks.size());
+  }
 
-  void Unpack(const double* u, Values& values, std::vector<std::array<double, 3>>& poses) const {
+  void Unpack(const double* u, Values& values, std::vector<Pose>& poses) const {
+    const std::size_t ps = static_cast<std::size_t>(pose_size());
     values = fixed;
     for (std::size_t a = 0; a < fitted.size(); ++a)
       values[fitted[a]] = u[a] * scale[static_cast<Eigen::Index>(a)];
-    poses.resize(tracks.size());
+    poses.assign(tracks.size(), Pose{0.0, 0.0, 0.0, 0.0});
     for (std::size_t k = 0; k < tracks.size(); ++k) {
-      for (int c = 0; c < 3; ++c) {
-        const std::size_t at = fitted.size() + 3 * k + c;
+      for (std::size_t c = 0; c < ps; ++c) {
+        const std::size_t at = fitted.size() + ps * k + c;
         poses[k][c] = u[at] * scale[static_cast<Eigen::Index>(at)];
       }
     }
   }
 
   // Evaluates every track (in parallel; summed in track order).
-  std::vector<TrackEval> EvaluateAll(const Values& values,
-                                     const std::vector<std::array<double, 3>>& poses,
+  std::vector<TrackEval> EvaluateAll(const Values& values, const std::vector<Pose>& poses,
                                      bool jets) const {
     std::vector<TrackEval> out(tracks.size());
     auto work = [&](std::size_t first) {
@@ -268,7 +310,7 @@ struct Problem {
   double Objective(unsigned n, const double* u, double* grad) {
     ++evaluations;
     Values values;
-    std::vector<std::array<double, 3>> poses;
+    std::vector<Pose> poses;
     Unpack(u, values, poses);
     if (!ValidShape(values)) {
       if (grad) std::fill(grad, grad + n, 0.0);
@@ -284,8 +326,9 @@ struct Problem {
       for (std::size_t a = 0; a < nf; ++a)
         grad[a] +=
             evals[k].gradient[static_cast<Eigen::Index>(a)] * scale[static_cast<Eigen::Index>(a)];
-      for (int c = 0; c < 3; ++c) {
-        const std::size_t at = nf + 3 * k + c;
+      const std::size_t ps = static_cast<std::size_t>(pose_size());
+      for (std::size_t c = 0; c < ps; ++c) {
+        const std::size_t at = nf + ps * k + c;
         grad[at] += evals[k].gradient[static_cast<Eigen::Index>(nf + c)] *
                     scale[static_cast<Eigen::Index>(at)];
       }
@@ -374,6 +417,10 @@ const char* ParameterName(Parameter p) {
       return "boundary_offset_um";
     case Parameter::kResponseLag:
       return "response_lag_ms";
+    case Parameter::kSwayFrequency:
+      return "sway_omega_rad_per_s";
+    case Parameter::kSwayAmplitude:
+      return "sway_amplitude";
   }
   return "unknown";
 }
@@ -409,10 +456,27 @@ std::string CalibrationOptions::ValidationError() const {
   if (!positive(loss_scale)) return "loss_scale must be > 0";
   if (!positive(position_noise)) return "position_noise must be > 0";
   if (!positive(angle_noise)) return "angle_noise must be > 0";
-  if (!(std::isfinite(response_lag) && response_lag >= 0.0 && response_lag <= 2.0)) {
-    return "response_lag must be in [0, 2] s";
+  if (!(std::isfinite(track_model.response_lag) && track_model.response_lag >= 0.0 &&
+        track_model.response_lag <= 2.0)) {
+    return "track_model.response_lag must be in [0, 2] s";
   }
-  if (!(positive(max_step) && max_step <= 0.1)) return "max_step must be in (0, 0.1] s";
+  if (!(positive(track_model.max_step) && track_model.max_step <= 0.1)) {
+    return "track_model.max_step must be in (0, 0.1] s";
+  }
+  if (!(positive(track_model.sway_angular_velocity) &&
+        track_model.sway_angular_velocity <= 100.0)) {
+    return "track_model.sway_angular_velocity must be in (0, 100] rad/s";
+  }
+  if (!(positive(track_model.sway_amplitude) && track_model.sway_amplitude <= 100.0)) {
+    return "track_model.sway_amplitude must be in (0, 100]";
+  }
+  for (Parameter p : fit) {
+    if ((p == Parameter::kSwayFrequency || p == Parameter::kSwayAmplitude) && !track_model.sway) {
+      return std::string("fit: ") + ParameterName(p) +
+             " needs the sway modelled (track_model.sway)";
+    }
+  }
+  if (phase_starts < 1 || phase_starts > 360) return "phase_starts must be in [1, 360]";
   if (heading_starts < 1 || heading_starts > 360) return "heading_starts must be in [1, 360]";
   if (max_evaluations < 1 || max_evaluations > 1000000)
     return "max_evaluations must be in [1, 1e6]";
@@ -428,49 +492,56 @@ std::string CalibrationOptions::ValidationError() const {
 }
 
 SimulatedTrack SimulateTrack(const Track& track, const model::CellParameters& cell,
-                             double response_lag, double x0, double y0, double heading0,
-                             double max_step) {
+                             const TrackPose& pose, const TrackModel& track_model) {
   track.Validate();
   cell.Validate();
-  const Values v = ValuesOf(cell, response_lag);
+  CalibrationOptions check;
+  check.track_model = track_model;
+  if (const std::string e = check.ValidationError(); !e.empty()) {
+    throw std::invalid_argument("calibration: " + e);
+  }
+  const Values v = ValuesOf(cell, track_model);
   std::array<double, kParameters> p;
   std::copy(v.begin(), v.end(), p.begin());
-  const Model<double> m(p, cell.viscosity);
+  const Model<double> m(p, cell.viscosity, track_model.sway);
   SimulatedTrack out;
   out.position.resize(track.size());
   out.heading.resize(track.size());
-  Run(track, m, x0, y0, heading0, max_step, [&](std::size_t i, double x, double y, double h) {
-    out.position[i] = {x, y};
-    out.heading[i] = h;
-  });
+  Run(track, m, pose.x0, pose.y0, pose.heading0, pose.sway_phase, track_model.max_step,
+      [&](std::size_t i, double x, double y, double h) {
+        out.position[i] = {x, y};
+        out.heading[i] = h;
+      });
   return out;
 }
 
 double CalibrationObjective(const std::vector<Track>& tracks, const model::CellParameters& cell,
-                            double response_lag,
-                            const std::vector<std::array<double, 3>>& initial_poses,
-                            const CalibrationOptions& options, Eigen::VectorXd* gradient) {
+                            const std::vector<TrackPose>& poses, const CalibrationOptions& options,
+                            Eigen::VectorXd* gradient) {
   if (const std::string e = options.ValidationError(); !e.empty()) {
     throw std::invalid_argument("calibration: " + e);
   }
-  if (tracks.empty() || initial_poses.size() != tracks.size()) {
-    throw std::invalid_argument("calibration: one initial pose per track");
+  if (tracks.empty() || poses.size() != tracks.size()) {
+    throw std::invalid_argument("calibration: one pose per track");
   }
   cell.Validate();
   for (const Track& t : tracks)
     t.Validate();
-  Problem problem{tracks, cell, options, {}, ValuesOf(cell, response_lag), {}, 1, 0};
+  Problem problem{tracks, cell, options, {}, ValuesOf(cell, options.track_model), {}, 1, 0};
   for (Parameter p : options.fit)
     problem.fitted.push_back(static_cast<int>(p));
   const int nf = static_cast<int>(problem.fitted.size());
+  const int ps = problem.pose_size();
   const int n = problem.size();
   problem.scale = Eigen::VectorXd::Ones(n);  // u = physical
   std::vector<double> u(n), grad(n);
   for (int a = 0; a < nf; ++a)
     u[a] = problem.fixed[problem.fitted[a]];
-  for (std::size_t k = 0; k < tracks.size(); ++k)
-    for (int c = 0; c < 3; ++c)
-      u[nf + 3 * k + c] = initial_poses[k][c];
+  for (std::size_t k = 0; k < tracks.size(); ++k) {
+    const double pose[4] = {poses[k].x0, poses[k].y0, poses[k].heading0, poses[k].sway_phase};
+    for (int c = 0; c < ps; ++c)
+      u[nf + ps * static_cast<int>(k) + c] = pose[c];
+  }
   const double cost =
       problem.Objective(static_cast<unsigned>(n), u.data(), gradient ? grad.data() : nullptr);
   if (gradient) *gradient = Eigen::Map<Eigen::VectorXd>(grad.data(), n);
@@ -490,7 +561,7 @@ CalibrationSummary Calibrate(const std::vector<Track>& tracks, const model::Cell
 
   CalibrationSummary summary;
   summary.algorithm = AlgorithmName(options.algorithm);
-  Problem problem{tracks, initial, options, {}, ValuesOf(initial, options.response_lag), {}, 1, 0};
+  Problem problem{tracks, initial, options, {}, ValuesOf(initial, options.track_model), {}, 1, 0};
   for (Parameter p : options.fit)
     problem.fitted.push_back(static_cast<int>(p));
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
@@ -510,35 +581,48 @@ CalibrationSummary Calibrate(const std::vector<Track>& tracks, const model::Cell
     lower[a] = p == 0 ? 0.0 : (p == 6 ? 0.0 : 0.2);
     upper[a] = p == 6 ? 2.0 / s : 5.0;
   }
-  // Initial poses, with the heading multistart where no angle is measured.
+  // Initial poses: the first sample's centre; the heading measured, else a multistart around
+  // the direction of the first 20 µm; with the sway, a multistart over its phase (the measured
+  // body angle then gives the mean axis for each phase tried).
   const Values start_values = problem.fixed;
+  const int ps = problem.pose_size();
+  const bool sway = options.track_model.sway;
+  const double slope = start_values[7] * start_values[8];
   for (std::size_t k = 0; k < tracks.size(); ++k) {
     const Track& t = tracks[k];
-    double heading = 0.0;
+    double guess = 0.0;
+    int heading_starts = 1;
     if (t.has_angle()) {
-      heading = t.body_angle[0];
+      guess = t.body_angle[0];
     } else {
       std::size_t j = 1;
       while (j + 1 < t.size() && (t.position[j] - t.position[0]).norm() < 20e-6)
         ++j;
       const Eigen::Vector2d d = t.position[j] - t.position[0];
-      const double guess = std::atan2(d.y(), d.x());
-      double best = 1e300;
-      for (int s = 0; s < options.heading_starts; ++s) {
-        const double h = guess + 2.0 * kPi * s / options.heading_starts;
+      guess = std::atan2(d.y(), d.x());
+      heading_starts = options.heading_starts;
+    }
+    const int phase_starts = sway ? options.phase_starts : 1;
+    Pose best_pose{t.position[0].x(), t.position[0].y(), guess, 0.0};
+    double best = 1e300;
+    for (int hs = 0; hs < heading_starts; ++hs) {
+      for (int qs = 0; qs < phase_starts; ++qs) {
+        const double phase = sway ? 2.0 * kPi * qs / phase_starts : 0.0;
+        double body = guess + 2.0 * kPi * hs / heading_starts;
+        // The measured (or guessed) angle is the body axis b0 = φ0 + φ̄(t0).
+        const double mean_axis =
+            sway ? body - std::atan(-slope * std::sin(start_values[7] * t.time[0] + phase)) : body;
+        const Pose pose{t.position[0].x(), t.position[0].y(), mean_axis, phase};
         const double c =
-            EvaluateTrack(t, start_values, problem.fitted,
-                          {t.position[0].x(), t.position[0].y(), h}, initial, options, false)
-                .cost;
-        if (c < best) best = c, heading = h;
+            EvaluateTrack(t, start_values, problem.fitted, pose, initial, options, false).cost;
+        if (c < best) best = c, best_pose = pose;
       }
     }
-    const double pose[3] = {t.position[0].x(), t.position[0].y(), heading};
-    const double scales[3] = {kPositionScale, kPositionScale, 1.0};
-    for (int c = 0; c < 3; ++c) {
-      const int at = nf + 3 * static_cast<int>(k) + c;
+    const double scales[4] = {kPositionScale, kPositionScale, 1.0, 1.0};
+    for (int c = 0; c < ps; ++c) {
+      const int at = nf + ps * static_cast<int>(k) + c;
       problem.scale[at] = scales[c];
-      u[at] = pose[c] / scales[c];
+      u[at] = best_pose[static_cast<std::size_t>(c)] / scales[c];
       const double reach = c < 2 ? 1e-3 / kPositionScale : 2.0 * kPi;  // 1 mm, a full turn
       lower[at] = u[at] - reach;
       upper[at] = u[at] + reach;
@@ -596,7 +680,7 @@ CalibrationSummary Calibrate(const std::vector<Track>& tracks, const model::Cell
 
   // The fit, its residuals and its covariance.
   Values values;
-  std::vector<std::array<double, 3>> poses;
+  std::vector<Pose> poses;
   problem.Unpack(u.data(), values, poses);
   summary.final_cost = problem.Objective(static_cast<unsigned>(n), u.data(), nullptr);
   const std::vector<TrackEval> evals = problem.EvaluateAll(values, poses, true);
@@ -607,19 +691,20 @@ CalibrationSummary Calibrate(const std::vector<Track>& tracks, const model::Cell
     const TrackEval& e = evals[k];
     squared += e.squared;
     residuals += e.residuals;
-    std::vector<int> map(nf + 3);
+    std::vector<int> map(nf + ps);
     for (int a = 0; a < nf; ++a)
       map[a] = a;
-    for (int c = 0; c < 3; ++c)
-      map[nf + c] = nf + 3 * static_cast<int>(k) + c;
-    for (int a = 0; a < nf + 3; ++a)
-      for (int b = 0; b < nf + 3; ++b)
+    for (int c = 0; c < ps; ++c)
+      map[nf + c] = nf + ps * static_cast<int>(k) + c;
+    for (int a = 0; a < nf + ps; ++a)
+      for (int b = 0; b < nf + ps; ++b)
         jtj(map[a], map[b]) += e.jtj(a, b);
     CalibrationSummary::TrackResult tr;
     tr.name = tracks[k].name;
-    tr.x0 = poses[k][0];
-    tr.y0 = poses[k][1];
-    tr.heading0 = model::WrapAngle(poses[k][2]);
+    tr.pose.x0 = poses[k][0];
+    tr.pose.y0 = poses[k][1];
+    tr.pose.heading0 = model::WrapAngle(poses[k][2]);
+    tr.pose.sway_phase = model::WrapAngle(poses[k][3]);
     tr.samples = tracks[k].size();
     tr.rms_position_residual = std::sqrt(e.position_sq / (2.0 * static_cast<double>(tr.samples)));
     summary.tracks.push_back(tr);
@@ -652,7 +737,10 @@ CalibrationSummary Calibrate(const std::vector<Track>& tracks, const model::Cell
     }
   }
   summary.cell = CellOf(values, initial);
-  summary.response_lag = values[6];
+  summary.track_model = options.track_model;
+  summary.track_model.response_lag = values[6];
+  summary.track_model.sway_angular_velocity = values[7];
+  summary.track_model.sway_amplitude = values[8];
 
   // Warnings: what the data cannot separate.
   auto fitted = [&](Parameter p) {

@@ -37,6 +37,9 @@ struct CalibrateFlags {
   double position_noise_um = 2.0;
   double angle_noise_deg = 2.0;
   double response_lag_ms = 0.0;
+  bool sway = false;
+  double sway_omega = 2.0;
+  double sway_amplitude = 1.0;
   int max_evaluations = 3000;
   int threads = 0;
   std::string out;
@@ -50,9 +53,10 @@ std::vector<calibration::Parameter> ParseFit(const std::string& list) {
   while (std::getline(in, name, ',')) {
     const auto p = calibration::ParameterFromName(name);
     if (!p) {
-      throw UsageError("--fit: unknown parameter '" + name.substr(0, 60) +
-                       "'; expected some of beta_m_per_V, f0n_N_per_m, delta, length_um, "
-                       "width_um, boundary_offset_um, response_lag_ms");
+      throw UsageError(
+          "--fit: unknown parameter '" + name.substr(0, 60) +
+          "'; expected some of beta_m_per_V, f0n_N_per_m, delta, length_um, "
+          "width_um, boundary_offset_um, response_lag_ms, sway_omega_rad_per_s, sway_amplitude");
     }
     for (calibration::Parameter q : fit)
       if (q == *p) throw UsageError("--fit: '" + name + "' given twice");
@@ -68,7 +72,7 @@ double Displayed(const std::string& name, double si) {
   return si;
 }
 
-std::string CellYaml(const model::CellParameters& c, double lag) {
+std::string CellYaml(const model::CellParameters& c, const calibration::TrackModel& m) {
   std::ostringstream os;
   os.precision(9);
   os << "# The fitted cell (galvaplan calibrate): paste into a scenario.\n"
@@ -81,9 +85,14 @@ std::string CellYaml(const model::CellParameters& c, double lag) {
      << "  beta_m_per_V: " << c.beta << "\n"
      << "  f0n_N_per_m: " << c.f0n << "\n"
      << "  delta: " << c.delta << "\n";
-  if (lag > 0.0) {
-    os << "# The field's response lag belongs to the plant (plant.response_lag_ms): " << lag * 1e3
-       << " ms\n";
+  if (m.response_lag > 0.0 || m.sway) {
+    os << "# The plant's (plant: block):";
+    if (m.response_lag > 0.0) os << " response_lag_ms: " << m.response_lag * 1e3;
+    if (m.sway) {
+      os << " sway_omega_rad_per_s: " << m.sway_angular_velocity
+         << " sway_amplitude: " << m.sway_amplitude;
+    }
+    os << "\n";
   }
   return os.str();
 }
@@ -116,7 +125,10 @@ int RunCalibrate(const CalibrateFlags& o) {
   options.loss_scale = o.loss_scale;
   options.position_noise = o.position_noise_um * 1e-6;
   options.angle_noise = o.angle_noise_deg * std::numbers::pi / 180.0;
-  options.response_lag = o.response_lag_ms * 1e-3;
+  options.track_model.response_lag = o.response_lag_ms * 1e-3;
+  options.track_model.sway = o.sway;
+  options.track_model.sway_angular_velocity = o.sway_omega;
+  options.track_model.sway_amplitude = o.sway_amplitude;
   options.max_evaluations = o.max_evaluations;
   options.threads = o.threads;
   if (const std::string e = options.ValidationError(); !e.empty()) {
@@ -158,9 +170,12 @@ int RunCalibrate(const CalibrateFlags& o) {
   json rms = json::object(), poses = json::object();
   for (const auto& t : s.tracks) {
     rms[t.name] = t.rms_position_residual * 1e6;
-    poses[t.name] = {{"x_um", t.x0 * 1e6},
-                     {"y_um", t.y0 * 1e6},
-                     {"heading_deg", t.heading0 * 180.0 / std::numbers::pi}};
+    poses[t.name] = {{"x_um", t.pose.x0 * 1e6},
+                     {"y_um", t.pose.y0 * 1e6},
+                     {"heading_deg", t.pose.heading0 * 180.0 / std::numbers::pi}};
+    if (s.track_model.sway) {
+      poses[t.name]["sway_phase_deg"] = t.pose.sway_phase * 180.0 / std::numbers::pi;
+    }
   }
   json names = json::array();
   for (const auto& f : s.parameters)
@@ -179,15 +194,14 @@ int RunCalibrate(const CalibrateFlags& o) {
     std::ofstream j(summary_path);
     j << summary.dump(2) << "\n";
     std::ofstream y(cell_path);
-    y << CellYaml(s.cell, s.response_lag);
+    y << CellYaml(s.cell, s.track_model);
     // The measured and fitted paths for the plot.
     std::ofstream f(fit_path);
     f << "track,t_s,X_um,Y_um,fit_X_um,fit_Y_um\n";
     for (std::size_t k = 0; k < tracks.size(); ++k) {
       const auto& t = tracks[k];
       const auto& r = s.tracks[k];
-      const auto sim =
-          calibration::SimulateTrack(t, s.cell, s.response_lag, r.x0, r.y0, r.heading0);
+      const auto sim = calibration::SimulateTrack(t, s.cell, r.pose, s.track_model);
       const std::size_t stride = std::max<std::size_t>(1, t.size() / 2000);
       for (std::size_t i = 0; i < t.size(); i += stride) {
         f << k << "," << t.time[i] << "," << t.position[i].x() * 1e6 << ","
@@ -218,7 +232,8 @@ Command AddCalibrateCommand(CLI::App& parent) {
   app->add_option("tracks", o->tracks, "track files (CSV)")->required();
   app->add_option("--fit", o->fit,
                   "parameters to fit, comma-separated: beta_m_per_V, f0n_N_per_m, delta, "
-                  "length_um, width_um, boundary_offset_um, response_lag_ms")
+                  "length_um, width_um, boundary_offset_um, response_lag_ms, sway_omega_rad_per_s, "
+                  "sway_amplitude")
       ->capture_default_str();
   app->add_option("--cell", o->cell, "scenario whose cell: block is the initial cell (Table 1)");
   app->add_option("--algorithm", o->algorithm, "lbfgs, slsqp, mma (gradient) or bobyqa")
@@ -232,6 +247,13 @@ Command AddCalibrateCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--response-lag-ms", o->response_lag_ms,
                   "the field's response lag [ms]: fixed, or the initial value when fitted")
+      ->capture_default_str();
+  app->add_flag("--sway", o->sway,
+                "model the spiral sway of Sec. 3.5 (each track gets a phase); needed to fit "
+                "sway_omega_rad_per_s or sway_amplitude");
+  app->add_option("--sway-omega-rad-per-s", o->sway_omega, "the sway's omega: fixed or initial")
+      ->capture_default_str();
+  app->add_option("--sway-amplitude", o->sway_amplitude, "the sway's V_Ybar / V_Xbar")
       ->capture_default_str();
   app->add_option("--max-evaluations", o->max_evaluations, "NLopt's evaluation limit")
       ->capture_default_str();

@@ -7,7 +7,9 @@
 // F and τ from the Ludloff closed form (ludloff_forces.hpp) at f0n(1 + β|E_c|), and, with a
 // response lag τ_r, the field the cell acts on E_c ← E_a + (E_c − E_a) e^(−h/τ_r) (E_c starts at
 // the first sample's field). The midpoint rule with sub-steps of at most `max_step` (1 ms; its
-// error, ~1e-4 of the path, is far below a tracker's noise).
+// error, ~1e-4 of the path, is far below a tracker's noise). With the sway (TrackModel::sway) the
+// forces act at the body axis b = φ + arctan(−ω V_Ȳ sin(ω t + θ)) (Sec. 3.5, V_X̄ = 1), the
+// measured angle is compared with b, and each track's phase θ joins its pose.
 //
 // The objective. With σ_p and σ_a the tracker's noise (position per axis, angle), the scaled
 // residuals at every sample i of every track are
@@ -48,12 +50,42 @@
 
 namespace galvaplan::calibration {
 
-enum class Parameter { kBeta, kF0n, kDelta, kLength, kWidth, kBoundaryOffset, kResponseLag };
+enum class Parameter {
+  kBeta,
+  kF0n,
+  kDelta,
+  kLength,
+  kWidth,
+  kBoundaryOffset,
+  kResponseLag,
+  kSwayFrequency,
+  kSwayAmplitude
+};
 /// "beta_m_per_V", "f0n_N_per_m", "delta", "length_um", "width_um", "boundary_offset_um",
-/// "response_lag_ms" (the scenario schema's keys).
+/// "response_lag_ms", "sway_omega_rad_per_s", "sway_amplitude" (the scenario schema's keys, of
+/// its cell: and plant: blocks).
 const char* ParameterName(Parameter p);
 /// The parameter of that name, or empty.
 std::optional<Parameter> ParameterFromName(const std::string& name);
+
+/// What the simulated track is made of beyond the cell: the field's response lag and the sway.
+struct TrackModel {
+  double response_lag = 0.0;  ///< τ_r [s]: fixed, or the initial value when fitted
+  /// Model the spiral sway of Sec. 3.5 (the cilia act at b = φ + arctan(−ω V_Ȳ sin(ω t + θ)),
+  /// V_X̄ = 1; the measured angle is b); each track then has its phase θ as a fourth nuisance
+  /// parameter, found by a multistart.
+  bool sway = false;
+  double sway_angular_velocity = 2.0;  ///< ω [rad/s] (the paper: 2): fixed or initial
+  double sway_amplitude = 1.0;         ///< V_Ȳ / V_X̄ (the paper: 1): fixed or initial
+  double max_step = 1e-3;              ///< midpoint sub-step bound [s]
+};
+
+/// A track's initial pose and, with the sway, its phase.
+struct TrackPose {
+  double x0 = 0.0, y0 = 0.0;  ///< [m]
+  double heading0 = 0.0;      ///< the sway's mean axis φ0 [rad]
+  double sway_phase = 0.0;    ///< θ [rad]
+};
 
 struct CalibrationOptions {
   /// What to fit (at least one, no repeats). Default: β, f0n, δ (Table 1's estimates).
@@ -65,9 +97,10 @@ struct CalibrationOptions {
   double loss_scale = 3.0;                  ///< c, in units of σ
   double position_noise = 2e-6;             ///< σ_p [m]
   double angle_noise = 0.0349065850398866;  ///< σ_a [rad] (2°)
-  double response_lag = 0.0;                ///< the initial (or fixed) τ_r [s]
-  double max_step = 1e-3;                   ///< midpoint sub-step bound [s]
-  int heading_starts = 8;                   ///< multistart headings for a track without angles
+  /// The lag and the sway: fixed values, or the initial ones when fitted.
+  TrackModel track_model;
+  int heading_starts = 8;  ///< multistart headings for a track without angles
+  int phase_starts = 8;    ///< multistart sway phases per track (with the sway)
   int max_evaluations = 3000;
   double relative_tolerance = 1e-10;  ///< on the cost and on θ
   double correlation_warning = 0.99;
@@ -102,14 +135,14 @@ struct CalibrationSummary {
   Eigen::MatrixXd correlation;  ///< of `parameters`, in their order
   struct TrackResult {
     std::string name;
-    double x0 = 0.0, y0 = 0.0, heading0 = 0.0;  ///< fitted initial pose [m, rad]
-    double rms_position_residual = 0.0;         ///< [m], per axis
+    TrackPose pose;                      ///< the fitted initial pose
+    double rms_position_residual = 0.0;  ///< [m], per axis
     std::size_t samples = 0;
   };
   std::vector<TrackResult> tracks;
   std::vector<std::string> warnings;
   model::CellParameters cell;  ///< the initial cell with the fitted values
-  double response_lag = 0.0;   ///< [s]
+  TrackModel track_model;      ///< the fitted (or fixed) lag and sway
   double initial_cost = 0.0, final_cost = 0.0;
   int evaluations = 0;
   double solve_time = 0.0;  ///< [s]
@@ -125,17 +158,17 @@ struct SimulatedTrack {
   std::vector<Eigen::Vector2d> position;
   std::vector<double> heading;
 };
+/// The heading is the body axis b (with the sway when modelled).
 SimulatedTrack SimulateTrack(const Track& track, const model::CellParameters& cell,
-                             double response_lag, double x0, double y0, double heading0,
-                             double max_step = 1e-3);
+                             const TrackPose& pose, const TrackModel& track_model = {});
 
-/// The objective above at the cell `cell` (response lag `response_lag`) and the tracks' initial
-/// poses (x0, y0, heading0 each); with `gradient`, its gradient with respect to options.fit (in
-/// SI units, in that order) and then each track's pose. Throws like Calibrate.
+/// The objective above at the cell `cell` (with options.track_model's lag and sway) and the tracks'
+/// poses; with `gradient`, its gradient with respect to options.fit (in SI units, in that order)
+/// and then each track's pose (x0, y0, heading0, and the phase with the sway). Throws like
+/// Calibrate.
 double CalibrationObjective(const std::vector<Track>& tracks, const model::CellParameters& cell,
-                            double response_lag,
-                            const std::vector<std::array<double, 3>>& initial_poses,
-                            const CalibrationOptions& options, Eigen::VectorXd* gradient = nullptr);
+                            const std::vector<TrackPose>& poses, const CalibrationOptions& options,
+                            Eigen::VectorXd* gradient = nullptr);
 
 /// Fits options.fit (and every track's initial pose) to `tracks`, starting from `initial`.
 /// Throws std::invalid_argument for invalid options, no tracks, or an invalid initial cell, and
