@@ -1,7 +1,7 @@
-// The off-axis propulsion maximum and the chattering it invites (docs/architecture.md, model facts, docs/model.md):
-// a field flipping between ±75° about the heading faster than the cell turns drives it at the
-// off-axis speed. Reference speeds from an independent implementation (the field-rate issue):
-// 1649 µm/s at 50 Hz, 1600 µm/s at 10 Hz, for a square wave of that frequency at 5 V/cm.
+// The off-axis propulsion maximum and the chattering it invites (docs/architecture.md, model facts,
+// docs/model.md): a field flipping between ±75° about the heading faster than the cell turns drives
+// it at the off-axis speed. Reference speeds from an independent implementation (the field-rate
+// issue): 1649 µm/s at 50 Hz, 1600 µm/s at 10 Hz, for a square wave of that frequency at 5 V/cm.
 #include <gtest/gtest.h>
 
 #include <cmath>

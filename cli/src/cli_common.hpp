@@ -1,4 +1,5 @@
-// Shared pieces of the `galvaplan` command: exit statuses (docs/architecture.md, the command line) and usage errors.
+// Shared pieces of the `galvaplan` command: exit statuses (docs/architecture.md, the command line)
+// and usage errors.
 #pragma once
 
 #include <stdexcept>

@@ -1,5 +1,6 @@
-// The output files shared by `plan` and `verify --report` (docs/architecture.md, the command line): schedule.csv,
-// trajectory.csv (the full-model simulation), summary.json and plot.png, written together.
+// The output files shared by `plan` and `verify --report` (docs/architecture.md, the command line):
+// schedule.csv, trajectory.csv (the full-model simulation), summary.json and plot.png, written
+// together.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -29,7 +30,8 @@ void WriteTrajectoryCsv(std::ostream& out, const model::SimulationResult<State>&
 /// The scenario's start, chamber, obstacles and waypoints in file units (for plots).
 nlohmann::json ScenarioGeometryJson(const model::Scenario& scenario);
 
-/// summary.json (docs/architecture.md, the command line, plus the field-rate keys and the scenario's geometry for plots).
+/// summary.json (docs/architecture.md, the command line, plus the field-rate keys and the
+/// scenario's geometry for plots).
 nlohmann::json SummaryJson(const model::Scenario& scenario, const model::FieldSchedule& schedule,
                            const model::VerificationReport& report, const PlanInfo& info);
 

@@ -1,4 +1,5 @@
-// The applied field as a lab-frame vector and the cell's angle relative to it (docs/architecture.md, units and conventions).
+// The applied field as a lab-frame vector and the cell's angle relative to it
+// (docs/architecture.md, units and conventions).
 //
 //   E = (Ex, Ey) [V/m],  |E| = √(Ex² + Ey²),  ψ = atan2(Ey, Ex)
 //   relative angle φ_rel = wrap(φ − ψ) ∈ (−π, π],  φ the heading of the cell axis.

@@ -1,4 +1,5 @@
-// A field schedule: the applied field E(t) as a function of time (docs/architecture.md, file formats).
+// A field schedule: the applied field E(t) as a function of time (docs/architecture.md, file
+// formats).
 //
 // Rows (t_k, E_k), times non-decreasing from t_0 = 0. Between rows of different times the field
 // is linear in t; two rows with the same time are a jump (the second value holds from t on, so

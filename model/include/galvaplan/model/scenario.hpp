@@ -1,6 +1,6 @@
 // A planning scenario: the cell, where it starts, the field it may be given, the chamber and
-// obstacles, and the waypoints to visit in order (docs/architecture.md, file formats). SI inside; the YAML file is in
-// µm, V/cm and degrees (scenario_reader.hpp reads it).
+// obstacles, and the waypoints to visit in order (docs/architecture.md, file formats). SI inside;
+// the YAML file is in µm, V/cm and degrees (scenario_reader.hpp reads it).
 //
 // Validation (Scenario::Validate) is the same for a scenario built in code and one read from a
 // file: every problem names its key in the file's terms (e.g. "waypoints[1].radius_um") and

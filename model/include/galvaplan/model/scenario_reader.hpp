@@ -1,6 +1,6 @@
-// Reading scenario files (YAML, docs/architecture.md, file formats). Every error names the file, the line and the key
-// and says what was expected: syntax errors, unknown keys (with the nearest known key), wrong
-// types, missing required keys, non-finite or absurd numbers, and everything
+// Reading scenario files (YAML, docs/architecture.md, file formats). Every error names the file,
+// the line and the key and says what was expected: syntax errors, unknown keys (with the nearest
+// known key), wrong types, missing required keys, non-finite or absurd numbers, and everything
 // Scenario::Validate() rejects.
 #pragma once
 

@@ -1,5 +1,6 @@
 // Unit conversions at the edges (files, command line, plots). Inside the library everything is
-// SI (docs/architecture.md, units and conventions): m, s, V/m, rad. Files and flags use µm, s, V/cm and degrees.
+// SI (docs/architecture.md, units and conventions): m, s, V/m, rad. Files and flags use µm, s, V/cm
+// and degrees.
 #pragma once
 
 #include <numbers>

@@ -1,4 +1,5 @@
-// The planning pipeline: one call from a scenario to a verified field schedule (docs/architecture.md, layout).
+// The planning pipeline: one call from a scenario to a verified field schedule
+// (docs/architecture.md, layout).
 //
 //   collocation       CollocationSolver from its default guess (straight legs at cruise speed)
 //   ompl              KinodynamicPlanner (OMPL) alone: feasible, not optimal
