@@ -8,6 +8,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The static libraries also go into the Python module (a shared object).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -57,12 +60,30 @@ add_library(galvaplan INTERFACE)
 add_library(galvaplan::galvaplan ALIAS galvaplan)
 target_link_libraries(galvaplan INTERFACE galvaplan::model galvaplan::optimal_control
                       galvaplan::planners galvaplan::control galvaplan::calibration)
+set_target_properties(galvaplan PROPERTIES EXPORT_NAME galvaplan)
+install(TARGETS galvaplan EXPORT galvaplanTargets)
+
+# The CMake package (docs/usage.md): cmake --install build --prefix P, then in a consumer
+# find_package(galvaplan CONFIG REQUIRED) with CMAKE_PREFIX_PATH=P.
+include(CMakePackageConfigHelpers)
+set(GALVAPLAN_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/galvaplan)
+install(EXPORT galvaplanTargets NAMESPACE galvaplan:: DESTINATION ${GALVAPLAN_CMAKE_DIR})
+configure_package_config_file(cmake/galvaplanConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfig.cmake INSTALL_DESTINATION ${GALVAPLAN_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfigVersion.cmake
+        DESTINATION ${GALVAPLAN_CMAKE_DIR})
 
 if(GALVAPLAN_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# After enable_testing(): it registers the pytest suite.
+add_subdirectory(python)
 
 if(GALVAPLAN_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -9,6 +9,9 @@ target_include_directories(galvaplan_calibration PUBLIC
   $<INSTALL_INTERFACE:include>)
 find_package(Threads REQUIRED)
 target_link_libraries(galvaplan_calibration PUBLIC galvaplan::model
-                      PRIVATE NLopt::nlopt Threads::Threads galvaplan_warnings)
+                      PRIVATE NLopt::nlopt Threads::Threads $<BUILD_INTERFACE:galvaplan_warnings>)
 target_compile_features(galvaplan_calibration PUBLIC cxx_std_20)
 set_target_properties(galvaplan_calibration PROPERTIES OUTPUT_NAME galvaplan_calibration)
+set_target_properties(galvaplan_calibration PROPERTIES EXPORT_NAME calibration)
+install(TARGETS galvaplan_calibration EXPORT galvaplanTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -26,6 +26,9 @@ target_include_directories(galvaplan_model PUBLIC
 find_package(Threads REQUIRED)
 find_package(Boost 1.71 REQUIRED)  # Boost.Geometry's rtree (header-only): obstacle_index.cpp
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads Boost::headers yaml-cpp galvaplan_warnings)
+target_link_libraries(galvaplan_model PUBLIC Eigen3::Eigen PRIVATE Threads::Threads Boost::headers yaml-cpp $<BUILD_INTERFACE:galvaplan_warnings>)
 target_compile_features(galvaplan_model PUBLIC cxx_std_20)
 set_target_properties(galvaplan_model PROPERTIES OUTPUT_NAME galvaplan_model)
+set_target_properties(galvaplan_model PROPERTIES EXPORT_NAME model)
+install(TARGETS galvaplan_model EXPORT galvaplanTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -19,4 +19,7 @@ target_include_directories(galvaplan_optimal_control PUBLIC
   $<INSTALL_INTERFACE:include>)
 # Ipopt stays private: no Ipopt type appears in a public header.
 target_link_libraries(galvaplan_optimal_control PUBLIC galvaplan::model
-                      PRIVATE PkgConfig::IPOPT galvaplan_warnings)
+                      PRIVATE PkgConfig::IPOPT $<BUILD_INTERFACE:galvaplan_warnings>)
+set_target_properties(galvaplan_optimal_control PROPERTIES EXPORT_NAME optimal_control)
+install(TARGETS galvaplan_optimal_control EXPORT galvaplanTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

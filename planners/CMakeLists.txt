@@ -17,4 +17,7 @@ target_include_directories(galvaplan_planners PUBLIC
 # OMPL stays private: no OMPL type appears in a public header.
 target_include_directories(galvaplan_planners SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(galvaplan_planners PUBLIC galvaplan::model galvaplan::optimal_control
-                      PRIVATE ${OMPL_LIBRARIES} galvaplan_warnings)
+                      PRIVATE ${OMPL_LIBRARIES} $<BUILD_INTERFACE:galvaplan_warnings>)
+set_target_properties(galvaplan_planners PROPERTIES EXPORT_NAME planners)
+install(TARGETS galvaplan_planners EXPORT galvaplanTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

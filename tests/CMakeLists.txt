@@ -73,3 +73,10 @@ target_compile_definitions(tracking_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT
 
 galvaplan_add_test(calibration_test calibration_test.cpp)
 target_link_libraries(calibration_test PRIVATE galvaplan::calibration)
+
+# The installed CMake package, used by a separate project (tests/consumer).
+add_test(NAME CMakePackage.AConsumerFindsItAndPlans
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(CMakePackage.AConsumerFindsItAndPlans PROPERTIES TIMEOUT 600)
