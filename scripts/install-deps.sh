@@ -16,6 +16,8 @@ packages=(
   # OMPL 1.5; its CMake config also wants Boost's serialization, filesystem and system libraries
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libnlopt-cxx-dev     # calibration: SLSQP, L-BFGS, MMA, BOBYQA
+  # the Python module (pybind11, numpy in and out), its tests (pytest) and sweeps on Dask
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-distributed
   # tests and benchmarks (Boost.Odeint is the independent reference and the baseline)
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   # make fuzz: libFuzzer comes with clang's runtime

@@ -1,0 +1,81 @@
+"""galvaplan: electric-field schedules that steer a Paramecium cell through waypoints, on the
+galvanotaxis model of Ogawa et al. (2006) — from Python.
+
+Units are the files' and the command line's: s, um, degrees, V/cm. Arrays are numpy float64
+with one row per sample:
+
+- a schedule: (n, 3) t_s, Ex_V_per_cm, Ey_V_per_cm
+- a trajectory: (n, 4) t_s, X_um, Y_um, phi_deg
+- a track (calibrate): (n, 6) t_s, X_um, Y_um, phi_deg, Ex_V_per_cm, Ey_V_per_cm (or (n, 5)
+  without phi_deg), or a track file's path
+
+A scenario is a galvaplan.Scenario (read_scenario), a path to a scenario file, or a dict with
+the file's keys. Bad input raises ValueError with the command line's message. The long calls
+(plan, verify, simulate, track, calibrate) release the GIL.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _galvaplan
+from ._galvaplan import Scenario, read_scenario
+
+__all__ = ["Scenario", "read_scenario", "plan", "PlanResult", "verify", "simulate", "track",
+           "calibrate"]
+
+
+@dataclass
+class PlanResult:
+    """What plan() returns: success (verified on the full model), the schedule, the full-model
+    trajectory and summary.json's keys as a dict."""
+
+    success: bool
+    message: str
+    schedule: np.ndarray
+    trajectory: np.ndarray
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def duration_s(self):
+        return float(self.schedule[-1, 0]) if len(self.schedule) else 0.0
+
+
+def plan(scenario, method="collocation", seed=1, horizon_waypoints=3):
+    """Plans the scenario (collocation, ompl or ompl+collocation) and verifies the schedule on
+    the full model: a PlanResult."""
+    r = _galvaplan.plan(scenario, method=method, seed=seed, horizon_waypoints=horizon_waypoints)
+    return PlanResult(r["success"], r["message"], r["schedule"], r["trajectory"], r["summary"])
+
+
+def verify(scenario, schedule):
+    """Verifies a schedule ((n, 3) array) on the full model: {passed, trajectory, summary}."""
+    return _galvaplan.verify(scenario, np.asarray(schedule, dtype=float))
+
+
+def simulate(scenario, schedule, model="full", rate_hz=1000.0, duration_s=0.0):
+    """Simulates a schedule from the scenario's start: the (n, 4) trajectory."""
+    return _galvaplan.simulate(scenario, np.asarray(schedule, dtype=float), model=model,
+                               rate_hz=rate_hz, duration_s=duration_s)
+
+
+def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=None,
+          replan_period_ms=100.0):
+    """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
+    success_fraction, success_ci95, failures, completion_time_s, ..."""
+    if schedule is not None:
+        schedule = np.asarray(schedule, dtype=float)
+    return _galvaplan.track(scenario, controller=controller, cells=cells, seed=seed,
+                            threads=threads, schedule=schedule,
+                            replan_period_ms=replan_period_ms)
+
+
+def calibrate(tracks, fit=("beta_m_per_V", "f0n_N_per_m", "delta"), cell=None,
+              algorithm="lbfgs", loss="squared", position_noise_um=2.0, angle_noise_deg=2.0,
+              sway=False):
+    """Fits the cell's parameters to tracks (arrays or track files): a dict with parameters
+    ({name: {value, std_error, initial}}, SI), correlation, rms_residual_um, warnings, ..."""
+    tracks = [t if isinstance(t, str) or hasattr(t, "__fspath__") else np.asarray(t, dtype=float)
+              for t in tracks]
+    return _galvaplan.calibrate(tracks, fit=list(fit), cell=cell, algorithm=algorithm, loss=loss,
+                                position_noise_um=position_noise_um,
+                                angle_noise_deg=angle_noise_deg, sway=sway)
