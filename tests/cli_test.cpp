@@ -225,3 +225,19 @@ TEST_F(CliTest, ReproduceUnknownFigureExitsTwoAndWritesNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+// plan --no-plot writes the schedule, trajectory and summary, and no plot (the plot's Python
+// process is most of a plan's wall time).
+TEST_F(CliTest, PlanWithoutThePlotWritesTheRest) {
+  const Result r = RunCli("plan " + kExamples + "/scenarios/turn90.yaml --no-plot --out " +
+                          Out("plan"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"schedule.csv", "trajectory.csv", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(Out("plan") + "/" + f)) << f;
+  EXPECT_FALSE(std::filesystem::exists(Out("plan") + "/plot.png"));
+  EXPECT_EQ(r.output.find("plot:"), std::string::npos) << r.output;
+}
+
+}  // namespace

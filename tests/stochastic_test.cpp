@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "galvaplan/model/monte_carlo.hpp"
 #include "galvaplan/model/sway.hpp"
@@ -167,6 +170,38 @@ TEST(MonteCarlo, RejectsInvalidOptions) {
   o = {};
   o.shape.length_sd = -1.0;
   EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace galvaplan::model
+
+namespace galvaplan::model {
+namespace {
+
+// Progress is reported through the callback, on the calling thread, ending at (n, n); the
+// library draws nothing itself.
+TEST(MonteCarlo, ReportsProgressThroughItsCallback) {
+  SimulationOptions so;
+  so.duration = 0.5;
+  so.output_interval = 0.01;
+  MonteCarloOptions o;
+  o.cells = 12;
+  o.threads = 2;
+  std::vector<std::pair<int, int>> calls;
+  const auto caller = std::this_thread::get_id();
+  bool same_thread = true;
+  o.progress = [&](int done, int total) {
+    calls.emplace_back(done, total);
+    same_thread = same_thread && std::this_thread::get_id() == caller;
+  };
+  const auto cells = RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, 0),
+                                   FieldSchedule::Constant(FieldVector(500, 0)), so, o);
+  ASSERT_EQ(cells.size(), 12u);
+  ASSERT_FALSE(calls.empty());
+  EXPECT_EQ(calls.back(), std::make_pair(12, 12));
+  for (std::size_t i = 1; i < calls.size(); ++i)
+    EXPECT_LE(calls[i - 1].first, calls[i].first);
+  EXPECT_TRUE(same_thread);
 }
 
 }  // namespace

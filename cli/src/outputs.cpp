@@ -105,12 +105,11 @@ nlohmann::json SummaryJson(const Scenario& scenario, const FieldSchedule& schedu
 
 void WritePlanOutputs(const std::string& dir, const Scenario& scenario,
                       const FieldSchedule& schedule, const VerificationReport& report,
-                      const PlanInfo& info) {
+                      const PlanInfo& info, bool plot) {
   StagedDirectory out(dir);
   const std::string schedule_path = out.Stage("schedule.csv");
   const std::string trajectory_path = out.Stage("trajectory.csv");
   const std::string summary_path = out.Stage("summary.json");
-  const std::string plot_path = out.Stage("plot.png");
   {
     std::ofstream f(schedule_path);
     schedule.WriteCsv(f);
@@ -120,8 +119,10 @@ void WritePlanOutputs(const std::string& dir, const Scenario& scenario,
     j << SummaryJson(scenario, schedule, report, info).dump(2) << "\n";
     if (!f || !t || !j) throw std::runtime_error("cannot write the outputs in " + dir);
   }
-  RunPlotScript("plot_plan.py", {"--summary", summary_path, "--trajectory", trajectory_path,
-                                 "--schedule", schedule_path, "--out", plot_path});
+  if (plot) {
+    RunPlotScript("plot_plan.py", {"--summary", summary_path, "--trajectory", trajectory_path,
+                                   "--schedule", schedule_path, "--out", out.Stage("plot.png")});
+  }
   out.Commit();
 }
 

@@ -35,10 +35,11 @@ nlohmann::json ScenarioGeometryJson(const model::Scenario& scenario);
 nlohmann::json SummaryJson(const model::Scenario& scenario, const model::FieldSchedule& schedule,
                            const model::VerificationReport& report, const PlanInfo& info);
 
-/// Writes the four files into `dir` atomically (all or none). Throws UsageError for a bad
-/// directory, std::runtime_error if writing or plotting fails.
+/// Writes the four files into `dir` atomically (all or none; without `plot`, the three CSV
+/// and JSON files: the plot's Python process is most of a plan's wall time). Throws UsageError
+/// for a bad directory, std::runtime_error if writing or plotting fails.
 void WritePlanOutputs(const std::string& dir, const model::Scenario& scenario,
                       const model::FieldSchedule& schedule, const model::VerificationReport& report,
-                      const PlanInfo& info);
+                      const PlanInfo& info, bool plot = true);
 
 }  // namespace galvaplan::cli

@@ -30,6 +30,7 @@ struct PlanFlags {
   std::uint64_t seed = 1;
   std::vector<std::string> ipopt_options;
   bool verbose = false;
+  bool no_plot = false;
 };
 
 int RunPlan(const PlanFlags& o) {
@@ -103,9 +104,9 @@ int RunPlan(const PlanFlags& o) {
   if (o.verbose) std::cout << result.summary.FullReport();
   std::cout << result.verification.FullReport();
   const PlanInfo info{o.method, "success", result.summary.solve_time, result.summary.iterations};
-  WritePlanOutputs(o.out, scenario, result.schedule, result.verification, info);
-  std::cout << result.summary.BriefReport() << "\nschedule: " << o.out
-            << "/schedule.csv\nplot:     " << o.out << "/plot.png\n";
+  WritePlanOutputs(o.out, scenario, result.schedule, result.verification, info, !o.no_plot);
+  std::cout << result.summary.BriefReport() << "\nschedule: " << o.out << "/schedule.csv\n";
+  if (!o.no_plot) std::cout << "plot:     " << o.out << "/plot.png\n";
   return kExitSuccess;
 }
 
@@ -141,6 +142,7 @@ Command AddPlanCommand(CLI::App& parent) {
   app->add_option("--ipopt-option", o->ipopt_options,
                   "an Ipopt option for the collocation solver, NAME=VALUE (repeatable)");
   app->add_flag("--verbose", o->verbose, "print Ipopt's iteration log and OMPL's messages");
+  app->add_flag("--no-plot", o->no_plot, "do not draw plot.png (the plot is most of the wall time)");
   return {app, [o] { return RunPlan(*o); }};
 }
 

@@ -17,6 +17,7 @@
 #include "galvaplan/model/monte_carlo.hpp"
 #include "galvaplan/model/units.hpp"
 #include "plotting.hpp"
+#include "progress_bar.hpp"
 #include "staged_directory.hpp"
 
 namespace galvaplan::cli {
@@ -76,7 +77,8 @@ std::string Figure8(std::uint64_t seed, double noise_magnitude) {
   mc.cells = 10;
   mc.seed = seed;
   mc.sway_parameters.noise_magnitude = noise_magnitude;
-  mc.progress = true;
+  ProgressBar bar;
+  mc.progress = [&bar](int done, int total) { bar.Update(done, total); };
   const auto cells =
       RunMonteCarlo(CellParameters{}, FullDynamics::AtRest(0, 0, std::numbers::pi),
                     FieldSchedule::Constant(FieldVector(FromVoltsPerCentimetre(5.0), 0)), so, mc);

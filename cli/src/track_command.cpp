@@ -25,6 +25,7 @@
 #include "inputs.hpp"
 #include "outputs.hpp"
 #include "plotting.hpp"
+#include "progress_bar.hpp"
 #include "staged_directory.hpp"
 
 namespace galvaplan::cli {
@@ -134,26 +135,6 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
           {"plant", PlantJson(scenario.plant)},
           {"scenario", ScenarioGeometryJson(scenario)}};
 }
-
-class ProgressBar {
- public:
-  ProgressBar() : enabled_(::isatty(STDERR_FILENO) != 0) {}
-  void Update(int done, int total) {
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    const int width = 40, filled = total > 0 ? width * done / total : width;
-    std::fprintf(stderr, "\r[%.*s%*s] %d/%d cells", filled,
-                 "########################################", width - filled, "", done, total);
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool enabled_;
-  std::chrono::steady_clock::time_point last_{};
-};
 
 int RunTrack(const TrackFlags& o) {
   if (o.controller != "open-loop" && o.controller != "point" && o.controller != "tracking" &&

@@ -1,7 +1,5 @@
 #include "galvaplan/model/monte_carlo.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -51,19 +49,6 @@ double DrawSwayPhase(std::uint64_t seed, std::uint64_t index) {
   return std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
 }
 
-namespace {
-
-void DrawProgress(int done, int total, double elapsed) {
-  const int width = 40;
-  const int filled = total > 0 ? width * done / total : width;
-  std::fprintf(stderr, "\r[%.*s%*s] %d/%d cells, %.1f s", filled,
-               "########################################", width - filled, "", done, total,
-               elapsed);
-  std::fflush(stderr);
-}
-
-}  // namespace
-
 void RunMonteCarlo(const CellParameters& base, const FullDynamics::State& start,
                    const FieldSchedule& schedule, const SimulationOptions& simulation,
                    const MonteCarloOptions& options, const CellVisitor& visit,
@@ -103,22 +88,18 @@ void RunMonteCarlo(const CellParameters& base, const FullDynamics::State& start,
     }
   };
 
-  const bool bar = options.progress && ::isatty(STDERR_FILENO);
-  const auto t0 = std::chrono::steady_clock::now();
+  const bool report = static_cast<bool>(options.progress);
   std::vector<std::thread> pool;
   for (int k = 1; k < threads; ++k)
     pool.emplace_back(work);
-  if (bar) {
-    // The calling thread draws the bar; the pool does the work.
+  if (report) {
+    // The calling thread reports; the pool does the work.
     if (threads == 1) pool.emplace_back(work);
     while (done.load() < n) {
-      DrawProgress(done.load(), n,
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      options.progress(done.load(), n);
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    DrawProgress(n, n,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    std::fprintf(stderr, "\n");
+    options.progress(n, n);
   } else {
     work();
   }

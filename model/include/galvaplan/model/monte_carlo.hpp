@@ -33,7 +33,9 @@ struct MonteCarloOptions {
   /// sway_parameters.phase (the paper's formula: 0), so the spiral is the same in every cell.
   bool random_phase = true;
   ShapeVariation shape;
-  bool progress = false;  ///< draw a progress bar on stderr (only when it is a terminal)
+  /// Called on the calling thread with (cells done, cells) about every 100 ms and once at the
+  /// end, for a progress display (the library prints nothing itself); may be empty.
+  std::function<void(int, int)> progress;
 
   /// Throws std::invalid_argument naming the option when invalid.
   void Validate() const;
