@@ -212,6 +212,8 @@ INSTANTIATE_TEST_SUITE_P(
                                "--controller point --schedule " GALVAPLAN_SOURCE_DIR
                                "/examples/schedules/straight.csv",
                                "--schedule is for --controller open-loop, tracking or"},
+                      BadTrack{"BadReserve", "--controller tracking --reserve-turn 2",
+                               "--reserve-*: tracking reserve: turn_reserve"},
                       BadTrack{"ZeroReplanPeriod",
                                "--controller receding-horizon "
                                "--replan-period-ms 0",

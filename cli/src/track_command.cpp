@@ -45,6 +45,9 @@ struct TrackFlags {
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
   bool track_files = false;
+  double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
+  double reserve_turn = -1.0;
+  double reserve_waypoint = -1.0;
   bool no_plot = false;
   // Plant overrides (file units).
   std::optional<std::string> sway;
@@ -186,7 +189,15 @@ int RunTrack(const TrackFlags& o) {
   // with the default reserve, half of it, then none.
   control::TrackingReserve reserve;
   if (tracked && !schedule) {
-    const control::TrackingReserve full;
+    control::TrackingReserve full;
+    if (o.reserve_clearance_um >= 0.0) full.clearance = o.reserve_clearance_um * 1e-6;
+    if (o.reserve_turn >= 0.0) full.turn_reserve = o.reserve_turn;
+    if (o.reserve_waypoint >= 0.0) full.waypoint_fraction = o.reserve_waypoint;
+    try {
+      full.Validate();
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--reserve-*: ") + e.what());
+    }
     control::TrackingReserve half = full;
     half.waypoint_fraction = 0.75;
     half.clearance *= 0.5;
@@ -358,6 +369,15 @@ Command AddTrackCommand(CLI::App& parent) {
                   "receding-horizon: time between re-plans [ms]")
       ->capture_default_str();
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
+  app->add_option("--reserve-clearance-um", o->reserve_clearance_um,
+                  "tracking, receding-horizon: the plan's extra clearance from obstacles and walls "
+                  "[um] (default 25)");
+  app->add_option("--reserve-turn", o->reserve_turn,
+                  "tracking, receding-horizon: share of the turning authority the plan keeps "
+                  "back (default 0.25)");
+  app->add_option("--reserve-waypoint", o->reserve_waypoint,
+                  "tracking, receding-horizon: the plan reaches waypoints within this fraction "
+                  "of their radius (default 0.5)");
   app->add_flag("--track-files", o->track_files,
                 "also write each cell as DIR/track_NNNNNN.csv (a track file for calibrate: the "
                 "true centre, body angle and applied field at every --trajectory-every tick)");
