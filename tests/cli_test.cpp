@@ -1,5 +1,6 @@
 // End-to-end tests of the `galvaplan` command: exit statuses, messages, and no partial output.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <sys/wait.h>
 #include "cli_support.hpp"
@@ -231,13 +232,71 @@ namespace {
 // plan --no-plot writes the schedule, trajectory and summary, and no plot (the plot's Python
 // process is most of a plan's wall time).
 TEST_F(CliTest, PlanWithoutThePlotWritesTheRest) {
-  const Result r = RunCli("plan " + kExamples + "/scenarios/turn90.yaml --no-plot --out " +
-                          Out("plan"));
+  const Result r =
+      RunCli("plan " + kExamples + "/scenarios/turn90.yaml --no-plot --out " + Out("plan"));
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* f : {"schedule.csv", "trajectory.csv", "summary.json"})
     EXPECT_TRUE(std::filesystem::exists(Out("plan") + "/" + f)) << f;
   EXPECT_FALSE(std::filesystem::exists(Out("plan") + "/plot.png"));
   EXPECT_EQ(r.output.find("plot:"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+// Flags whose types alone accepted nonsense: each is refused before any work, exit 2.
+INSTANTIATE_TEST_SUITE_P(
+    Planning, CliBadFlags,
+    ::testing::Values(
+        BadFlags{"NegativeSeed",
+                 "plan " GALVAPLAN_SOURCE_DIR
+                 "/examples/scenarios/turn90.yaml --seed -1 --out {out}",
+                 "--seed: must be an integer in [0, 18446744073709551615], got '-1'"},
+        BadFlags{"HugeSeed",
+                 "plan " GALVAPLAN_SOURCE_DIR
+                 "/examples/scenarios/turn90.yaml --seed 99999999999999999999999 --out {out}",
+                 "--seed: must be an integer"},
+        BadFlags{"TrackSeed",
+                 "track " GALVAPLAN_SOURCE_DIR
+                 "/examples/scenarios/turn90.yaml --seed 1.5 --out {out}",
+                 "--seed: must be an integer"},
+        BadFlags{"ZeroIntervals",
+                 "plan " GALVAPLAN_SOURCE_DIR
+                 "/examples/scenarios/turn90.yaml --intervals-per-leg 0 --out {out}",
+                 "--intervals-per-leg must be in [2, 5000], got 0"},
+        BadFlags{"UnavailableLinearSolver",
+                 "plan " GALVAPLAN_SOURCE_DIR
+                 "/examples/scenarios/turn90.yaml --ipopt-option linear_solver=ma57 --out {out}",
+                 "linear_solver = \"ma57\" is not available"}),
+    [](const ::testing::TestParamInfo<BadFlags>& p) { return std::string(p.param.name); });
+
+// `plan --out` naming an existing file is refused before planning: no report is printed.
+TEST_F(CliTest, PlanChecksItsOutputBeforeTheWork) {
+  const std::string file = Out("existing");
+  std::ofstream(file) << "keep me\n";
+  const Result r = RunCli("plan " + kExamples + "/scenarios/turn90.yaml --out " + file);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("exists and is not a directory"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("collocation: success"), std::string::npos) << r.output;
+}
+
+// An output that exists and is not a regular file is never replaced by one.
+TEST_F(CliTest, OutputsNeverReplaceAFifo) {
+  const std::string fifo = Out("fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const Result r = RunCli("simulate " + kExamples + "/scenarios/straight.yaml --schedule " +
+                          kExamples + "/schedules/straight.csv --out " + fifo);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("exists and is not a regular file"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+}
+
+// An endless input is read up to 64 MiB, then refused naming the file.
+TEST_F(CliTest, AnEndlessScheduleIsRefusedNamingIt) {
+  const Result r = RunCli("verify " + kExamples + "/scenarios/straight.yaml --schedule /dev/zero");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("/dev/zero: larger than 64 MiB"), std::string::npos) << r.output;
 }
 
 }  // namespace

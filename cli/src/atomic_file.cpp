@@ -12,8 +12,15 @@ namespace galvaplan::cli {
 AtomicFile::AtomicFile(std::string path)
     : path_(std::move(path)), temp_path_(path_ + ".tmp." + std::to_string(::getpid())) {
   if (path_.empty()) throw UsageError("output path is empty");
-  if (std::filesystem::is_directory(path_)) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::symlink_status(path_, ec);
+  if (std::filesystem::is_directory(st)) {
     throw UsageError("output path '" + path_ + "' is a directory; expected a file name");
+  }
+  // Never replace what is not a regular file (a FIFO, a device such as /dev/null, a symlink)
+  // with one: the rename would destroy it.
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+    throw UsageError("output path '" + path_ + "' exists and is not a regular file");
   }
   out_.open(temp_path_, std::ios::out | std::ios::trunc);
   if (!out_) {

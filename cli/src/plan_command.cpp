@@ -13,6 +13,8 @@
 #include "galvaplan/planners/pipeline.hpp"
 #include "inputs.hpp"
 #include "outputs.hpp"
+#include "staged_directory.hpp"
+#include "validators.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -24,7 +26,7 @@ struct PlanFlags {
   std::string scheme = "hermite-simpson";
   std::string guess = "steered";
   std::string planner = "rrt";
-  int intervals = 0;
+  int intervals = -1;  // not given: the solver's default (20)
   int horizon = planners::PlanOptions{}.horizon_waypoints;
   double time_limit = 10.0;
   std::uint64_t seed = 1;
@@ -48,8 +50,9 @@ int RunPlan(const PlanFlags& o) {
   if (!planners::ParseAlgorithm(o.planner, &options.kinodynamic.algorithm)) {
     throw UsageError("--planner must be rrt, kpiece1, sst, est or pdst, got '" + o.planner + "'");
   }
-  if (o.intervals != 0 && (o.intervals < 2 || o.intervals > 5000)) {
-    throw UsageError("--intervals-per-leg must be in [2, 5000]");
+  if (o.intervals != -1 && (o.intervals < 2 || o.intervals > 5000)) {
+    throw UsageError("--intervals-per-leg must be in [2, 5000], got " +
+                     std::to_string(o.intervals));
   }
   if (o.horizon < 0 || o.horizon == 1 || o.horizon > 10000) {
     throw UsageError("--horizon-waypoints must be 0 (the whole route) or in [2, 10000], got " +
@@ -59,6 +62,7 @@ int RunPlan(const PlanFlags& o) {
     throw UsageError("--time-limit must be in (0, 3600] s");
   }
   const model::Scenario scenario = LoadScenario(o.scenario);
+  CheckOutputDirectory(o.out);  // before the work, not after it
   options.collocation.scheme =
       o.scheme == "trapezoidal"
           ? optimal_control::CollocationSolver::Options::Scheme::kTrapezoidal
@@ -138,11 +142,14 @@ Command AddPlanCommand(CLI::App& parent) {
                   "waypoints, from the state the last kept leg ends in (0: the whole route in one "
                   "problem)")
       ->capture_default_str();
-  app->add_option("--seed", o->seed, "seed of the sampling-based planner")->capture_default_str();
+  app->add_option("--seed", o->seed, "seed of the sampling-based planner")
+      ->check(SeedValidator())
+      ->capture_default_str();
   app->add_option("--ipopt-option", o->ipopt_options,
                   "an Ipopt option for the collocation solver, NAME=VALUE (repeatable)");
   app->add_flag("--verbose", o->verbose, "print Ipopt's iteration log and OMPL's messages");
-  app->add_flag("--no-plot", o->no_plot, "do not draw plot.png (the plot is most of the wall time)");
+  app->add_flag("--no-plot", o->no_plot,
+                "do not draw plot.png (the plot is most of the wall time)");
   return {app, [o] { return RunPlan(*o); }};
 }
 

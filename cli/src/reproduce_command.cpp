@@ -19,6 +19,7 @@
 #include "plotting.hpp"
 #include "progress_bar.hpp"
 #include "staged_directory.hpp"
+#include "validators.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -212,7 +213,9 @@ Command AddReproduceCommand(CLI::App& parent) {
       "field reversal). Writes DIR/figN.csv and DIR/figN.png.");
   app->add_option("--figure", o->figure, "figure: 5, 6, 7, 8, 9a, 9b, 10a, 10b or 12")->required();
   app->add_option("--out", o->out, "output directory (created if missing)")->required();
-  app->add_option("--seed", o->seed, "seed of the noisy trials (figure 8)")->capture_default_str();
+  app->add_option("--seed", o->seed, "seed of the noisy trials (figure 8)")
+      ->check(SeedValidator())
+      ->capture_default_str();
   app->add_option("--noise-magnitude", o->noise_magnitude,
                   "brown-noise magnitude sigma [1/sqrt(s)] of figure 8 (paper: 8e-9)")
       ->capture_default_str();

@@ -13,6 +13,7 @@
 #include "galvaplan/model/units.hpp"
 #include "inputs.hpp"
 #include "outputs.hpp"
+#include "validators.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -88,7 +89,9 @@ Command AddSimulateCommand(CLI::App& parent) {
   app->add_option("--out", o->out, "trajectory CSV to write")->required();
   app->add_option("--model", o->model, "full (Eq. 10) or overdamped")->capture_default_str();
   app->add_flag("--noise", o->noise, "spiral sway and brown noise of Sec. 3.5");
-  app->add_option("--seed", o->seed, "seed of the noise")->capture_default_str();
+  app->add_option("--seed", o->seed, "seed of the noise")
+      ->check(SeedValidator())
+      ->capture_default_str();
   app->add_option("--duration-s", o->duration_s, "simulated time [s] (default: the schedule's)");
   app->add_option("--output-rate-hz", o->rate_hz, "rows per second of the trajectory")
       ->capture_default_str();

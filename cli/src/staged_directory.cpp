@@ -12,6 +12,19 @@ namespace galvaplan::cli {
 
 namespace fs = std::filesystem;
 
+void CheckOutputDirectory(const std::string& dir) {
+  if (dir.empty()) throw UsageError("output directory is empty");
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      throw UsageError("output directory '" + dir + "' exists and is not a directory");
+    }
+    if (::access(dir.c_str(), W_OK) != 0) {
+      throw UsageError("output directory '" + dir + "' is not writable");
+    }
+  }
+}
+
 StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
   if (dir_.empty()) throw UsageError("output directory is empty");
   std::error_code ec;
@@ -41,6 +54,12 @@ StagedDirectory::~StagedDirectory() {
 }
 
 std::string StagedDirectory::Stage(const std::string& name) {
+  // Never replace what is not a regular file (a FIFO, a device, a symlink) with one.
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(Target(name), ec);
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    throw UsageError("output '" + Target(name) + "' exists and is not a regular file");
+  }
   const std::string temp = dir_ + "/." + name + ".tmp." + std::to_string(::getpid());
   staged_.emplace_back(temp, Target(name));
   return temp;

@@ -9,6 +9,10 @@
 
 namespace galvaplan::cli {
 
+/// Throws UsageError when `dir` cannot be an output directory (it exists and is not a
+/// directory, or is not writable); creates nothing. For commands to call before their work.
+void CheckOutputDirectory(const std::string& dir);
+
 class StagedDirectory {
  public:
   /// Creates `dir` if it does not exist. Throws UsageError if it cannot, or if it is a file.

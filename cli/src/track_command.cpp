@@ -27,6 +27,7 @@
 #include "plotting.hpp"
 #include "progress_bar.hpp"
 #include "staged_directory.hpp"
+#include "validators.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -359,6 +360,7 @@ Command AddTrackCommand(CLI::App& parent) {
                   "schedule for open-loop (CSV); default: plan the scenario with collocation");
   app->add_option("--cells", o->cells, "number of cells")->capture_default_str();
   app->add_option("--seed", o->seed, "seed of the run (cell i's draws depend on it and i only)")
+      ->check(SeedValidator())
       ->capture_default_str();
   app->add_option("--out", o->out, "output directory")->required();
   app->add_option("--threads", o->threads, "worker threads (0: all cores)")->capture_default_str();

@@ -11,6 +11,8 @@
 #include "galvaplan/model/verification.hpp"
 #include "inputs.hpp"
 #include "outputs.hpp"
+#include "staged_directory.hpp"
+#include "validators.hpp"
 
 namespace galvaplan::cli {
 namespace {
@@ -32,6 +34,7 @@ int RunVerify(const VerifyFlags& o) {
   }
   const Scenario scenario = LoadScenario(o.scenario);
   const FieldSchedule schedule = LoadSchedule(o.schedule);
+  if (!o.report_dir.empty()) CheckOutputDirectory(o.report_dir);  // before the work
   VerificationOptions options;
   options.monte_carlo_cells = o.monte_carlo;
   options.seed = o.seed;
@@ -63,7 +66,9 @@ Command AddVerifyCommand(CLI::App& parent) {
   app->add_option("--monte-carlo", o->monte_carlo,
                   "also simulate N noisy cells (Sec. 3.5) and report the fraction that reach "
                   "every waypoint");
-  app->add_option("--seed", o->seed, "seed of the Monte-Carlo run")->capture_default_str();
+  app->add_option("--seed", o->seed, "seed of the Monte-Carlo run")
+      ->check(SeedValidator())
+      ->capture_default_str();
   app->add_option("--report", o->report_dir,
                   "also write schedule.csv, trajectory.csv, summary.json and plot.png here");
   app->add_flag("--json", o->json, "print the summary as JSON");

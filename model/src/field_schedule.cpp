@@ -1,5 +1,7 @@
 #include "galvaplan/model/field_schedule.hpp"
 
+#include "read_text.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -199,18 +201,7 @@ FieldSchedule FieldSchedule::ParseCsv(const std::string& text, const std::string
 }
 
 FieldSchedule FieldSchedule::ReadCsv(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw ScheduleError(path + ": is a directory; expected a schedule file (CSV)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScheduleError(path + ": cannot open the schedule file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
-  if (text.find('\0') != std::string::npos) {
-    throw ScheduleError(path + ": contains a NUL byte; expected a CSV text file");
-  }
+  const std::string text = ReadTextFile<ScheduleError>(path, "a schedule file (CSV)");
   return ParseCsv(text, path);
 }
 

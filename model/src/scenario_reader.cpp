@@ -1,5 +1,7 @@
 #include "galvaplan/model/scenario_reader.hpp"
 
+#include "read_text.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -319,15 +321,7 @@ Scenario ParseScenario(const std::string& yaml, const std::string& source) {
 }
 
 Scenario ReadScenarioFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw ScenarioError(path + ": is a directory; expected a scenario file (YAML)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  const std::string text = ReadTextFile<ScenarioError>(path, "a scenario file (YAML)");
   if (text.size() > 16 * 1024 * 1024) throw ScenarioError(path + ": larger than 16 MiB");
   return ParseScenario(text, path);
 }

@@ -73,6 +73,13 @@ void ConfigureIpopt(Ipopt::IpoptApplication& app, const CollocationSolver::Optio
       "hessian_approximation",
       options.hessian == CollocationSolver::Options::Hessian::kExact ? "exact" : "limited-memory");
   for (const auto& [name, value] : options.ipopt_options) {
+    // Debian's Ipopt is built with MUMPS only; "ma27" is galvaplan's LDLᵀ behind the MA27
+    // interface. Any other solver would fail only at the solve (status -12).
+    if (name == "linear_solver" && value != "mumps" && value != "ma27") {
+      throw std::invalid_argument(
+          "CollocationSolver::Options::ipopt_options: linear_solver = \"" + value +
+          "\" is not available in this Ipopt (mumps, or ma27: galvaplan's sparse LDLT)");
+    }
     // Ipopt's options are typed: ask its registry for the type and call that setter only (a
     // setter of the wrong type prints a complaint to stdout before failing).
     Ipopt::OptionsList& list = *app.Options();
