@@ -645,12 +645,26 @@ TEST(CollocationSolver, UnreachableWaypointEndsWithAClearFailure) {
   EXPECT_FALSE(r.verification.passed);
 }
 
-TEST(CollocationSolver, MinEnergyWithoutATimeBoundIsAnInvalidProblem) {
+// Without a time bound min_energy is still bounded: |E| ≥ E_min gives ∫|E|² ≥ E_min² T, and
+// going slower than v0 is not possible. The optimum lies between that bound and the energy of
+// the minimum-time plan (a feasible schedule of the same problem).
+TEST(CollocationSolver, MinEnergyWithoutATimeBoundIsBounded) {
   model::Scenario s = Example("straight.yaml");
-  s.objective = model::Objective::kMinEnergy;
   s.max_duration.reset();
+  const auto fastest = CollocationSolver().Solve(s);
+  ASSERT_TRUE(fastest.summary.IsSuccess());
+  double fastest_energy = 0.0;  // (V/cm)² s, trapezoidal over the schedule's rows
+  const auto& rows = fastest.schedule.rows();
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double a = rows[i - 1].field.squaredNorm(), b = rows[i].field.squaredNorm();
+    fastest_energy += 0.5 * (a + b) * (rows[i].time - rows[i - 1].time) * 1e-4;
+  }
+  s.objective = model::Objective::kMinEnergy;
   const auto r = CollocationSolver().Solve(s);
-  EXPECT_EQ(r.summary.termination, Termination::kInvalidProblem);
+  ExpectVerifiedWithinLimits(s, r);
+  const double e_min = s.field.min_magnitude * 1e-2;  // V/cm
+  EXPECT_GE(r.summary.objective, e_min * e_min * r.summary.duration * (1.0 - 1e-6));
+  EXPECT_LT(r.summary.objective, fastest_energy);
 }
 
 TEST(CollocationSolver, MinEnergyUsesWeakFieldsWhenTimeAllows) {

@@ -133,14 +133,6 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
     return result;
   };
-  if (scenario.objective == model::Objective::kMinEnergy && !scenario.max_duration) {
-    summary.termination = Termination::kInvalidProblem;
-    summary.message =
-        "min_energy needs max_duration_s: without a time bound the energy falls "
-        "forever by going slower";
-    return finish();
-  }
-
   auto transcription =
       std::make_unique<detail::Transcription>(scenario, options_, options_.intervals_per_leg);
   Eigen::VectorXd z;

@@ -169,12 +169,6 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     summary.message = problems.front().key + ": " + problems.front().message;
     return finish();
   }
-  if (s.objective == model::Objective::kMinEnergy && !s.max_duration) {
-    summary.termination = Termination::kInvalidProblem;
-    summary.message = "min_energy needs max_duration_s";
-    return finish();
-  }
-
   // The structure: found, or built once.
   const CollocationSolver::Options& copt = impl_->options.collocation;
   Structure* structure = nullptr;

@@ -17,7 +17,8 @@
 // bound κ|p_{i+1} − p_i|², κ = 1/(8 R_min) (the path's curvature is at most 1/R_min, R_min the
 // tightest turn, so it leaves the chord by at most about that); the chamber, shrunk by
 // chamber_margin, as bounds on X and Y; Σ T_k ≤ max_duration_s when given. Objectives: min_time Σ
-// T_k; min_energy ∫|E|² dt (trapezoidal; needs max_duration_s); both plus rate_penalty · Σ_i
+// T_k; min_energy ∫|E|² dt (trapezoidal; bounded with or without max_duration_s: |E| ≥ E_min makes
+// it at least E_min² T, and the cell cannot swim slower than v0); both plus rate_penalty · Σ_i
 // |E_{i+1} − E_i|² (V/cm)² so schedules do not chatter where the objective is flat. Scaling: mm,
 // rad, V/cm, s — every variable and constraint is O(1). Derivatives: exact. Constraint Jacobian and
 // Hessian of the Lagrangian from the model's closed form (OverdampedDynamics::RatesT) by
@@ -130,7 +131,7 @@ class CollocationSolver {
                             ///< failed and the obstacles provably wall a waypoint off
       kIterationLimit,      ///< Ipopt stopped at max_iterations
       kSolverFailure,       ///< any other Ipopt failure (restoration, evaluation errors, …)
-      kInvalidProblem,      ///< e.g. min_energy without max_duration_s
+      kInvalidProblem,      ///< the scenario or the warm start breaks the rules
     };
     Termination termination = Termination::kSolverFailure;
     std::string message;
