@@ -2,6 +2,7 @@
 # trajectory.csv, plot.png), atomic files and the plotting scripts.
 add_library(galvaplan_cli_support STATIC
   src/atomic_file.cpp
+  src/cleanup.cpp
   src/outputs.cpp
   src/plotting.cpp
   src/staged_directory.cpp

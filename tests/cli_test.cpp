@@ -2,6 +2,11 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+#include <vector>
+
 #include <sys/wait.h>
 #include "cli_support.hpp"
 
@@ -297,6 +302,36 @@ TEST_F(CliTest, AnEndlessScheduleIsRefusedNamingIt) {
   const Result r = RunCli("verify " + kExamples + "/scenarios/straight.yaml --schedule /dev/zero");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("/dev/zero: larger than 64 MiB"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+// An interrupted plan (SIGINT or SIGTERM at 0.1-0.45 s: while planning, writing or plotting)
+// leaves no temporary file and no directory it created.
+TEST_F(CliTest, AnInterruptedPlanLeavesNoTemporaries) {
+  for (const char* signal : {"INT", "TERM"}) {
+    for (const char* delay : {"0.1", "0.25", "0.45"}) {
+      const std::string dir = Out("interrupted");
+      const std::string command = std::string("timeout -s ") + signal + " " + delay + " " +
+                                  GALVAPLAN_CLI_PATH + " plan " + kExamples +
+                                  "/scenarios/zigzag5.yaml --out " + dir + " > /dev/null 2>&1";
+      (void)std::system(command.c_str());
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a plotting child's exit
+      std::vector<std::string> left;
+      if (std::filesystem::exists(dir)) {
+        for (const auto& e : std::filesystem::directory_iterator(dir)) {
+          const std::string name = e.path().filename().string();
+          if (name.find(".tmp.") != std::string::npos ||
+              name.find(".scratch.") != std::string::npos)
+            left.push_back(name);
+        }
+      }
+      EXPECT_TRUE(left.empty()) << signal << " after " << delay << " s: " << left.front();
+      std::filesystem::remove_all(dir);
+    }
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "cleanup.hpp"
 #include "cli_common.hpp"
 
 namespace galvaplan::cli {
@@ -22,6 +23,7 @@ AtomicFile::AtomicFile(std::string path)
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
     throw UsageError("output path '" + path_ + "' exists and is not a regular file");
   }
+  RegisterTemporary(temp_path_);
   out_.open(temp_path_, std::ios::out | std::ios::trunc);
   if (!out_) {
     throw UsageError("cannot write output file '" + path_ +
@@ -35,6 +37,7 @@ AtomicFile::~AtomicFile() {
     std::error_code ignored;
     std::filesystem::remove(temp_path_, ignored);
   }
+  UnregisterTemporary(temp_path_);
 }
 
 void AtomicFile::Commit() {

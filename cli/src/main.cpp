@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cleanup.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   // as page faults — a quarter to a third of a collocation solve (docs/performance.md). The
   // command-line tool owns its process, so it keeps freed memory (library users can do the same
   // with mallopt or GLIBC_TUNABLES).
+  InstallCleanupHandlers();  // an interrupted command leaves no temporary behind
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{

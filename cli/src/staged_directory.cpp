@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "cleanup.hpp"
 #include "cli_common.hpp"
 
 namespace galvaplan::cli {
@@ -37,6 +38,7 @@ StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
       throw UsageError("cannot create output directory '" + dir_ + "': " + ec.message());
     }
     created_ = true;
+    RegisterTemporary(dir_, /*directory=*/true);
   }
   if (::access(dir_.c_str(), W_OK) != 0) {
     throw UsageError("output directory '" + dir_ + "' is not writable");
@@ -45,12 +47,18 @@ StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
 
 StagedDirectory::~StagedDirectory() {
   std::error_code ec;
-  for (const std::string& scratch : scratch_)
+  for (const std::string& scratch : scratch_) {
     fs::remove(scratch, ec);
-  if (committed_) return;
-  for (const auto& [temp, target] : staged_)
-    fs::remove(temp, ec);
-  if (created_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+    UnregisterTemporary(scratch);
+  }
+  for (const auto& [temp, target] : staged_) {
+    if (!committed_) fs::remove(temp, ec);
+    UnregisterTemporary(temp);
+  }
+  if (created_) {
+    if (!committed_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+    UnregisterTemporary(dir_);
+  }
 }
 
 std::string StagedDirectory::Stage(const std::string& name) {
@@ -62,11 +70,13 @@ std::string StagedDirectory::Stage(const std::string& name) {
   }
   const std::string temp = dir_ + "/." + name + ".tmp." + std::to_string(::getpid());
   staged_.emplace_back(temp, Target(name));
+  RegisterTemporary(temp);
   return temp;
 }
 
 std::string StagedDirectory::Scratch(const std::string& name) {
   scratch_.push_back(dir_ + "/." + name + ".scratch." + std::to_string(::getpid()));
+  RegisterTemporary(scratch_.back());
   return scratch_.back();
 }
 
