@@ -39,6 +39,14 @@ TEST(FieldSchedule, EqualTimesAreARightContinuousJump) {
   EXPECT_NEAR(s.LeftLimitAt(0.5).x(), 500.0, kExact);
 }
 
+// A UTF-8 byte-order mark before the header (some editors write one) is not part of it.
+TEST(FieldSchedule, AByteOrderMarkBeforeTheHeaderIsAccepted) {
+  const FieldSchedule s =
+      FieldSchedule::ParseCsv("\xEF\xBB\xBFt_s,Ex_V_per_cm,Ey_V_per_cm\n0,1,0\n1,2,0\n", "bom.csv");
+  ASSERT_EQ(s.rows().size(), 2u);
+  EXPECT_DOUBLE_EQ(s.rows()[1].field.x(), 200.0);
+}
+
 TEST(FieldSchedule, HintGivesTheSameValuesAsNoHint) {
   std::vector<FieldSchedule::Row> rows;
   for (int i = 0; i <= 100; ++i)
@@ -107,7 +115,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadCsv{"NotFromZero", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0.5,1,0\n", "s.csv:2: the first time"},
         BadCsv{"ThreeEqualTimes", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1,0\n1,1,0\n1,2,0\n1,3,0\n",
                "s.csv:5: three rows"},
-        BadCsv{"Absurd", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1e300,0\n", "s.csv:2: field component"},
+        BadCsv{"Absurd", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1e300,0\n",
+               "s.csv:2: Ex_V_per_cm 1e+300 is outside [-10000, 10000] V/cm"},
+        BadCsv{"FiniteButBeyondDouble", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,0,-1e308\n",
+               "s.csv:2: Ey_V_per_cm -1e+308 is outside"},
         BadCsv{"HugeTime", "t_s,Ex_V_per_cm,Ey_V_per_cm\n0,1,0\n1e300,1,0\n", "s.csv:3: time"}),
     [](const ::testing::TestParamInfo<BadCsv>& param_info) {
       return std::string(param_info.param.name);

@@ -70,8 +70,8 @@ max_duration_s: 30
 
 struct BadScenario {
   const char* name;
-  const char* yaml;
-  const char* expected;  // file:line: key — must appear in the message
+  std::string yaml;
+  std::string expected;  // file:line: key — must appear in the message
 };
 
 class ScenarioErrors : public ::testing::TestWithParam<BadScenario> {};
@@ -92,6 +92,20 @@ INSTANTIATE_TEST_SUITE_P(
     Yaml, ScenarioErrors,
     ::testing::Values(
         BadScenario{"SyntaxError", START "waypoints: [ {x_um: 1, \n", "bad.yaml:"},
+        BadScenario{"QuotedNumber", START "waypoints: [{x_um: \"0\", y_um: 0}]\n",
+                    "bad.yaml:2: waypoints[0].x_um: expected a number, got the string '0'"},
+        BadScenario{"StrTaggedNumber", START "waypoints: [{x_um: !!str 0, y_um: 0}]\n",
+                    "waypoints[0].x_um: expected a number, got the string '0'"},
+        BadScenario{"SecondDocument", START WAYPOINT "---\nfoo: 1\n",
+                    "bad.yaml:5: a second YAML document"},
+        BadScenario{"EmptyLastItem", START "waypoints:\n  - \n",
+                    "bad.yaml:3: waypoints[0]: expected a mapping"},
+        BadScenario{"DeeplyNested",
+                    "start: " + std::string(600, '[') + std::string(600, ']') + "\n",
+                    "nested too deeply"},
+        BadScenario{"LongValueTruncated",
+                    START "waypoints: [{x_um: " + std::string(100000, 'x') + ", y_um: 0}]\n",
+                    "got 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...'"},
         BadScenario{"Empty", "", "empty scenario"},
         BadScenario{"UnknownTopKey", START WAYPOINT "objectve: min_time\n",
                     "bad.yaml:4: objectve: unknown key (did you mean 'objective'?)"},

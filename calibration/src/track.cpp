@@ -68,8 +68,10 @@ Track ParseTrackCsv(const std::string& text, const std::string& source) {
     const std::string content = Trim(raw);
     if (content.empty()) continue;
     if (columns == 0) {
+      std::string_view view(content);
+      if (view.substr(0, 3) == "\xEF\xBB\xBF") view.remove_prefix(3);  // a byte-order mark
       std::string compact;
-      for (char c : content)
+      for (char c : view)
         if (c != ' ' && c != '\t') compact += c;
       if (compact == kHeaderWithAngle) {
         columns = 6;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "galvaplan/model/units.hpp"
 
@@ -147,13 +148,17 @@ FieldSchedule FieldSchedule::ParseCsv(const std::string& text, const std::string
     const std::string content = Trim(raw);
     if (content.empty()) continue;
     if (!have_header) {
+      // A UTF-8 byte-order mark (editors on some systems write one) is not part of the header.
+      std::string_view view(content);
+      if (view.substr(0, 3) == "\xEF\xBB\xBF") view.remove_prefix(3);
       std::string compact;
-      for (char c : content) {
+      for (char c : view) {
         if (c != ' ' && c != '\t') compact += c;
       }
       if (compact != kHeader) {
+        const std::string shown = content.size() > 80 ? content.substr(0, 77) + "..." : content;
         throw ScheduleError(Where(source, line) + "expected the header '" + kHeader + "', got '" +
-                            content + "'");
+                            shown + "'");
       }
       have_header = true;
       continue;
@@ -185,6 +190,15 @@ FieldSchedule FieldSchedule::ParseCsv(const std::string& text, const std::string
                             "' is not finite");
       }
       start = comma + 1;
+    }
+    // Range before conversion: 1e308 V/cm is finite, its V/m is not.
+    const double max_vcm = units::ToVoltsPerCentimetre(kMaxFieldComponent);
+    for (int k = 1; k < 3; ++k) {
+      if (std::abs(values[k]) > max_vcm) {
+        throw ScheduleError(Where(source, line) + (k == 1 ? "Ex_V_per_cm" : "Ey_V_per_cm") + " " +
+                            Format(values[k]) + " is outside [-" + Format(max_vcm) + ", " +
+                            Format(max_vcm) + "] V/cm");
+      }
     }
     rows.push_back(Row{values[0], FieldVector(units::FromVoltsPerCentimetre(values[1]),
                                               units::FromVoltsPerCentimetre(values[2]))});

@@ -2,6 +2,7 @@
 
 #include "read_text.hpp"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -31,17 +32,40 @@ std::size_t EditDistance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
+// A value as shown in a message: at most 60 characters.
+std::string Shown(const std::string& v) {
+  return v.size() > 60 ? v.substr(0, 57) + "..." : v;
+}
+
+// The last line that holds anything: a null node's mark can point past the end of the file.
+int LastLine(const std::string& text) {
+  int line = 0, last = 0;
+  bool content = false;
+  for (char c : text) {
+    if (c != '\n' && c != ' ' && c != '\t' && c != '\r') content = true;
+    if (c == '\n') {
+      ++line;
+      if (content) last = line;
+      content = false;
+    }
+  }
+  if (content) last = line + 1;
+  return last;
+}
+
 class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
 
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& key,
                          const std::string& msg) const {
-    Fail(at.Mark().is_null() ? -1 : at.Mark().line + 1, key, msg);
+    int line = at.Mark().is_null() ? -1 : at.Mark().line + 1;
+    if (line > last_line_ && last_line_ > 0) line = last_line_;  // an empty item at the end
+    Fail(line, key, msg);
   }
   [[noreturn]] void Fail(int line, const std::string& key, const std::string& msg) const {
     std::string where = source_ + (line > 0 ? ":" + std::to_string(line) : "") + ": ";
-    throw ScenarioError(where + (key.empty() ? "" : key + ": ") + msg);
+    throw ScenarioError(where + (key.empty() ? "" : Shown(key) + ": ") + msg);
   }
 
   void Remember(const std::string& key, const YAML::Node& node) {
@@ -95,13 +119,20 @@ class Reader {
       return *fallback;
     }
     if (!node.IsScalar()) Fail(node, key, "expected a number");
+    // A quoted scalar ("0", '0') or one tagged !!str is a string, not a number.
+    const std::string& tag = node.Tag();
+    if (tag != "?" && tag != "tag:yaml.org,2002:float" && tag != "tag:yaml.org,2002:int") {
+      Fail(node, key, "expected a number, got the string '" + Shown(node.Scalar()) + "'");
+    }
     double v = 0.0;
     try {
       v = node.as<double>();
     } catch (const YAML::Exception&) {
-      Fail(node, key, "expected a number, got '" + node.Scalar() + "'");
+      Fail(node, key, "expected a number, got '" + Shown(node.Scalar()) + "'");
     }
-    if (!std::isfinite(v)) Fail(node, key, "expected a finite number, got '" + node.Scalar() + "'");
+    if (!std::isfinite(v)) {
+      Fail(node, key, "expected a finite number, got '" + Shown(node.Scalar()) + "'");
+    }
     return v;
   }
 
@@ -131,7 +162,7 @@ class Reader {
     if (const YAML::Node sway = plant["sway"]) {
       const std::string v = sway.IsScalar() ? sway.Scalar() : "";
       if (v != "paper" && v != "none") {
-        Fail(sway, "plant.sway", "expected paper or none, got '" + v + "'");
+        Fail(sway, "plant.sway", "expected paper or none, got '" + Shown(v) + "'");
       }
       p.sway = v == "paper";
     }
@@ -156,11 +187,19 @@ class Reader {
   }
 
   Scenario Parse(const std::string& text) {
+    last_line_ = LastLine(text);
     YAML::Node root;
     try {
-      root = YAML::Load(text);
+      const std::vector<YAML::Node> documents = YAML::LoadAll(text);
+      if (documents.size() > 1) {
+        Fail(documents[1], "", "a second YAML document ('---'); a scenario file holds one");
+      }
+      if (!documents.empty()) root = documents.front();
+    } catch (const YAML::DeepRecursion& e) {
+      Fail(e.mark.is_null() ? -1 : e.mark.line + 1, "",
+           "nested too deeply (a scenario is a few levels deep)");
     } catch (const YAML::ParserException& e) {
-      Fail(e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+      Fail(e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + Shown(e.msg));
     }
     if (!root || root.IsNull()) Fail(1, "", "empty scenario; expected a mapping with waypoints");
     RequireMap(root, "",
@@ -305,6 +344,7 @@ class Reader {
  private:
   std::string source_;
   std::map<std::string, int> lines_;
+  int last_line_ = 0;
 };
 
 }  // namespace
