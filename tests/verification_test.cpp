@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/route_judge.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 
 namespace galvaplan::model {
@@ -221,6 +223,52 @@ TEST(Verification, WaypointsAfterTheFirstMissAreNotAttempted) {
   EXPECT_NEAR(r.waypoints[0].miss, 475e-6, 1e-9);  // the path y = 0 passes 500 µm below it
   EXPECT_FALSE(r.waypoints[1].attempted);          // the path crosses it, but out of order
   EXPECT_NE(r.FullReport().find("not attempted"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace galvaplan::model
+
+namespace galvaplan::model {
+namespace {
+
+// A long schedule is judged in 60 s segments and only a thinned path is kept: the judgement
+// equals one simulation of the whole schedule judged sample by sample (an independent run of
+// the same integrator), and the report holds at most ~2e5 samples.
+TEST(Verification, LongSchedulesAreJudgedInSegmentsWithoutStoringEverySample) {
+  Scenario s = ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 90}
+waypoints:
+  - {x_um: 0, y_um: 2000, radius_um: 30}
+  - {x_um: 60000, y_um: 2000, radius_um: 30}
+)",
+                             "long");
+  // Turn toward +X, then swim 60 mm: about 75 s of schedule at 5 V/cm (past a segment boundary).
+  const FieldSchedule schedule({{0.0, FieldVector(0, 500)},
+                                {2.5, FieldVector(0, 500)},
+                                {2.5, FieldVector(500, 0)},
+                                {400.0, FieldVector(500, 0)}});
+  s.field.max_rate.reset();
+  const VerificationReport r = VerifySchedule(s, schedule);
+
+  const ExponentialIntegrator sim(FullDynamics(s.cell), {1e-3});
+  SimulationOptions so;
+  so.duration = schedule.Duration();
+  so.output_interval = 1e-3;
+  const auto whole = sim.Simulate(InitialFullState(s), schedule, so);
+  WaypointSequence sequence(s.waypoints);
+  for (std::size_t i = 0; i < whole.times.size(); ++i)
+    sequence.Add(whole.times[i], PoseOf(whole.states[i]));
+  ASSERT_EQ(r.waypoints.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(r.waypoints[k].reached, sequence.results()[k].reached) << k;
+    // Splitting the integration at 60 s moves the path by round-off only.
+    EXPECT_NEAR(r.waypoints[k].time, sequence.results()[k].time, 1e-6) << k;
+    EXPECT_NEAR(r.waypoints[k].closest, sequence.results()[k].closest, 1e-9) << k;
+  }
+  EXPECT_LE(r.trajectory.times.size(), 200002u);
+  EXPECT_DOUBLE_EQ(r.trajectory.times.back(), schedule.Duration());
+  // The end state agrees with the one-shot run (positions to 1 nm).
+  EXPECT_NEAR(r.trajectory.states.back()[0], whole.final_state[0], 1e-9);
+  EXPECT_NEAR(r.trajectory.states.back()[1], whole.final_state[1], 1e-9);
 }
 
 }  // namespace

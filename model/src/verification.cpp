@@ -28,6 +28,19 @@ std::string Vcm(double v_per_m) {
   return Fmt(units::ToVoltsPerCentimetre(v_per_m)) + " V/cm";
 }
 
+// Verification simulates long schedules in segments of this length [s] and keeps at most about
+// this many samples of the path in the report (the judges see every sample).
+constexpr double kSegment = 60.0;
+constexpr double kKeptSamples = 2.0e5;
+
+// The schedule from t0 on, with t0 as its time 0.
+FieldSchedule ScheduleFrom(const FieldSchedule& schedule, double t0) {
+  std::vector<FieldSchedule::Row> rows{{0.0, schedule.FieldAt(t0)}};
+  for (const FieldSchedule::Row& r : schedule.rows())
+    if (r.time > t0) rows.push_back({r.time - t0, r.field});
+  return FieldSchedule(std::move(rows));
+}
+
 // The in-order waypoint rule over a sampled path.
 std::vector<WaypointResult> CheckWaypoints(const Scenario& s, const std::vector<double>& times,
                                            const std::vector<Pose>& poses) {
@@ -123,10 +136,8 @@ void RunConstraints(PathConstraints& constraints, const std::vector<double>& tim
     constraints.Add(times[i], poses[i]);
 }
 
-void CheckPath(const Scenario& s, const std::vector<double>& times, const std::vector<Pose>& poses,
-               VerificationReport& rep) {
-  PathConstraints constraints(s.chamber, s.obstacles);
-  RunConstraints(constraints, times, poses);
+// The judged chamber and obstacles as violations.
+void ReportPath(const Scenario& s, const PathConstraints& constraints, VerificationReport& rep) {
   if (const auto& exit = constraints.chamber_exit()) {
     rep.violations.push_back({Violation::Kind::kChamber, exit->time, exit->distance, 0.0,
                               "the cell leaves the chamber at t = " + Fmt(exit->time) + " s (" +
@@ -198,12 +209,53 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
   so.duration = rep.duration;
   so.output_interval = options.sample_interval;
   const FullDynamics::State start = InitialFullState(scenario);
-  rep.trajectory = sim.Simulate(start, schedule, so);
-  const std::vector<Pose> poses = Poses(rep.trajectory);
-  rep.waypoints = CheckWaypoints(scenario, rep.trajectory.times, poses);
+  // The path is judged as it is simulated, in segments of kSegment seconds (each from the state
+  // the last one ended in, under the schedule from its start on), so memory does not grow with
+  // the schedule: only every stride-th sample is kept in the report's trajectory.
+  {
+    const double dt = options.sample_interval;
+    const double samples = std::floor(rep.duration / dt) + 2.0;
+    if (samples > 1e11) {
+      throw std::invalid_argument("the schedule is too long to verify at " + Fmt(dt * 1e3) +
+                                  " ms samples");
+    }
+    const auto stride = static_cast<long>(std::max(1.0, std::ceil(samples / kKeptSamples)));
+    WaypointSequence sequence(scenario.waypoints);
+    PathConstraints constraints(scenario.chamber, scenario.obstacles);
+    rep.trajectory.times.reserve(static_cast<std::size_t>(samples / static_cast<double>(stride)) +
+                                 2);
+    rep.trajectory.states.reserve(rep.trajectory.times.capacity());
+    FullDynamics::State q = start;
+    long k = 0;
+    for (double t0 = 0.0; t0 < rep.duration;) {
+      const double t1 =
+          rep.duration - t0 <= kSegment * (1.0 + 1e-12) ? rep.duration : t0 + kSegment;
+      SimulationOptions seg_options = so;
+      seg_options.duration = t1 - t0;
+      const auto seg =
+          sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(schedule, t0) : schedule, seg_options);
+      for (std::size_t i = t0 > 0.0 ? 1 : 0; i < seg.times.size(); ++i, ++k) {
+        const double t = t0 + seg.times[i];
+        const Pose pose = PoseOf(seg.states[i]);
+        if (!sequence.Complete()) sequence.Add(t, pose);
+        constraints.Add(t, pose);
+        const bool last = t1 >= rep.duration && i + 1 == seg.times.size();
+        if (k % stride == 0 || last) {
+          rep.trajectory.times.push_back(t);
+          rep.trajectory.states.push_back(seg.states[i]);
+        }
+      }
+      rep.trajectory.steps += seg.steps;
+      q = seg.final_state;
+      t0 = t1;
+    }
+    rep.trajectory.final_state = q;
+    rep.trajectory.final_time = rep.duration;
+    rep.waypoints = sequence.results();
+    ReportPath(scenario, constraints, rep);
+  }
   for (const WaypointResult& w : rep.waypoints)
     rep.max_miss = std::max(rep.max_miss, w.miss);
-  CheckPath(scenario, rep.trajectory.times, poses, rep);
 
   if (options.monte_carlo_cells > 0) {
     MonteCarloOptions mc;

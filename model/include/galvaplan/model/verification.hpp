@@ -66,8 +66,11 @@ struct VerificationReport {
   double peak_rate_time = 0.0;     ///< where it occurs [s]
   std::optional<double> max_rate;  ///< the scenario's limit [V/m/s]; empty = unlimited
   double max_miss = 0.0;           ///< largest miss over the waypoints [m]
-  SimulationResult<FullDynamics::State> trajectory;  ///< the samples
-  std::optional<double> monte_carlo_success;         ///< fraction of noisy cells reaching all
+  /// The path's samples: every one for schedules of up to ~200 s; longer ones are judged in
+  /// 60 s segments as they are simulated (memory does not grow with the schedule) and only
+  /// every k-th sample is kept here (at most ~2e5, the last included).
+  SimulationResult<FullDynamics::State> trajectory;
+  std::optional<double> monte_carlo_success;  ///< fraction of noisy cells reaching all
   int monte_carlo_cells = 0;
 
   /// One line: "verification passed: 5/5 waypoints, no violations" or what failed.
