@@ -14,6 +14,7 @@
 #include <thread>
 #include <unsupported/Eigen/AutoDiff>
 
+#include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/field.hpp"
 #include "galvaplan/model/ludloff_forces.hpp"
 
@@ -91,21 +92,8 @@ struct Model {
     lag = p[6];
   }
   Eigen::Matrix<S, 3, 1> Rates(const S& heading, const S& ex, const S& ey) const {
-    using std::cos;
-    using std::sin;
-    using std::sqrt;
-    const S c = cos(heading), s = sin(heading);
-    const S m2 = ex * ex + ey * ey;
-    S rel_c = c, rel_s = s;
-    S magnitude = S(0.0 * ValueOf(c));
-    if (ValueOf(m2) > 0.0) {
-      magnitude = sqrt(m2);
-      rel_c = (ex * c + ey * s) / magnitude;
-      rel_s = (ex * s - ey * c) / magnitude;
-    }
-    const auto f = model::LudloffForces::Evaluate(shape, rel_c, rel_s, magnitude);
-    const S speed = f.propulsion * inv_drag;
-    return {speed * c, speed * s, f.torque * inv_rotational_drag};
+    return model::OverdampedDynamics::RatesWith(shape, inv_drag, inv_rotational_drag, heading, ex,
+                                                ey);
   }
 };
 

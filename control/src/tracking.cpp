@@ -10,6 +10,7 @@
 
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/field.hpp"
+#include "galvaplan/model/integrators.hpp"
 
 namespace galvaplan::control {
 namespace {
@@ -80,34 +81,29 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   const model::OverdampedDynamics dynamics(cell);
   step_ = step;
   duration_ = schedule.Duration();
-  const auto n = static_cast<std::size_t>(std::ceil(duration_ / step)) + 1;
+  const auto n = static_cast<std::size_t>(std::ceil(duration_ / step)) + 2;
   const auto n_ext = static_cast<std::size_t>(std::ceil(extension / step));
   samples_.clear();
   samples_.reserve(n + n_ext);
-  model::OverdampedDynamics::State x(start.x, start.y, start.heading);
+  // The nominal path by the model's own integrator (adaptive Dormand–Prince on the overdamped
+  // model, integrators.hpp), sampled every `step` up to the plan's end.
   std::size_t hint = 0;
-  auto field = [&](double t) { return schedule.FieldAt(std::min(t, duration_), &hint); };
-  auto sample = [&](double t, const model::OverdampedDynamics::State& s) {
+  const auto field = [&](double t) { return schedule.FieldAt(std::min(t, duration_), &hint); };
+  const auto sample = [&](double t, const model::OverdampedDynamics::State& x) {
     const model::FieldVector e = field(t);
-    const auto d = dynamics.Derivative(s, e);
-    samples_.push_back({t, s[0], s[1], s[2], d[2], std::hypot(d[0], d[1]), e.norm(), 0.0, 0.0});
+    const auto d = dynamics.Derivative(x, e);
+    samples_.push_back({t, x[0], x[1], x[2], d[2], std::hypot(d[0], d[1]), e.norm(), 0.0, 0.0});
   };
-  // RK4 with two sub-steps per sample.
-  constexpr int kSub = 2;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double t = std::min(static_cast<double>(i) * step, duration_);
-    sample(t, x);
-    if (i + 1 == n) break;
-    const double t_next = std::min(static_cast<double>(i + 1) * step, duration_);
-    const double hs = (t_next - t) / kSub;
-    for (int k = 0; k < kSub; ++k) {
-      const double tk = t + k * hs;
-      const auto k1 = dynamics.Derivative(x, field(tk));
-      const auto k2 = dynamics.Derivative(x + 0.5 * hs * k1, field(tk + 0.5 * hs));
-      const auto k3 = dynamics.Derivative(x + 0.5 * hs * k2, field(tk + 0.5 * hs));
-      const auto k4 = dynamics.Derivative(x + hs * k3, field(tk + hs));
-      x += hs / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+  const model::OverdampedDynamics::State x0(start.x, start.y, start.heading);
+  if (duration_ > 0.0) {
+    model::SimulationOptions so;
+    so.duration = duration_;
+    so.output_interval = step;
+    const auto run = model::AdaptiveIntegrator(dynamics).Simulate(x0, schedule, so);
+    for (std::size_t i = 0; i < run.times.size(); ++i)
+      sample(run.times[i], run.states[i]);
+  } else {
+    sample(0.0, x0);
   }
   plan_samples_ = samples_.size();
   const Sample last = samples_.back();

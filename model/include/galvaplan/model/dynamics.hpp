@@ -55,19 +55,32 @@ class OverdampedDynamics {
   /// Rates for any scalar type T (automatic differentiation): the same closed form as Rates.
   template <typename T>
   [[nodiscard]] Eigen::Matrix<T, 3, 1> RatesT(const T& heading, const T& ex, const T& ey) const {
+    return RatesWith(forces_.shape(), inv_drag_, inv_rotational_drag_, heading, ex, ey);
+  }
+  /// The overdamped rates for a shape's constants and drags of any scalar type K (a calibration
+  /// differentiates them with respect to the cell's parameters) and arguments of type T (to which
+  /// K converts): (F cos φ / D, F sin φ / D, τ / D') at the relative angle of (ex, ey). At
+  /// |E| = 0 the regular state (no torque); its derivatives there are zero, not NaN.
+  template <typename T, typename K>
+  [[nodiscard]] static Eigen::Matrix<T, 3, 1> RatesWith(const LudloffForces::Shape<K>& shape,
+                                                        const K& inv_drag,
+                                                        const K& inv_rotational_drag,
+                                                        const T& heading, const T& ex,
+                                                        const T& ey) {
     using std::cos;
     using std::sin;
     using std::sqrt;
     const T c = cos(heading), s = sin(heading);
-    const T magnitude = sqrt(ex * ex + ey * ey);
-    T rel_c = c, rel_s = T(0.0 * s);
-    if (magnitude > 0.0) {
+    const T m2 = ex * ex + ey * ey;
+    T rel_c = c, rel_s = T(0.0 * s), magnitude = T(0.0 * c);
+    if (m2 > 0.0) {
+      magnitude = sqrt(m2);
       rel_c = (ex * c + ey * s) / magnitude;
       rel_s = (ex * s - ey * c) / magnitude;
     }
-    const auto f = forces_.template EvaluateT<T>(rel_c, rel_s, magnitude);
-    const T speed = f.propulsion * inv_drag_;
-    return {speed * c, speed * s, f.torque * inv_rotational_drag_};
+    const auto f = LudloffForces::Evaluate(shape, rel_c, rel_s, magnitude);
+    const T speed = f.propulsion * inv_drag;
+    return {speed * c, speed * s, f.torque * inv_rotational_drag};
   }
 
   [[nodiscard]] const LudloffForces& forces() const { return forces_; }

@@ -167,6 +167,8 @@ class LudloffForces {
   /// F in the regular state (|E| = 0): 2 f0n l [N].
   [[nodiscard]] double RegularPropulsion() const { return shape_.regular_propulsion; }
   [[nodiscard]] const CellParameters& parameters() const { return params_; }
+  /// The shape's constants (for Evaluate on them).
+  [[nodiscard]] const Shape<double>& shape() const { return shape_; }
 
  private:
   template <typename K>
