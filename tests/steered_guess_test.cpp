@@ -172,6 +172,32 @@ TEST(CollocationSolver, FailedSolveFromTheSteeredGuessRetriesFromTheStraightLegs
                                     0),
             0u)
       << r.summary.message;
+  // Each solve is recorded: the steered guess, then the straight legs on the same mesh.
+  ASSERT_EQ(r.summary.attempts.size(), 2u);
+  EXPECT_EQ(r.summary.attempts[0].guess, "steered");
+  EXPECT_EQ(r.summary.attempts[1].guess, "straight legs");
+  for (const auto& a : r.summary.attempts) {
+    EXPECT_EQ(a.iterations, 5);
+    EXPECT_EQ(a.termination, Termination::kIterationLimit);
+    EXPECT_EQ(a.intervals, r.summary.attempts[0].intervals);
+  }
+}
+
+// A solve that refines its mesh records the refinements after the first solve.
+TEST(CollocationSolver, EveryAttemptIsRecordedInTheSummary) {
+  const auto r = CollocationSolver().Solve(Example("zigzag5.yaml"));
+  ASSERT_TRUE(r.summary.IsSuccess()) << r.summary.message;
+  ASSERT_EQ(static_cast<int>(r.summary.attempts.size()), r.summary.solves);
+  EXPECT_EQ(r.summary.attempts.front().guess, "steered");
+  int iterations = 0;
+  for (std::size_t i = 0; i < r.summary.attempts.size(); ++i) {
+    iterations += r.summary.attempts[i].iterations;
+    if (i > 0) EXPECT_EQ(r.summary.attempts[i].guess, "refined");
+  }
+  EXPECT_EQ(iterations, r.summary.iterations);
+  EXPECT_EQ(r.summary.attempts.back().intervals, r.summary.intervals);
+  EXPECT_EQ(r.summary.attempts.back().termination, Termination::kSuccess);
+  EXPECT_NE(r.summary.FullReport().find("solve 1: from steered"), std::string::npos);
 }
 
 TEST(CollocationSolver, InitialGuessOptionIsValidated) {

@@ -117,8 +117,77 @@ std::string CollocationSolver::Summary::FullReport() const {
   if (derivative_check_passed) {
     os << "  derivative checker:   " << (*derivative_check_passed ? "clean" : "ERRORS") << "\n";
   }
+  for (std::size_t i = 0; i < attempts.size(); ++i) {
+    const Attempt& a = attempts[i];
+    os << "  solve " << i + 1 << ": from " << a.guess << ", " << a.intervals << " intervals, "
+       << a.iterations << " iterations, " << TerminationName(a.termination) << ", " << a.time
+       << " s\n";
+  }
   return os.str();
 }
+
+namespace {
+
+// One Ipopt solve of `transcription` from `z`: the solver's side of an attempt.
+struct IpoptRun {
+  bool initialized = false;
+  Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
+  CollocationSolver::Summary::Termination termination =
+      CollocationSolver::Summary::Termination::kSolverFailure;
+  Eigen::VectorXd solution;  // empty when Ipopt returned none
+  double objective = 0.0;
+  int iterations = 0;
+  double constraint_violation = 0.0;
+  std::optional<bool> derivative_check_passed;
+  double time = 0.0;
+};
+
+IpoptRun RunIpopt(const CollocationSolver::Options& options, detail::Transcription& transcription,
+                  const Eigen::VectorXd& z, bool warm, bool refined, bool check_derivatives) {
+  const auto t0 = std::chrono::steady_clock::now();
+  IpoptRun run;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  detail::ConfigureIpopt(*app, options, warm, refined);
+  std::string check_file;
+  if (check_derivatives) {
+    check_file = (std::filesystem::temp_directory_path() /
+                  ("galvaplan_derivative_check_" + std::to_string(::getpid()) + ".txt"))
+                     .string();
+    app->Options()->SetStringValue("derivative_test", "second-order");
+    app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+    app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
+    app->Options()->SetStringValue("output_file", check_file);
+    app->Options()->SetIntegerValue("file_print_level", 4);
+  }
+  // "": never read an ipopt.opt from the working directory (Ipopt's default), which would
+  // silently change the solver's behaviour with the caller's cwd.
+  if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) return run;
+  run.initialized = true;
+  Ipopt::SmartPtr<detail::IpoptProblem> problem = new detail::IpoptProblem(transcription, z);
+  run.status = app->OptimizeTNLP(problem);
+  if (!check_file.empty()) {
+    std::ifstream in(check_file);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    run.derivative_check_passed =
+        text.find("No errors detected by derivative checker") != std::string::npos;
+    std::filesystem::remove(check_file);
+  }
+  if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats)) {
+    run.iterations = stats->IterationCount();
+    Ipopt::Number dual_inf, constr_viol, complementarity, kkt;
+    stats->Infeasibilities(dual_inf, constr_viol, complementarity, kkt);
+    run.constraint_violation = constr_viol;
+  }
+  run.termination = detail::FromIpopt(problem->status());
+  if (problem->solution().size() == transcription.num_variables()) {
+    run.solution = problem->solution();
+    run.objective = problem->objective();
+  }
+  run.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+}  // namespace
 
 CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenario,
                                                    const model::FieldSchedule* warm_start) const {
@@ -168,53 +237,33 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
   // The fallback guess, tried once when the first solve from the straight legs fails: legs to a
   // waypoint inside the tightest turning circle on its side go round the other side first.
   bool fallback_tried = false;
+  std::string guess = warm_start && warm && !steered ? "warm start"
+                      : steered                      ? "steered"
+                                                     : "straight legs";
   for (int attempt = 0; attempt <= options_.max_refinements; ++attempt) {
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    detail::ConfigureIpopt(*app, options_, warm, attempt > 0);
-    std::string check_file;
-    if (options_.check_derivatives && attempt == 0) {
-      check_file = (std::filesystem::temp_directory_path() /
-                    ("galvaplan_derivative_check_" + std::to_string(::getpid()) + ".txt"))
-                       .string();
-      app->Options()->SetStringValue("derivative_test", "second-order");
-      app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
-      app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
-      app->Options()->SetStringValue("output_file", check_file);
-      app->Options()->SetIntegerValue("file_print_level", 4);
-    }
-    // "": never read an ipopt.opt from the working directory (Ipopt's default), which would
-    // silently change the solver's behaviour with the caller's cwd.
-    if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) {
+    const IpoptRun run = RunIpopt(options_, *transcription, z, warm, attempt > 0,
+                                  options_.check_derivatives && attempt == 0);
+    if (!run.initialized) {
       summary.termination = Termination::kSolverFailure;
       summary.message = "Ipopt failed to initialize";
       return finish();
     }
-    Ipopt::SmartPtr<detail::IpoptProblem> problem = new detail::IpoptProblem(*transcription, z);
-    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(problem);
-    if (!check_file.empty()) {
-      std::ifstream in(check_file);
-      const std::string text((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-      summary.derivative_check_passed =
-          text.find("No errors detected by derivative checker") != std::string::npos;
-      std::filesystem::remove(check_file);
-    }
+    if (run.derivative_check_passed) summary.derivative_check_passed = run.derivative_check_passed;
     ++summary.solves;
     summary.intervals = transcription->intervals();
-    if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats)) {
-      summary.iterations += stats->IterationCount();
-      Ipopt::Number dual_inf, constr_viol, complementarity, kkt;
-      stats->Infeasibilities(dual_inf, constr_viol, complementarity, kkt);
-      summary.constraint_violation = constr_viol;
-    }
-    const Termination t = detail::FromIpopt(problem->status());
-    if (problem->solution().size() != transcription->num_variables()) {
+    summary.iterations += run.iterations;
+    summary.constraint_violation = run.constraint_violation;
+    summary.attempts.push_back({attempt > 0 ? "refined" : guess, summary.intervals, run.iterations,
+                                run.termination, run.time});
+    const Termination t = run.termination;
+    const Ipopt::ApplicationReturnStatus status = run.status;
+    if (run.solution.size() == 0) {
       summary.termination = Termination::kSolverFailure;
       summary.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
       return finish();
     }
-    z = problem->solution();
-    summary.objective = problem->objective();
+    z = run.solution;
+    summary.objective = run.objective;
     result.schedule = detail::ToSchedule(*transcription, z);
     summary.duration = result.schedule.Duration();
     if (t != Termination::kSuccess) {
@@ -222,6 +271,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
       const std::string enclosed = EnclosedWaypoint(scenario);
       if (attempt == 0 && steered) {
         steered = warm = false;
+        guess = "straight legs";
         z = detail::StraightLegsGuess(*transcription, scenario, options_.obstacle_margin);
         detail::PinStartField(*transcription, scenario, z);
         fallback_note = std::string("the steered guess ended in ") + TerminationName(t) +
@@ -239,6 +289,7 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
           // solved from this one (docs/optimal_control.md); since the first leg's guess turns
           // away from a waypoint inside its turning circle, 1 of seeds 1001–1100 (was 3).
           z = std::move(round);
+          guess = "round the far side";
           detail::PinStartField(*transcription, scenario, z);
           fallback_note += std::string("the straight legs ended in ") + TerminationName(t) +
                            "; from the guess round the far side of " + std::to_string(rounded) +

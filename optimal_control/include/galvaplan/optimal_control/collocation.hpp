@@ -144,6 +144,20 @@ class CollocationSolver {
     double solve_time = 0.0;            ///< wall time of the whole solve, verification included [s]
     std::optional<bool> derivative_check_passed;  ///< when check_derivatives was set
 
+    /// One Ipopt solve: which guess it started from, on which mesh, and how it ended (Ceres'
+    /// "given / used": what was asked for and what happened).
+    struct Attempt {
+      /// "warm start", "steered", "straight legs", "round the far side" (a fallback of the
+      /// straight legs), "refined" (the previous solution on a finer mesh).
+      std::string guess;
+      int intervals = 0;   ///< mesh intervals, all legs
+      int iterations = 0;  ///< Ipopt iterations
+      Termination termination =
+          Termination::kSolverFailure;  ///< of this solve (before verification)
+      double time = 0.0;                ///< wall time of this solve [s]
+    };
+    std::vector<Attempt> attempts;  ///< in order; solves == attempts.size()
+
     [[nodiscard]] bool IsSuccess() const { return termination == Termination::kSuccess; }
     [[nodiscard]] std::string BriefReport() const;
     [[nodiscard]] std::string FullReport() const;
