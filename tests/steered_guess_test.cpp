@@ -192,7 +192,9 @@ TEST(CollocationSolver, EveryAttemptIsRecordedInTheSummary) {
   int iterations = 0;
   for (std::size_t i = 0; i < r.summary.attempts.size(); ++i) {
     iterations += r.summary.attempts[i].iterations;
-    if (i > 0) EXPECT_EQ(r.summary.attempts[i].guess, "refined");
+    if (i > 0) {
+      EXPECT_EQ(r.summary.attempts[i].guess, "refined");
+    }
   }
   EXPECT_EQ(iterations, r.summary.iterations);
   EXPECT_EQ(r.summary.attempts.back().intervals, r.summary.intervals);
