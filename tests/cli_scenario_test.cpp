@@ -24,9 +24,8 @@ const std::string kExamples = std::string(GALVAPLAN_SOURCE_DIR) + "/examples";
 class CliScenario : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("galvaplan_cli_scenario_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ = fs::temp_directory_path() / ("galvaplan_cli_scenario_" + std::to_string(::getpid()) +
+                                         "_" + galvaplan::testing::TestDirectoryName());
     for (char& c : name_ = root_.filename().string())
       c = c == '/' ? '_' : c;
     fs::remove_all(root_);

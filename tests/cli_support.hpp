@@ -1,6 +1,8 @@
 // Running the `galvaplan` binary from end-to-end tests.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <sys/wait.h>
 
 #include <array>
@@ -15,6 +17,15 @@ struct CliResult {
 };
 
 /// Runs `galvaplan ARGS` through the shell and collects its exit status and output.
+/// The running test's name as one path component: a parametrized test's name holds a '/',
+/// which would put its directory one level below the one TearDown removes.
+inline std::string TestDirectoryName() {
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  for (char& c : name)
+    if (c == '/') c = '_';
+  return name;
+}
+
 inline CliResult RunCli(const std::string& args) {
   const std::string command = std::string(GALVAPLAN_CLI_PATH) + " " + args + " 2>&1";
   CliResult r;

@@ -27,9 +27,8 @@ using galvaplan::testing::RunCli;
 class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("galvaplan_cli_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("galvaplan_cli_test_" + std::to_string(::getpid()) + "_" +
+                                        galvaplan::testing::TestDirectoryName());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -22,9 +22,8 @@ const std::string kExamples = std::string(GALVAPLAN_SOURCE_DIR) + "/examples";
 class CliTrack : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("galvaplan_cli_track_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ = fs::temp_directory_path() / ("galvaplan_cli_track_" + std::to_string(::getpid()) + "_" +
+                                         galvaplan::testing::TestDirectoryName());
     fs::remove_all(root_);
     fs::create_directories(root_);
   }
