@@ -35,7 +35,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <array>
 #include <cstddef>
 #include <optional>
 #include <vector>

@@ -181,7 +181,6 @@ class TrackingController final : public Controller {
   FieldVector field_ = FieldVector::Zero();
   bool free_start_ = true, first_ = true;
   std::size_t index_ = 0;
-  double clock_ = 0.0;  // plan time of the open-loop start
   std::optional<model::WaypointSequence> judge_;
   bool finished_ = false;
 };
