@@ -435,6 +435,21 @@ const char* AlgorithmName(CalibrationOptions::Algorithm a) {
   return "unknown";
 }
 
+std::optional<CalibrationOptions::Algorithm> AlgorithmFromName(const std::string& name) {
+  using A = CalibrationOptions::Algorithm;
+  for (A a : {A::kLbfgs, A::kSlsqp, A::kMma, A::kBobyqa})
+    if (name == AlgorithmName(a)) return a;
+  return std::nullopt;
+}
+
+std::optional<CalibrationOptions::Loss> LossFromName(const std::string& name) {
+  using L = CalibrationOptions::Loss;
+  if (name == "squared") return L::kSquared;
+  if (name == "huber") return L::kHuber;
+  if (name == "soft-l1") return L::kSoftL1;
+  return std::nullopt;
+}
+
 std::string CalibrationOptions::ValidationError() const {
   if (fit.empty()) return "fit: at least one parameter";
   for (std::size_t i = 0; i < fit.size(); ++i)

@@ -100,28 +100,18 @@ std::string CellYaml(const model::CellParameters& c, const calibration::TrackMod
 int RunCalibrate(const CalibrateFlags& o) {
   CalibrationOptions options;
   options.fit = ParseFit(o.fit);
-  if (o.algorithm == "lbfgs") {
-    options.algorithm = CalibrationOptions::Algorithm::kLbfgs;
-  } else if (o.algorithm == "slsqp") {
-    options.algorithm = CalibrationOptions::Algorithm::kSlsqp;
-  } else if (o.algorithm == "mma") {
-    options.algorithm = CalibrationOptions::Algorithm::kMma;
-  } else if (o.algorithm == "bobyqa") {
-    options.algorithm = CalibrationOptions::Algorithm::kBobyqa;
-  } else {
+  const auto algorithm = calibration::AlgorithmFromName(o.algorithm);
+  if (!algorithm) {
     throw UsageError("--algorithm must be lbfgs, slsqp, mma or bobyqa, got '" +
                      o.algorithm.substr(0, 60) + "'");
   }
-  if (o.loss == "squared") {
-    options.loss = CalibrationOptions::Loss::kSquared;
-  } else if (o.loss == "huber") {
-    options.loss = CalibrationOptions::Loss::kHuber;
-  } else if (o.loss == "soft-l1") {
-    options.loss = CalibrationOptions::Loss::kSoftL1;
-  } else {
+  options.algorithm = *algorithm;
+  const auto loss = calibration::LossFromName(o.loss);
+  if (!loss) {
     throw UsageError("--loss must be squared, huber or soft-l1, got '" + o.loss.substr(0, 60) +
                      "'");
   }
+  options.loss = *loss;
   options.loss_scale = o.loss_scale;
   options.position_noise = o.position_noise_um * 1e-6;
   options.angle_noise = o.angle_noise_deg * std::numbers::pi / 180.0;

@@ -302,24 +302,18 @@ py::dict Calibrate(const py::list& tracks_l, const std::vector<std::string>& fit
     if (!p) throw std::invalid_argument("fit: unknown parameter '" + name.substr(0, 60) + "'");
     o.fit.push_back(*p);
   }
-  const std::pair<const char*, calibration::CalibrationOptions::Algorithm> algorithms[] = {
-      {"lbfgs", calibration::CalibrationOptions::Algorithm::kLbfgs},
-      {"slsqp", calibration::CalibrationOptions::Algorithm::kSlsqp},
-      {"mma", calibration::CalibrationOptions::Algorithm::kMma},
-      {"bobyqa", calibration::CalibrationOptions::Algorithm::kBobyqa}};
-  bool known = false;
-  for (const auto& [name, a] : algorithms)
-    if (algorithm == name) o.algorithm = a, known = true;
-  if (!known) throw std::invalid_argument("algorithm must be lbfgs, slsqp, mma or bobyqa");
-  if (loss == "squared") {
-    o.loss = calibration::CalibrationOptions::Loss::kSquared;
-  } else if (loss == "huber") {
-    o.loss = calibration::CalibrationOptions::Loss::kHuber;
-  } else if (loss == "soft-l1") {
-    o.loss = calibration::CalibrationOptions::Loss::kSoftL1;
-  } else {
-    throw std::invalid_argument("loss must be squared, huber or soft-l1");
+  const auto algorithm_value = calibration::AlgorithmFromName(algorithm);
+  if (!algorithm_value) {
+    throw std::invalid_argument("algorithm must be lbfgs, slsqp, mma or bobyqa, got '" +
+                                algorithm.substr(0, 60) + "'");
   }
+  o.algorithm = *algorithm_value;
+  const auto loss_value = calibration::LossFromName(loss);
+  if (!loss_value) {
+    throw std::invalid_argument("loss must be squared, huber or soft-l1, got '" +
+                                loss.substr(0, 60) + "'");
+  }
+  o.loss = *loss_value;
   o.position_noise = position_noise_um * 1e-6;
   o.angle_noise = angle_noise_deg / kDeg;
   o.track_model.sway = sway;

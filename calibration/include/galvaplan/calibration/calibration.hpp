@@ -113,6 +113,10 @@ struct CalibrationOptions {
 
 /// "lbfgs", "slsqp", "mma", "bobyqa".
 const char* AlgorithmName(CalibrationOptions::Algorithm a);
+/// The algorithm of that name ("lbfgs", "slsqp", "mma", "bobyqa"), or empty.
+std::optional<CalibrationOptions::Algorithm> AlgorithmFromName(const std::string& name);
+/// The loss of that name ("squared", "huber", "soft-l1"), or empty.
+std::optional<CalibrationOptions::Loss> LossFromName(const std::string& name);
 
 struct CalibrationSummary {
   enum class Termination {
