@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "galvaplan/model/text_file.hpp"
 #include "galvaplan/model/units.hpp"
 
 namespace galvaplan::calibration {
@@ -17,7 +18,6 @@ constexpr const char* kHeaderWithAngle = "t_s,X_um,Y_um,phi_deg,Ex_V_per_cm,Ey_V
 constexpr const char* kHeaderWithout = "t_s,X_um,Y_um,Ex_V_per_cm,Ey_V_per_cm";
 constexpr double kMaxFieldComponent = 1.0e4;  // V/cm
 constexpr double kMaxPosition = 1.0e6;        // µm
-constexpr std::uintmax_t kMaxFileBytes = 64u << 20;
 
 std::string Where(const std::string& source, int line) {
   return source + ":" + std::to_string(line) + ": ";
@@ -145,26 +145,8 @@ Track ParseTrackCsv(const std::string& text, const std::string& source) {
 }
 
 Track ReadTrackFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw TrackError(path + ": is a directory; expected a track file (CSV)");
-  }
-  if (std::filesystem::is_regular_file(path, ec) &&
-      std::filesystem::file_size(path, ec) > kMaxFileBytes) {
-    throw TrackError(path + ": larger than 64 MiB; expected a track file (CSV)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw TrackError(path + ": cannot open the track file");
-  std::string text;
-  char buffer[1 << 16];
-  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
-    text.append(buffer, static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxFileBytes)
-      throw TrackError(path + ": more than 64 MiB read; expected a track file");
-  }
-  if (text.find('\0') != std::string::npos) {
-    throw TrackError(path + ": contains a NUL byte; expected a CSV text file");
-  }
+  const std::string text =
+      model::ReadTextFile<TrackError>(path, "a track file (CSV)");  // at most 64 MiB
   return ParseTrackCsv(text, path);
 }
 

@@ -1,6 +1,6 @@
 #include "galvaplan/model/field_schedule.hpp"
 
-#include "read_text.hpp"
+#include "galvaplan/model/text_file.hpp"
 
 #include <algorithm>
 #include <charconv>

@@ -1,6 +1,6 @@
 #include "galvaplan/model/scenario_reader.hpp"
 
-#include "read_text.hpp"
+#include "galvaplan/model/text_file.hpp"
 
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>

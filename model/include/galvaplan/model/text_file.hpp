@@ -1,4 +1,4 @@
-// Reading a whole text file with a size cap (model-private): a reader never grows without bound
+// Reading a whole text file with a size cap: a reader never grows without bound
 // on /dev/zero, /dev/urandom or a file that is not what it claims.
 #pragma once
 
