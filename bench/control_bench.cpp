@@ -24,6 +24,7 @@
 
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/monte_carlo.hpp"
@@ -74,25 +75,11 @@ const Scenario& StoredExample(const std::string& name) {
 }
 
 control::ControllerFactory Factory(const std::string& controller, const std::string& example) {
-  if (controller == "tracking") {
-    const model::FieldSchedule& plan = TrackedPlan(example);
-    control::TrackingController::Options o;
-    o.plan_cell = control::TrackingScenario(Example(example)).cell;
-    return [&plan, o] { return std::make_unique<control::TrackingController>(plan, o); };
-  }
-  if (controller == "receding-horizon") {
-    const model::FieldSchedule& plan = TrackedPlan(example);
-    const Scenario& scenario = StoredExample(example);
-    return [&plan, &scenario] {
-      return std::make_unique<control::RecedingHorizonController>(
-          scenario, plan, control::RecedingHorizonController::Options{});
-    };
-  }
-  if (controller == "open-loop") {
-    const model::FieldSchedule& plan = NominalPlan(example);
-    return [&plan] { return std::make_unique<control::OpenLoopController>(plan); };
-  }
-  return [] { return std::make_unique<control::PointAtWaypointController>(); };
+  const bool tracked = controller == "tracking" || controller == "receding-horizon";
+  const model::FieldSchedule* plan = controller == "point" ? nullptr
+                                     : tracked             ? &TrackedPlan(example)
+                                                           : &NominalPlan(example);
+  return control::MakeControllerFactory(controller, StoredExample(example), plan);
 }
 
 void Report(benchmark::State& state, const control::ClosedLoopSummary& s, double nominal) {

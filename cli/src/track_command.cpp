@@ -18,6 +18,7 @@
 #include "galvaplan/calibration/track.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/units.hpp"
@@ -141,8 +142,7 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
 }
 
 int RunTrack(const TrackFlags& o) {
-  if (o.controller != "open-loop" && o.controller != "point" && o.controller != "tracking" &&
-      o.controller != "receding-horizon") {
+  if (!control::IsControllerName(o.controller)) {
     throw UsageError("--controller must be open-loop, point, tracking or receding-horizon, got '" +
                      o.controller + "'");
   }
@@ -228,26 +228,8 @@ int RunTrack(const TrackFlags& o) {
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
 
-  control::ControllerFactory factory;
-  if (o.controller == "open-loop") {
-    factory = [&] { return std::make_unique<control::OpenLoopController>(*schedule); };
-  } else if (o.controller == "tracking") {
-    control::TrackingController::Options to;
-    to.plan_cell = control::TrackingScenario(scenario, reserve).cell;
-    factory = [&schedule, to] {
-      return std::make_unique<control::TrackingController>(*schedule, to);
-    };
-  } else if (o.controller == "receding-horizon") {
-    control::RecedingHorizonController::Options rho;
-    rho.replan_period = o.replan_period_ms * 1e-3;
-    rho.reserve = reserve;
-    rho.Validate();
-    factory = [&scenario, &schedule, rho] {
-      return std::make_unique<control::RecedingHorizonController>(scenario, *schedule, rho);
-    };
-  } else {
-    factory = [] { return std::make_unique<control::PointAtWaypointController>(); };
-  }
+  const control::ControllerFactory factory = control::MakeControllerFactory(
+      o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =

@@ -20,6 +20,7 @@
 #include "galvaplan/calibration/track.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/field_schedule.hpp"
@@ -188,8 +189,7 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                std::uint64_t seed, int threads, const std::optional<Array>& schedule_a,
                double replan_period_ms) {
   const model::Scenario scenario = ToScenario(scenario_h);
-  if (controller != "open-loop" && controller != "point" && controller != "tracking" &&
-      controller != "receding-horizon") {
+  if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
         controller.substr(0, 60) + "'");
@@ -212,25 +212,9 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
     }
     schedule = plan.schedule;
   }
-  control::ControllerFactory factory;
-  if (controller == "open-loop") {
-    factory = [&] { return std::make_unique<control::OpenLoopController>(*schedule); };
-  } else if (controller == "point") {
-    factory = [] { return std::make_unique<control::PointAtWaypointController>(); };
-  } else if (controller == "tracking") {
-    control::TrackingController::Options o;
-    o.plan_cell = planning.cell;
-    factory = [&schedule, o] {
-      return std::make_unique<control::TrackingController>(*schedule, o);
-    };
-  } else {
-    control::RecedingHorizonController::Options o;
-    o.replan_period = replan_period_ms * 1e-3;
-    o.Validate();
-    factory = [&scenario, &schedule, o] {
-      return std::make_unique<control::RecedingHorizonController>(scenario, *schedule, o);
-    };
-  }
+  const control::ControllerFactory factory =
+      control::MakeControllerFactory(controller, scenario, schedule ? &*schedule : nullptr,
+                                     control::TrackingReserve{}, replan_period_ms * 1e-3);
   const control::ClosedLoopSummary s = control::RunClosedLoop(scenario, factory, options);
   py::gil_scoped_acquire acquire;
   py::dict out;

@@ -1,0 +1,26 @@
+// The controllers by name, for programs that choose one at run time (`galvaplan track`, the
+// Python module): "open-loop", "point", "tracking", "receding-horizon".
+#pragma once
+
+#include <string>
+
+#include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/tracking.hpp"
+#include "galvaplan/model/field_schedule.hpp"
+#include "galvaplan/model/scenario.hpp"
+
+namespace galvaplan::control {
+
+/// True for the four names above.
+bool IsControllerName(const std::string& name);
+
+/// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and
+/// receding-horizon follow (made on TrackingScenario(scenario, reserve) for those two); point
+/// ignores it. `scenario` and `schedule` must outlive the controllers made. Throws
+/// std::invalid_argument for an unknown name, a missing schedule or invalid options.
+ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
+                                        const model::FieldSchedule* schedule,
+                                        const TrackingReserve& reserve = {},
+                                        double replan_period = 0.1);
+
+}  // namespace galvaplan::control

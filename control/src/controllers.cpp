@@ -1,0 +1,45 @@
+#include "galvaplan/control/controllers.hpp"
+
+#include <memory>
+#include <stdexcept>
+
+#include "galvaplan/control/baselines.hpp"
+#include "galvaplan/control/receding_horizon.hpp"
+
+namespace galvaplan::control {
+
+bool IsControllerName(const std::string& name) {
+  return name == "open-loop" || name == "point" || name == "tracking" || name == "receding-horizon";
+}
+
+ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
+                                        const model::FieldSchedule* schedule,
+                                        const TrackingReserve& reserve, double replan_period) {
+  if (!IsControllerName(name)) {
+    throw std::invalid_argument(
+        "controller must be open-loop, point, tracking or receding-horizon, got '" +
+        name.substr(0, 60) + "'");
+  }
+  if (name == "point") {
+    return [] { return std::make_unique<PointAtWaypointController>(); };
+  }
+  if (schedule == nullptr) throw std::invalid_argument("controller " + name + ": no plan given");
+  if (name == "open-loop") {
+    return [schedule] { return std::make_unique<OpenLoopController>(*schedule); };
+  }
+  if (name == "tracking") {
+    TrackingController::Options o;
+    o.plan_cell = TrackingScenario(scenario, reserve).cell;
+    o.Validate();
+    return [schedule, o] { return std::make_unique<TrackingController>(*schedule, o); };
+  }
+  RecedingHorizonController::Options o;
+  o.replan_period = replan_period;
+  o.reserve = reserve;
+  o.Validate();
+  return [&scenario, schedule, o] {
+    return std::make_unique<RecedingHorizonController>(scenario, *schedule, o);
+  };
+}
+
+}  // namespace galvaplan::control
