@@ -74,6 +74,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfigVers
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/galvaplanConfigVersion.cmake
+              cmake/galvaplanKktLibraries.cmake
         DESTINATION ${GALVAPLAN_CMAKE_DIR})
 
 if(GALVAPLAN_BUILD_TESTS)

@@ -38,6 +38,8 @@ void Run(benchmark::State& state, const galvaplan::model::Scenario& scenario, co
   state.counters["duration_s"] = r.summary.duration;
   state.counters["verified"] = r.verification.passed ? 1 : 0;
   state.counters["max_miss_um"] = r.verification.max_miss * 1e6;
+  state.counters["kkt_factorizations"] = r.summary.kkt_factorizations;
+  state.counters["kkt_fallbacks"] = r.summary.kkt_fallbacks;
 }
 
 // Mesh size: one leg (the U-turn), 25 → 800 intervals, no refinement, up to 3000 iterations.

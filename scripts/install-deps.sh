@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev   # JSON output
   libyaml-cpp-dev      # scenario files
   coinor-libipopt-dev liblapack-dev libblas-dev  # Ipopt (its pkg-config links -llapack -lblas)
+  libsuitesparse-dev libmumps-seq-dev  # the KKT solver: LDL and AMD, MUMPS as its fallback
   # OMPL 1.5; its CMake config also wants Boost's serialization, filesystem and system libraries
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libnlopt-cxx-dev     # calibration: SLSQP, L-BFGS, MMA, BOBYQA

@@ -121,7 +121,12 @@ std::string CollocationSolver::Summary::FullReport() const {
     const Attempt& a = attempts[i];
     os << "  solve " << i + 1 << ": from " << a.guess << ", " << a.intervals << " intervals, "
        << a.iterations << " iterations, " << TerminationName(a.termination) << ", " << a.time
-       << " s\n";
+       << " s";
+    if (a.kkt_factorizations > 0) {
+      os << ", " << a.kkt_factorizations << " KKT factorizations (" << a.kkt_fallbacks
+         << " by MUMPS)";
+    }
+    os << "\n";
   }
   return os.str();
 }
@@ -140,6 +145,8 @@ struct IpoptRun {
   double constraint_violation = 0.0;
   std::optional<bool> derivative_check_passed;
   double time = 0.0;
+  int kkt_factorizations = 0;  // by galvaplan's KKT solver (none with MUMPS alone)
+  int kkt_fallbacks = 0;
 };
 
 IpoptRun RunIpopt(const CollocationSolver::Options& options, detail::Transcription& transcription,
@@ -164,7 +171,15 @@ IpoptRun RunIpopt(const CollocationSolver::Options& options, detail::Transcripti
   if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) return run;
   run.initialized = true;
   Ipopt::SmartPtr<detail::IpoptProblem> problem = new detail::IpoptProblem(transcription, z);
+  const detail::KktCounts before = detail::ThreadKktCounts();
   run.status = app->OptimizeTNLP(problem);
+  const detail::KktCounts after = detail::ThreadKktCounts();
+  run.kkt_fallbacks = static_cast<int>(after.mumps_after_pivot - before.mumps_after_pivot +
+                                       after.mumps_after_request - before.mumps_after_request);
+  run.kkt_factorizations =
+      static_cast<int>(after.ldlt - before.ldlt + after.ldlt_second_regularization -
+                       before.ldlt_second_regularization) +
+      run.kkt_fallbacks;
   if (!check_file.empty()) {
     std::ifstream in(check_file);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -254,7 +269,10 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
     summary.iterations += run.iterations;
     summary.constraint_violation = run.constraint_violation;
     summary.attempts.push_back({attempt > 0 ? "refined" : guess, summary.intervals, run.iterations,
-                                run.termination, run.time});
+                                run.termination, run.time, run.kkt_factorizations,
+                                run.kkt_fallbacks});
+    summary.kkt_factorizations += run.kkt_factorizations;
+    summary.kkt_fallbacks += run.kkt_fallbacks;
     const Termination t = run.termination;
     const Ipopt::ApplicationReturnStatus status = run.status;
     if (run.solution.size() == 0) {

@@ -140,6 +140,9 @@ model::FieldSchedule ToSchedule(const Transcription& t, const Eigen::VectorXd& z
         {time, model::FieldVector(z[Transcription::Index(j, 3)], z[Transcription::Index(j, 4)]) *
                    kVoltsPerMetrePerUnit});
   }
+  // Node 0's field is fixed to a given start field; the scaling's round trip (x / 100 * 100)
+  // can move it by an ulp, and a schedule that continues another must join it exactly.
+  if (t.scenario().start_field && !rows.empty()) rows.front().field = *t.scenario().start_field;
   return model::FieldSchedule(rows);
 }
 

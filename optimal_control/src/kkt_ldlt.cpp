@@ -1,9 +1,13 @@
-// galvaplan's sparse LDLᵀ for Ipopt's KKT systems; the maths and the storage layout are at the
-// top of kkt_ldlt.hpp.
+// galvaplan's solver for Ipopt's KKT systems: SuiteSparse's LDL and AMD behind MA27's calling
+// convention, MUMPS as the fallback; the maths and the storage layout are at the top of
+// kkt_ldlt.hpp.
 #include "kkt_ldlt.hpp"
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCore>
+#include <amd.h>
+extern "C" {  // ldl.h declares C functions without saying so
+#include <ldl.h>
+}
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,12 +15,14 @@
 #include <vector>
 
 #include "HSLLoader.h"
+#include "kkt_mumps.hpp"
 
 namespace galvaplan::optimal_control::detail {
 namespace {
 
-constexpr int kMagic = 0x47504c44;  // "GPLD": IW was laid out by galvaplan_ma27bd
-constexpr int kHeader = 4;          // magic, n, nnz L, rank
+constexpr int kMagicLdlt = 0x47504c44;   // "GPLD": IW holds galvaplan_ma27bd's LDLᵀ
+constexpr int kMagicMumps = 0x47504d55;  // "GPMU": the factorization is MUMPS', tagged in IW
+constexpr int kHeader = 5;               // magic, n, nnz L, rank, MUMPS generation
 
 // MA27's INFO entries Ipopt reads (0-based): flag, error/rank, real and integer space needed,
 // space used, compressions, negative eigenvalues.
@@ -25,48 +31,42 @@ constexpr int kInfoFlag = 0, kInfoError = 1, kInfoRealNeeded = 4, kInfoIntNeeded
               kInfoIntCompressions = 12, kInfoNegative = 14, kInfoSize = 20;
 // MA27's IFLAG values used here.
 constexpr int kFlagOk = 0, kFlagIndexOutOfRange = 1, kFlagSingular = 3, kFlagIntSpace = -3,
-              kFlagRealSpace = -4;
+              kFlagRealSpace = -4, kFlagFatal = -5;
 
-// The upper triangle of P K Pᵀ in compressed columns: column k holds the permuted rows i ≤ k,
+thread_local KktCounts counts;
+// CNTL(1) at this thread's previous factorization (Ipopt starts every run at its initial value).
+struct LastFactorization {
+  int analysis = 0;  // the MA27 analysis (IKEEP's id) of this thread's previous factorization
+  double pivot_tolerance = 0.0;
+};
+thread_local LastFactorization last;
+
+// The upper triangle of P K Pᵀ in compressed columns, each column k starting with one entry
+// (k, k) for the regularization (value 0 here): column k then holds the permuted rows i ≤ k,
 // one entry per triplet (duplicates are summed by the factorization). `next` is n ints of work.
 // With values, value t of the input goes to ax at the entry's position.
 void UpperCsc(int n, int nz, const int* irn, const int* icn, const int* pinv, int* ap, int* ai,
               int* next, const double* values = nullptr, double* ax = nullptr) {
   std::fill(ap, ap + n + 1, 0);
+  for (int k = 0; k < n; ++k)
+    ap[k + 1] = 1;
   for (int t = 0; t < nz; ++t) {
     const int i = pinv[irn[t] - 1], j = pinv[icn[t] - 1];
     ++ap[std::max(i, j) + 1];
   }
   for (int k = 0; k < n; ++k)
     ap[k + 1] += ap[k];
-  std::copy(ap, ap + n, next);
+  for (int k = 0; k < n; ++k) {
+    ai[ap[k]] = k;
+    if (ax) ax[ap[k]] = 0.0;
+    next[k] = ap[k] + 1;
+  }
   for (int t = 0; t < nz; ++t) {
     const int i = pinv[irn[t] - 1], j = pinv[icn[t] - 1];
     const int p = next[std::max(i, j)]++;
     ai[p] = std::min(i, j);
     if (values) ax[p] = values[t];
   }
-}
-
-// LDL's symbolic step: elimination tree `parent` and the counts of L's columns; fills lp
-// (n+1). flag and lnz are n ints of work. Returns nnz(L).
-int Symbolic(int n, const int* ap, const int* ai, int* lp, int* parent, int* lnz, int* flag) {
-  for (int k = 0; k < n; ++k) {
-    parent[k] = -1;
-    flag[k] = k;
-    lnz[k] = 0;
-    for (int p = ap[k]; p < ap[k + 1]; ++p) {
-      for (int i = ai[p]; flag[i] != k; i = parent[i]) {
-        if (parent[i] == -1) parent[i] = k;
-        ++lnz[i];
-        flag[i] = k;
-      }
-    }
-  }
-  lp[0] = 0;
-  for (int k = 0; k < n; ++k)
-    lp[k + 1] = lp[k] + lnz[k];
-  return lp[n];
 }
 
 bool IndicesInRange(int n, int nz, const int* irn, const int* icn) {
@@ -78,17 +78,64 @@ bool IndicesInRange(int n, int nz, const int* irn, const int* icn) {
 
 // Space the factorization needs, for the layout in kkt_ldlt.hpp.
 long RealSpace(int n, int nz, int nnz_l) {
-  return std::max<long>(nz, static_cast<long>(nnz_l) + n) + nz + n;
+  return std::max<long>(nz, static_cast<long>(nnz_l) + n) + nz + 3L * n;  // … ax, y, |K_kk|
 }
 long IntSpace(int n, int nz, int nnz_l) {
-  return kHeader + (n + 1) + static_cast<long>(nnz_l) + n + 4L * n + (n + 1) + nz;
+  return kHeader + (n + 1) + static_cast<long>(nnz_l) + n + 4L * n + (n + 1) + nz + n;
 }
 
 int ClampToInt(long v) {
   return static_cast<int>(std::min<long>(v, std::numeric_limits<int>::max()));
 }
 
+// The approximate-minimum-degree order of K's pattern (AMD orders A + Aᵀ, so one triangle
+// suffices; duplicates are allowed). perm[k] is the original index eliminated k-th.
+bool AmdOrder(int n, int nz, const int* irn, const int* icn, int* perm) {
+  std::vector<int> ap(n + 1, 0), ai(nz), next(n);
+  for (int t = 0; t < nz; ++t)
+    ++ap[icn[t]];  // column icn[t] − 1
+  for (int k = 0; k < n; ++k)
+    ap[k + 1] += ap[k];
+  std::copy(ap.begin(), ap.end() - 1, next.begin());
+  for (int t = 0; t < nz; ++t)
+    ai[next[icn[t] - 1]++] = irn[t] - 1;
+  const int status = amd_order(n, ap.data(), ai.data(), perm, nullptr, nullptr);
+  return status == AMD_OK || status == AMD_OK_BUT_JUMBLED;
+}
+
+// Whether every pivot of the LDLᵀ in (lp, li, lx, d) is clear of the rounding of its own sum.
+// d_k = K_kk + r_k − Σ_i L_ki² d_i over the m_k entries of row k of L; a computed pivot is exact
+// for a matrix within γ_{m_k+1} (|K_kk| + δ + Σ_i L_ki² |d_i|) of K + R (Higham, Accuracy and
+// Stability of Numerical Algorithms, 2nd ed., Thm. 10.3 and §10.4.1), γ_m = m u/(1 − m u), and
+// its sign is known when |d_k| exceeds that. `diagonal` holds |K_kk|, `delta` is δ; `scale` is n
+// doubles and `count` n ints of work.
+bool PivotsSound(int n, const int* lp, const int* li, const double* lx, const double* d,
+                 const double* diagonal, double delta, double* scale, int* count) {
+  for (int k = 0; k < n; ++k) {
+    scale[k] = diagonal[k] + delta;
+    count[k] = 0;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double di = std::abs(d[i]);
+    for (int p = lp[i]; p < lp[i + 1]; ++p) {
+      scale[li[p]] += lx[p] * lx[p] * di;
+      ++count[li[p]];
+    }
+  }
+  constexpr double u = std::numeric_limits<double>::epsilon() / 2;  // unit roundoff
+  for (int k = 0; k < n; ++k) {
+    const double m = count[k] + 1.0;
+    const double gamma = kPivotSafetyFactor * m * u / (1.0 - m * u);
+    if (!(std::abs(d[k]) > gamma * scale[k])) return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+KktCounts ThreadKktCounts() {
+  return counts;
+}
 
 extern "C" {
 
@@ -96,7 +143,7 @@ void galvaplan_ma27id(int* icntl, double* cntl) {
   // Only the slots Ipopt touches mean anything to MA27's users; keep them defined.
   std::fill(icntl, icntl + 30, 0);
   std::fill(cntl, cntl + 5, 0.0);
-  cntl[0] = 0.1;  // MA27's default pivot threshold (unused here: no threshold pivoting)
+  cntl[0] = 0.1;  // MA27's default pivot threshold (Ipopt sets its own before each factorization)
 }
 
 void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int* /*iw*/,
@@ -123,25 +170,10 @@ void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int
   if (same) {
     std::copy(last.perm.begin(), last.perm.end(), perm);
   } else {
-    // Approximate minimum degree on the pattern of K + Kᵀ. Eigen's AMD needs every diagonal
-    // entry present: without them it returned the identity (12,090 entries in L for the
-    // straight example's 289 rows instead of 1,200).
-    std::vector<Eigen::Triplet<double, int>> entries;
-    entries.reserve(2 * static_cast<std::size_t>(nz) + n);
-    for (int k = 0; k < n; ++k)
-      entries.emplace_back(k, k, 1.0);
-    for (int t = 0; t < nz; ++t) {
-      if (irn[t] == icn[t]) continue;
-      entries.emplace_back(irn[t] - 1, icn[t] - 1, 1.0);
-      entries.emplace_back(icn[t] - 1, irn[t] - 1, 1.0);
+    if (!AmdOrder(n, nz, irn, icn, perm)) {
+      info[kInfoFlag] = kFlagFatal;
+      return;
     }
-    Eigen::SparseMatrix<double, Eigen::ColMajor, int> pattern(n, n);
-    pattern.setFromTriplets(entries.begin(), entries.end());
-    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
-    Eigen::AMDOrdering<int>()(pattern, order);
-    // order.indices()[k] is the original index eliminated k-th.
-    for (int k = 0; k < n; ++k)
-      perm[k] = order.indices()[k];
     last.n = n;
     last.nz = nz;
     last.irn.assign(irn, irn + nz);
@@ -151,12 +183,15 @@ void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int
   for (int k = 0; k < n; ++k)
     pinv[perm[k]] = k;
 
-  std::vector<int> ap(n + 1), ai(nz), lp(n + 1), work(3 * static_cast<std::size_t>(n));
+  std::vector<int> ap(n + 1), ai(static_cast<std::size_t>(nz) + n), lp(n + 1),
+      work(3 * static_cast<std::size_t>(n));
   UpperCsc(n, nz, irn, icn, pinv, ap.data(), ai.data(), work.data());
-  const int nnz_l = Symbolic(n, ap.data(), ai.data(), lp.data(), work.data(), work.data() + n,
-                             work.data() + 2 * n);
+  ldl_symbolic(n, ap.data(), ai.data(), lp.data(), work.data(), work.data() + n,
+               work.data() + 2 * n, nullptr, nullptr);
+  const int nnz_l = lp[n];
   std::fill(ikeep + 2 * n, ikeep + 3 * n, 0);
-  ikeep[2 * n] = nnz_l;  // for the factorization
+  ikeep[2 * n] = nnz_l;                                  // for the factorization
+  if (n >= 2) ikeep[2 * n + 1] = NextMumpsGeneration();  // this analysis' id
   info[kInfoRealNeeded] = ClampToInt(RealSpace(n, nz, nnz_l));
   info[kInfoIntNeeded] = ClampToInt(IntSpace(n, nz, nnz_l));
   for (int k = 0; k < n; ++k) {
@@ -167,7 +202,7 @@ void galvaplan_ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int
 
 void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a, int* la,
                       int* iw, int* liw, int* ikeep, int* /*nsteps*/, int* maxfrt, int* /*iw1*/,
-                      int* /*icntl*/, double* /*cntl*/, int* info) {
+                      int* /*icntl*/, double* cntl, int* info) {
   const int n = *n_in, nz = *nz_in;
   std::fill(info, info + kInfoSize, 0);
   *maxfrt = n;  // the solve's work vector W: n doubles
@@ -190,12 +225,12 @@ void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, dou
     info[kInfoError] = ClampToInt(real_needed);
     return;
   }
-  // IW: the head (header, Lp, Li, perm) and, from liw − nz − (n+1) − 4n on, the scratch;
+  // IW: the head (header, Lp, Li, perm) and, from liw − (nz+n) − (n+1) − 4n on, the scratch;
   // int_needed ≤ liw keeps them apart.
   int* lp = iw + kHeader;
   int* li = lp + (n + 1);
   int* perm_copy = li + nnz_l;  // for the solve, which is not given IKEEP
-  int* ap = iw + (*liw - nz - (n + 1));
+  int* ap = iw + (*liw - (nz + n) - (n + 1));
   int* ai = ap + (n + 1);
   int* parent = ap - 4 * n;
   int* lnz = parent + n;
@@ -203,69 +238,85 @@ void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, dou
   int* pattern = flag + n;
   std::copy(perm, perm + n, perm_copy);
   // A: Lx, D, then the values of P K Pᵀ (from max(nz, nnz L + n) on, beyond the input entries
-  // A[0, nz), so none is overwritten before it is read), then y.
+  // A[0, nz), so none is overwritten before it is read), then y and |K_kk|.
   double* lx = a;
   double* d = a + nnz_l;
   const long values_at = std::max<long>(nz, static_cast<long>(nnz_l) + n);
   double* ax = a + values_at;
-  double* y = ax + nz;
+  double* y = ax + nz + n;
   UpperCsc(n, nz, irn, icn, pinv, ap, ai, pattern, a, ax);
-  if (Symbolic(n, ap, ai, lp, parent, lnz, flag) != nnz_l) {
+  ldl_symbolic(n, ap, ai, lp, parent, lnz, flag, nullptr, nullptr);
+  if (lp[n] != nnz_l) {
     // The structure differs from the analysed one: the caller broke MA27's contract.
     info[kInfoFlag] = kFlagIndexOutOfRange;
     return;
   }
-  std::fill(y, y + n, 0.0);
-
-  int negative = 0, zero = 0;
+  // K_kk (duplicates summed) gives the sign of the regularization; its magnitude, kept in y
+  // until the factorization needs y, scales the pivot test.
+  double* diagonal = d;  // D is written only by the factorization
+  std::fill(diagonal, diagonal + n, 0.0);
   for (int k = 0; k < n; ++k) {
-    y[k] = 0.0;
-    int top = n;
-    flag[k] = k;
-    lnz[k] = 0;
-    for (int p = ap[k]; p < ap[k + 1]; ++p) {
-      int i = ai[p];
-      y[i] += ax[p];
-      int len = 0;
-      for (; flag[i] != k; i = parent[i]) {
-        pattern[len++] = i;
-        flag[i] = k;
-      }
-      while (len > 0)
-        pattern[--top] = pattern[--len];
+    for (int p = ap[k] + 1; p < ap[k + 1]; ++p) {
+      if (ai[p] == k) diagonal[k] += ax[p];
     }
-    // y[k] is K_kk (+ duplicates): the sign of the regularization.
-    double pivot = y[k] + (y[k] > 0.0 ? kRegularization : -kRegularization);
-    y[k] = 0.0;
-    for (; top < n; ++top) {
-      const int i = pattern[top];
-      const double yi = y[i];
-      y[i] = 0.0;
-      const int p2 = lp[i] + lnz[i];
-      for (int p = lp[i]; p < p2; ++p)
-        y[li[p]] -= lx[p] * yi;
-      const double l_ki = yi / d[i];
-      pivot -= l_ki * yi;
-      li[p2] = k;
-      lx[p2] = l_ki;
-      ++lnz[i];
-    }
-    if (!(std::abs(pivot) >= kTinyPivot)) {
-      // A (numerically) zero pivot: drop the row and column, as MA27 does for a singular
-      // matrix — an infinite pivot makes its multipliers and its solution component zero.
-      ++zero;
-      pivot = std::numeric_limits<double>::infinity();
-    } else if (pivot < 0.0) {
-      ++negative;
-    }
-    d[k] = pivot;
+    ax[ap[k]] = diagonal[k] > 0.0 ? kRegularization : -kRegularization;
+    y[k] = std::abs(diagonal[k]);
   }
-  iw[0] = kMagic;
+  double* magnitude = y + n;
+  std::copy(y, y + n, magnitude);
+  // cntl[0] is MA27's pivot tolerance, which Ipopt raises when its refinement failed and then
+  // keeps for the rest of its run: the factorization right after a rise is the one asked for.
+  const int analysis = n >= 2 ? ikeep[2 * n + 1] : 0;
+  const bool more_accuracy_asked =
+      analysis != 0 && analysis == last.analysis && cntl[0] > last.pivot_tolerance;
+  last = {analysis, cntl[0]};
+  // The fast path, with δ and, when a pivot fails the test, once more with the larger δ₂ (the
+  // terms that cancel in a pivot after a zero-diagonal row scale like 1/δ).
+  bool sound = false;
+  for (const double delta : {kRegularization, kSecondRegularization}) {
+    if (more_accuracy_asked) break;
+    for (int k = 0; k < n; ++k)
+      ax[ap[k]] = ax[ap[k]] > 0.0 ? delta : -delta;
+    const int done =
+        ldl_numeric(n, ap, ai, ax, lp, parent, lnz, li, lx, d, y, pattern, flag, nullptr, nullptr);
+    sound = done == n && PivotsSound(n, lp, li, lx, d, magnitude, delta, y, pattern);
+    if (sound) {
+      ++(delta == kRegularization ? counts.ldlt : counts.ldlt_second_regularization);
+      break;
+    }
+  }
+  iw[0] = kMagicLdlt;
   iw[1] = n;
   iw[2] = nnz_l;
-  iw[3] = n - zero;
-  info[kInfoFlag] = zero > 0 ? kFlagSingular : kFlagOk;
-  info[kInfoError] = n - zero;  // the rank, as MA27 reports it with IFLAG 3
+  iw[3] = n;
+  iw[4] = 0;
+  int negative = 0;
+  if (sound) {
+    for (int k = 0; k < n; ++k)
+      negative += d[k] < 0.0 ? 1 : 0;
+  } else {
+    ++(more_accuracy_asked ? counts.mumps_after_request : counts.mumps_after_pivot);
+    const int generation = NextMumpsGeneration();
+    const MumpsFactorization m = MumpsFactorize(iw, generation, analysis, n, ap, ai, ax, true);
+    if (m.status == MumpsFactorization::Status::kFailed) {
+      ++counts.mumps_failed;
+      iw[0] = 0;
+      info[kInfoFlag] = kFlagFatal;
+      return;
+    }
+    iw[0] = kMagicMumps;
+    iw[3] = m.rank;
+    iw[4] = generation;
+    negative = m.negative;
+    if (m.status == MumpsFactorization::Status::kSingular) {
+      info[kInfoFlag] = kFlagSingular;
+      info[kInfoError] = m.rank;  // the rank, as MA27 reports it with IFLAG 3
+      info[kInfoNegative] = negative;
+      return;
+    }
+  }
+  info[kInfoFlag] = kFlagOk;
+  info[kInfoError] = n;
   info[kInfoRealUsed] = ClampToInt(static_cast<long>(nnz_l) + n);
   info[kInfoIntUsed] = ClampToInt(kHeader + (n + 1) + static_cast<long>(nnz_l) + n);
   info[kInfoRealCompressions] = 0;
@@ -277,32 +328,28 @@ void galvaplan_ma27cd(int* n_in, double* a, int* /*la*/, int* iw, int* /*liw*/, 
                       int* /*maxfrt*/, double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/,
                       double* /*cntl*/) {
   const int n = *n_in;
-  if (iw[0] != kMagic || iw[1] != n) {
+  const bool ldlt = iw[0] == kMagicLdlt, mumps = iw[0] == kMagicMumps;
+  if ((!ldlt && !mumps) || iw[1] != n) {
     // Not a factorization of ours: make the failure visible instead of returning the input.
     std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());
     return;
   }
   const int nnz_l = iw[2];
-  const int* lp = iw + kHeader;
-  const int* li = lp + (n + 1);
+  int* lp = iw + kHeader;
+  int* li = lp + (n + 1);
   const int* perm = li + nnz_l;
-  const double* lx = a;
-  const double* d = a + nnz_l;
   double* x = w;
   for (int k = 0; k < n; ++k)
     x[k] = rhs[perm[k]];
-  for (int j = 0; j < n; ++j) {  // L x = b
-    const double xj = x[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p)
-      x[li[p]] -= lx[p] * xj;
-  }
-  for (int j = 0; j < n; ++j)
-    x[j] /= d[j];                     // D x = x (1/∞ = 0 for dropped pivots)
-  for (int j = n - 1; j >= 0; --j) {  // Lᵀ x = x
-    double xj = x[j];
-    for (int p = lp[j]; p < lp[j + 1]; ++p)
-      xj -= lx[p] * x[li[p]];
-    x[j] = xj;
+  if (ldlt) {
+    double* lx = a;
+    double* d = a + nnz_l;
+    ldl_lsolve(n, x, lp, li, lx);
+    ldl_dsolve(n, x, d);
+    ldl_ltsolve(n, x, lp, li, lx);
+  } else if (!MumpsSolve(iw, iw[4], n, x)) {
+    std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());
+    return;
   }
   for (int k = 0; k < n; ++k)
     rhs[perm[k]] = x[k];

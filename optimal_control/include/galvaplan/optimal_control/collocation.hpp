@@ -39,8 +39,8 @@
 // interval whose local error (the node against an accurate integration from the previous node)
 // exceeds a tolerance from the margins is halved, and the solver restarts from the interpolated
 // solution (with a small fixed barrier), up to max_refinements. Ipopt runs a monotone barrier (μ₀ =
-// 1e-2; 1e-4 from a warm start) and solves its KKT systems with galvaplan's sparse LDLᵀ
-// (linear_solver).
+// 1e-2; 1e-4 from a warm start) and solves its KKT systems by a sparse LDLᵀ with a MUMPS
+// fallback (linear_solver).
 #pragma once
 
 #include <optional>
@@ -78,18 +78,16 @@ class CollocationSolver {
     /// loops, or misses a waypoint, or the first solve from it fails, the straight legs are
     /// used (the message says so). kStraightLegs: straight legs at cruise speed with the field
     /// along each leg at 0.8 E_max (round obstacles, turning first to a waypoint behind).
-    /// Measured (docs/optimal_control.md): six of the seven examples 26–46 iterations from
-    /// kSteered against 47–86 from kStraightLegs (the channel, where the law gives way, 42);
-    /// with the straight legs at E_max, 160 random chains 12–16 % fewer iterations from
-    /// kSteered, the same verified count, optima within −0.3…+1.2 % in sum.
+    /// Which takes fewer iterations where: docs/optimal_control.md.
     InitialGuess initial_guess = InitialGuess::kSteered;
     /// Ipopt's Hessian: exact (AD) or its limited-memory quasi-Newton approximation.
     Hessian hessian = Hessian::kExact;
-    /// Solver of Ipopt's KKT systems. kSparseLdlt: galvaplan's own sparse LDLᵀ (fill-reducing
-    /// order, 1×1 pivots, a 1e-9 static regularization; handed to Ipopt in MA27's calling
-    /// convention, see docs/optimal_control.md): ~0.05 ms of CPU per factorization on the
-    /// zigzag. kMumps: Debian's Ipopt's MUMPS (1.3–2.9 ms per factorization there), for
-    /// comparison or for NLPs whose KKT matrices are badly scaled (the LDLᵀ does not pivot).
+    /// Solver of Ipopt's KKT systems. kSparseLdlt: SuiteSparse's sparse LDLᵀ in an AMD order
+    /// (1×1 pivots, a 1e-9 static regularization, every pivot checked against a relative
+    /// tolerance), with MUMPS factorizing the matrices whose pivots fail that check and those
+    /// Ipopt asks to be factorized more accurately; handed to Ipopt in MA27's calling
+    /// convention (docs/optimal_control.md). Its small fixed cost per call suits these small,
+    /// banded systems. kMumps: Debian's Ipopt's MUMPS for every factorization.
     LinearSolver linear_solver = LinearSolver::kSparseLdlt;
     /// Ipopt's convergence tolerance (on the scaled problem).
     double tolerance = 1e-7;
@@ -143,6 +141,8 @@ class CollocationSolver {
     double constraint_violation = 0.0;  ///< Ipopt's final infeasibility (scaled units)
     double solve_time = 0.0;            ///< wall time of the whole solve, verification included [s]
     std::optional<bool> derivative_check_passed;  ///< when check_derivatives was set
+    int kkt_factorizations = 0;                   ///< all solves (see Attempt)
+    int kkt_fallbacks = 0;  ///< all solves: of kkt_factorizations, made by MUMPS
 
     /// One Ipopt solve: which guess it started from, on which mesh, and how it ended (Ceres'
     /// "given / used": what was asked for and what happened).
@@ -155,6 +155,11 @@ class CollocationSolver {
       Termination termination =
           Termination::kSolverFailure;  ///< of this solve (before verification)
       double time = 0.0;                ///< wall time of this solve [s]
+      /// KKT factorizations of this solve, and how many of them MUMPS made because the sparse
+      /// LDLᵀ rejected a pivot or Ipopt asked for more accuracy (linear_solver kSparseLdlt;
+      /// both 0 with kMumps).
+      int kkt_factorizations = 0;
+      int kkt_fallbacks = 0;
     };
     std::vector<Attempt> attempts;  ///< in order; solves == attempts.size()
 

@@ -51,7 +51,7 @@ struct PlanOptions {
   /// which therefore knows what follows the kept legs.
   int commit_waypoints = 0;
   /// Routes of up to this many waypoints are solved whole whatever the horizon (default 5:
-  /// every example, each within 100 ms). Longer ones in windows.
+  /// every example is solved whole). Longer ones in windows.
   int whole_route_waypoints = 5;
   /// A route solved in one problem (horizon 0, or a route within one window) may have at most
   /// this many waypoints: beyond, the problem's size (and Ipopt's memory) grows without bound.
