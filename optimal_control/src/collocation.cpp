@@ -303,9 +303,8 @@ CollocationSolver::Result CollocationSolver::Solve(const model::Scenario& scenar
         Eigen::VectorXd round = detail::StraightLegsGuess(*transcription, scenario,
                                                           options_.obstacle_margin, true, &rounded);
         if (rounded > 0) {
-          // On 100 random three-waypoint chains: 4 failures from the straight legs, all four
-          // solved from this one (docs/optimal_control.md); since the first leg's guess turns
-          // away from a waypoint inside its turning circle, 1 of seeds 1001–1100 (was 3).
+          // On 100 random three-waypoint chains (seeds 1001–1100) the fallback is needed once,
+          // the first leg's guess turning away from a waypoint inside its turning circle.
           z = std::move(round);
           guess = "round the far side";
           detail::PinStartField(*transcription, scenario, z);

@@ -57,7 +57,7 @@ constexpr double kTurnFirstBearing = 0.75 * std::numbers::pi;
 // The first leg turns first from 60° on: there the heading is the scenario's, fixed, and a
 // straight guess turns it at the pinned start node in one jump. On random three-waypoint chains
 // whose first leg lies up to 115° off the start heading, from the default guess (where the
-// steered one gives way; docs/optimal_control.md, "Initial guess"): 13, 2, 13 and 3 % fewer
+// steered one gives way; measured when chosen): 13, 2, 13 and 3 % fewer
 // iterations on four sets, one failure fewer, Σ durations −0.1…+0.2 %; 30°–60° measured alike.
 // At later waypoints the node is free, and a 60° threshold there was measured worse (the zigzag
 // from the straight legs: 62 → 188 iterations). A first waypoint inside the tightest circle on
@@ -69,8 +69,7 @@ constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 // The straight segments' field, as a fraction of E_max. At E_max itself every node sits on the
 // bound |E|² ≤ E_max²: Ipopt pushes the slack inside (bound_push: 0.25 (V/cm)² at 5 V/cm, the
 // inf_pr of 0.245 at the channel's iteration 0) and spends its first barrier problem pulling the
-// field off the bound. Measured from the default guess (docs/optimal_control.md, "Initial
-// guess"), fractions 1.0/0.9/0.85/0.8/0.75/0.7/0.6 on four sets of random chains (seeds 1–40,
+// field off the bound. Measured from the default guess when chosen, fractions 1.0/0.9/0.85/0.8/0.75/0.7/0.6 on four sets of random chains (seeds 1–40,
 // 41–100, 1001–1060, the 40 obstacle scenarios): 17,515/16,752/16,222/15,998/16,280/17,354/
 // 17,725 iterations; 0.8 on two fresh sets (101–160, 2001–2060): −10 % iterations, the largest
 // 266 → 174 and 437 → 188, Σ durations −0.2/−0.7 %, the same verified count. Turns (AppendArc)

@@ -23,7 +23,7 @@ constexpr double kFirstBarrier = 1e-2;
 // about as often (336 against 338 of 350). The steered guess is such a schedule.
 constexpr double kWarmStartBarrier = 1e-4;
 // Barrier parameter and push off the bounds for the solves after a mesh refinement, which start
-// from the interpolated coarse optimum (docs/optimal_control.md).
+// from the interpolated coarse optimum (docs/optimal_control.md, "Barrier strategy").
 constexpr double kRefinementBarrier = 1e-6;
 constexpr double kRefinementBoundPush = 1e-5;
 
@@ -35,10 +35,9 @@ void ConfigureIpopt(Ipopt::IpoptApplication& app, const CollocationSolver::Optio
   app.Options()->SetStringValue("sb", "yes");
   app.Options()->SetNumericValue("tol", options.tolerance);
   app.Options()->SetIntegerValue("max_iter", options.max_iterations);
-  // A monotone barrier from μ = 1e-2 (docs/optimal_control.md, "Barrier strategy"): with the
-  // LDLᵀ, on the seven examples 470 iterations against 667 for Ipopt's adaptive strategy, on 60
-  // random three-waypoint chains 7,102 against 8,364 (57 of 60 verified either way) in 5.6 s
-  // against 12.0 s; the quality-function oracle also costs extra solves per iteration.
+  // A monotone barrier from μ = 1e-2 (docs/optimal_control.md, "Barrier strategy"): fewer
+  // iterations than Ipopt's adaptive strategy on the examples and on random chains, whose
+  // quality-function oracle also costs extra solves per iteration.
   app.Options()->SetStringValue("mu_strategy", "monotone");
   app.Options()->SetNumericValue("mu_init", warm ? kWarmStartBarrier : kFirstBarrier);
   app.Options()->SetNumericValue("constr_viol_tol", 1e-8);

@@ -7,8 +7,8 @@
 //
 // and needs its inertia (the number of negative eigenvalues must equal the number of
 // constraints; otherwise Ipopt raises δ_w). Debian's Ipopt has only MUMPS, whose fixed cost per
-// call (1.3–2.9 ms for the zigzag's 1,423-row matrix, see docs/optimal_control.md) dominates our
-// small, banded problems. This solver has two paths:
+// call dominates our small, banded problems (the zigzag's K has 1,423 rows; with MUMPS alone its
+// solve takes ~3× as long, docs/optimal_control.md). This solver has two paths:
 //
 // 1. The fast path: SuiteSparse's LDL (Davis, ACM TOMS 31(4), 2005, Alg. 849) — a sparse LDLᵀ
 //    with 1×1 pivots — in SuiteSparse's approximate-minimum-degree order (AMD, Amestoy, Davis &

@@ -4,7 +4,7 @@
 // The minimum-time optima swim in arcs with the field held about 70° off the heading (where the
 // cell is twice as fast as aligned, Fig. 5: 1,588 against 800 µm/s at 5 V/cm), turning toward
 // the cathode at ~250°/s, and switch the side of the field about once per leg (docs/
-// optimal_control.md, "Steered guess"). The law swims that shape, one leg at a time:
+// optimal_control.md, "Initial guess"). The law swims that shape, one leg at a time:
 //   E = E_max at ψ = φ + σ α (α = kArcFieldAngle, σ = ±1 the side), the field moved toward that
 //   target within the rate limit (rotating at full magnitude when the target is near, dipping
 //   toward kSwingMagnitude · E_max while the field swings to the other side), one
@@ -23,10 +23,8 @@
 // reached; heading windows are ignored. A path that
 // still meets a wall or an obstacle (the weave between searches is blind to them), loops (its
 // heading spans more than the bearing error plus kLoopSlack) or misses a waypoint is no guess,
-// and the solver takes the straight legs instead. Measured (docs/optimal_control.md): on six of
-// the seven examples 26–46 iterations against 47–86 from the straight legs (52–99 with their
-// field at E_max, when the following was measured); on 160 random three-waypoint chains 12–16 %
-// fewer iterations, optima within −0.3…+1.2 % in sum.
+// and the solver takes the straight legs instead. What it gains on the examples and on random
+// chains: docs/optimal_control.md, "Measured".
 #pragma once
 
 #include <optional>
