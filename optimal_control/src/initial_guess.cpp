@@ -69,12 +69,12 @@ constexpr double kTurnFirstBearingAtStart = std::numbers::pi / 3.0;
 // The straight segments' field, as a fraction of E_max. At E_max itself every node sits on the
 // bound |E|² ≤ E_max²: Ipopt pushes the slack inside (bound_push: 0.25 (V/cm)² at 5 V/cm, the
 // inf_pr of 0.245 at the channel's iteration 0) and spends its first barrier problem pulling the
-// field off the bound. Measured from the default guess when chosen, fractions 1.0/0.9/0.85/0.8/0.75/0.7/0.6 on four sets of random chains (seeds 1–40,
-// 41–100, 1001–1060, the 40 obstacle scenarios): 17,515/16,752/16,222/15,998/16,280/17,354/
-// 17,725 iterations; 0.8 on two fresh sets (101–160, 2001–2060): −10 % iterations, the largest
-// 266 → 174 and 437 → 188, Σ durations −0.2/−0.7 %, the same verified count. Turns (AppendArc)
-// stay at E_max: the tightest turn's radius does not depend on |E|, and arcs at 0.8 E_max were
-// measured worse (17,237).
+// field off the bound. Measured from the default guess when chosen, fractions 1.0, 0.9, 0.85,
+// 0.8, 0.75, 0.7, 0.6 on four sets of random chains (seeds 1–40, 41–100, 1001–1060, the 40
+// obstacle scenarios): 17,515, 16,752, 16,222, 15,998, 16,280, 17,354, 17,725 iterations; 0.8
+// on two fresh sets (101–160, 2001–2060): −10 % iterations against E_max, Σ durations
+// −0.2/−0.7 %, the same verified count. Turns (AppendArc) stay at E_max: the tightest turn's
+// radius does not depend on |E|, and arcs at 0.8 E_max were measured worse (17,237).
 constexpr double kGuessFieldFraction = 0.8;
 
 // The straight segments' |E|: kGuessFieldFraction · E_max, or midway between the bounds when
