@@ -265,7 +265,8 @@ void galvaplan_ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, dou
   double* magnitude = y + n;
   std::copy(y, y + n, magnitude);
   // cntl[0] is MA27's pivot tolerance, which Ipopt raises when its refinement failed and then
-  // keeps for the rest of its run: the factorization right after a rise is the one asked for.
+  // keeps for the rest of its run: the factorization right after a rise within one analysis
+  // (this thread's previous factorization was of the same IKEEP) is the one asked for.
   const int analysis = n >= 2 ? ikeep[2 * n + 1] : 0;
   const bool more_accuracy_asked =
       analysis != 0 && analysis == last.analysis && cntl[0] > last.pivot_tolerance;
