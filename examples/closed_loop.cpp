@@ -109,8 +109,8 @@ int main(int argc, char** argv) {
                 rig.clipped_ticks());
     if (receding) {
       const auto c = static_cast<control::RecedingHorizonController&>(*controller).counters();
-      std::printf("re-plans: %ld asked, %ld installed, %ld failed, %ld stale\n", c.requested,
-                  c.installed, c.failed, c.stale);
+      std::printf("re-plans: %ld asked, %ld installed, %ld failed, %ld stale, %ld worse\n",
+                  c.requested, c.installed, c.failed, c.stale, c.worse);
     }
     return rig.status() == model::Plant::Status::kSucceeded ? 0 : 1;
   } catch (const std::exception& e) {

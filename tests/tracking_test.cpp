@@ -4,10 +4,12 @@
 #include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "allocation_counter.hpp"
@@ -17,7 +19,9 @@
 #include "galvaplan/control/state_estimator.hpp"
 #include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/field.hpp"
+#include "galvaplan/model/integrators.hpp"
 #include "galvaplan/model/plant.hpp"
+#include "galvaplan/model/route_judge.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 #include "test_support.hpp"
@@ -208,6 +212,43 @@ TEST(ReferencePath, FollowsTheNominalModelAndItsGainsStabilizeTheErrorModel) {
   }
 }
 
+// The arrival times a re-planning controller compares plans by, against the route judge
+// (chords between samples) on an independent integration every 0.1 ms.
+TEST(ReferencePath, FindsWhenThePlanFirstReachesEachWaypoint) {
+  const Scenario s = Example("zigzag5");
+  const Scenario planned = TrackingScenario(s);
+  const model::FieldSchedule plan = TrackingPlan(s);
+  ReferencePath ref;
+  ref.Build(planned.cell, s.start, plan, 2e-3, 1.0, {});
+  EXPECT_TRUE(std::isnan(ref.arrival(0))) << "no arrival before FindArrivals";
+  ref.FindArrivals(s.waypoints, 0);
+
+  const model::OverdampedDynamics dyn(planned.cell);
+  model::SimulationOptions so;
+  so.duration = plan.Duration();
+  so.output_interval = 1e-4;
+  const auto run = model::AdaptiveIntegrator(dyn).Simulate(
+      model::OverdampedDynamics::State(s.start.x, s.start.y, s.start.heading), plan, so);
+  model::WaypointSequence judge(s.waypoints);
+  for (std::size_t i = 0; i < run.times.size(); ++i)
+    judge.Add(run.times[i], {run.states[i][0], run.states[i][1], run.states[i][2]});
+  ASSERT_TRUE(judge.Complete());
+  // The reference reports the first of its samples inside the disc: at most one step (2 ms)
+  // after the judge's crossing, plus the judge's own sampling (0.1 ms).
+  constexpr double kArrivalTol = 2e-3 + 1e-4;
+  for (std::size_t k = 0; k < s.waypoints.size(); ++k) {
+    const double judged = judge.results()[k].time;
+    EXPECT_GE(ref.arrival(k), judged - 1e-4) << "waypoint " << k;
+    EXPECT_LE(ref.arrival(k), judged + kArrivalTol) << "waypoint " << k;
+  }
+  // From waypoint 2 on: the earlier ones are not searched for, the later ones are the same.
+  ref.FindArrivals(s.waypoints, 2);
+  EXPECT_TRUE(std::isnan(ref.arrival(0)));
+  EXPECT_TRUE(std::isnan(ref.arrival(1)));
+  EXPECT_NEAR(ref.arrival(4), judge.results()[4].time, kArrivalTol);
+  EXPECT_TRUE(std::isnan(ref.arrival(5))) << "beyond the route";
+}
+
 TEST(TrackingScenario, TakesTheReserveOutAndRejectsABadOne) {
   const Scenario s = Example("obstacle");
   const Scenario t = TrackingScenario(s);
@@ -355,6 +396,72 @@ TEST(RecedingHorizonController, RefusesAStaleReplan) {
   const auto c = rhc.counters();
   EXPECT_EQ(c.installed, 0);
   EXPECT_GT(c.stale, 0);
+}
+
+// Runs one cell of the reference condition under `rhc`; returns the largest |E| among the ticks
+// at which a re-plan was asked for, and the smallest.
+std::pair<double, double> RunCell(const Scenario& s, RecedingHorizonController& rhc, int seed,
+                                  int index, int ticks) {
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, ticks * 1e-3 + 1.0);
+  plant.Reset(model::DrawPlantCell(s, seed, index), s.start_field);
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (int k = 0; k < ticks && plant.status() == model::Plant::Status::kRunning; ++k) {
+    const long before = rhc.counters().requested;
+    const FieldVector e = rhc.Update(Frame(plant));
+    if (rhc.counters().requested > before) {
+      lo = std::min(lo, e.norm());
+      hi = std::max(hi, e.norm());
+    }
+    rhc.BackgroundWork();
+    plant.Step(e);
+  }
+  return {lo, hi};
+}
+
+// A re-plan starts from the field just commanded, so it is asked for only when that field is
+// one the plans may hold (TrackingScenario's |E| >= 0.6 E_max): while the tracker swings the
+// field round through smaller magnitudes, the request waits.
+TEST(RecedingHorizonController, AsksForAPlanOnlyFromAFieldWithinThePlansBounds) {
+  const Scenario s = Example("zigzag5");
+  RecedingHorizonController::Options o;
+  RecedingHorizonController rhc(s, TrackingPlan(s), o);
+  const Scenario planned = TrackingScenario(s, o.reserve);
+  long deferred = 0, requested = 0;
+  for (int index = 0; index < 3; ++index) {
+    const auto [lo, hi] = RunCell(s, rhc, 1, index, 3000);
+    EXPECT_GE(lo, planned.field.min_magnitude * (1.0 - 1e-12)) << "cell " << index;
+    EXPECT_LE(hi, planned.field.max_magnitude * (1.0 + 1e-12)) << "cell " << index;
+    deferred += rhc.counters().deferred;
+    requested += rhc.counters().requested;
+  }
+  EXPECT_GT(requested, 20);
+  EXPECT_GT(deferred, 0) << "the case the rule is for did not arise";
+}
+
+// A re-plan that reaches its window's last waypoint more than max_delay later than the plan
+// being followed is refused and counted; with max_delay = inf nothing is.
+TEST(RecedingHorizonController, RefusesAReplanThatArrivesLaterThanThePlanItWouldReplace) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = TrackingPlan(s);
+  RecedingHorizonController::Options strict;
+  strict.max_delay = 0.0;
+  RecedingHorizonController::Options never = strict;
+  never.max_delay = std::numeric_limits<double>::infinity();
+  long strict_worse = 0, strict_installed = 0;
+  for (int index = 0; index < 3; ++index) {
+    RecedingHorizonController a(s, plan, strict);
+    RunCell(s, a, 2, index, 3000);
+    const auto c = a.counters();
+    strict_worse += c.worse;
+    strict_installed += c.installed;
+    EXPECT_LE(c.installed + c.failed + c.stale + c.worse, c.requested);
+    RecedingHorizonController b(s, plan, never);
+    RunCell(s, b, 2, index, 3000);
+    EXPECT_EQ(b.counters().worse, 0);
+  }
+  EXPECT_GT(strict_worse, 0);
+  EXPECT_GT(strict_installed, 0) << "the first re-plan is always taken";
 }
 
 TEST(RecedingHorizonController, UpdateNeitherAllocatesNorThrows) {

@@ -1,7 +1,9 @@
 #include "galvaplan/control/receding_horizon.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -10,9 +12,10 @@ namespace {
 bool PositiveFinite(double v) {
   return std::isfinite(v) && v > 0.0;
 }
-TrackingController::Options WithPlanCell(TrackingController::Options o,
-                                         const model::CellParameters& cell) {
-  o.plan_cell = cell;
+// The tracker of re-plans made on `planning`: their cell.
+TrackingController::Options ForPlansOf(TrackingController::Options o,
+                                       const model::Scenario& planning) {
+  o.plan_cell = planning.cell;
   return o;
 }
 }  // namespace
@@ -28,6 +31,7 @@ void RecedingHorizonController::Options::Validate() const {
   if (max_iterations < 1 || max_iterations > 100000) fail("max_iterations must be in [1, 1e5]");
   if (!(std::isfinite(latency) && latency >= 0.0)) fail("latency must be >= 0 s");
   if (!PositiveFinite(max_age)) fail("max_age must be > 0 s");
+  if (!(max_delay >= 0.0)) fail("max_delay must be >= 0 s (inf: never refuse)");
   if (!PositiveFinite(deadline)) fail("deadline must be > 0 s");
   tracking.Validate();
   reserve.Validate();
@@ -41,7 +45,7 @@ RecedingHorizonController::RecedingHorizonController(const model::Scenario& scen
       planning_(TrackingScenario(scenario, options.reserve)),
       plan_(std::move(plan)),
       options_(options),
-      tracker_(plan_, WithPlanCell(options.tracking, planning_.cell)),
+      tracker_(plan_, ForPlansOf(options.tracking, planning_)),
       spare_(std::make_unique<ReferencePath>()) {
   options_.Validate();
   problem_ = std::make_unique<optimal_control::ReplanningProblem>(planning_, options_.replanning);
@@ -76,8 +80,10 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   spare_->Build(planning_.cell, scenario_.start, plan_, options_.tracking.reference_step,
                 options_.tracking.extension, options_.tracking.weights);
   state_.store(kIdle);
-  next_request_ = options_.replan_period;
-  requested_ = installed_ = failed_ = stale_ = 0;
+  next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
+  requested_ = installed_ = failed_ = stale_ = worse_ = 0;
+  deferred_ = 0;
+  replanned_ = false;
   if (options_.threaded) {
     worker_ = std::thread([this] {
       while (!stop_.load()) {
@@ -95,7 +101,8 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
 }
 
 RecedingHorizonController::Counters RecedingHorizonController::counters() const {
-  return {requested_.load(), installed_.load(), failed_.load(), stale_.load()};
+  return {requested_.load(), installed_.load(), failed_.load(),
+          stale_.load(),     worse_.load(),     deferred_.load()};
 }
 
 void RecedingHorizonController::Solve(bool threaded) noexcept {
@@ -131,6 +138,8 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     }
     spare_->Build(planning_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
                   options_.tracking.extension, options_.tracking.weights);
+    spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
+    window_last_ = request_.next_waypoint + ahead_.size() - 1;
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ready_at_ = request_.time + (threaded ? elapsed : options_.latency);
@@ -149,29 +158,56 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
   if (state_.load(std::memory_order_acquire) == kReady && m.time >= ready_at_ - 1e-12) {
     const bool late = ready_at_ - request_.time > options_.max_age + 1e-12;
     const bool passed = tracker_.next_waypoint() != request_.next_waypoint;
+    // The time left to the window's last waypoint from where the cell was at the request, on
+    // the followed plan (from its progress then: a late cell is not held against the offer) and
+    // on the offered one. NaN — the followed plan does not get there, or it is the first plan,
+    // made before the cell was seen — accepts.
+    const double offered = spare_->arrival(window_last_);
     if (late || passed) {
       ++stale_;
+    } else if (offered > request_.followed_remaining + options_.max_delay) {
+      ++worse_;
     } else {
       tracker_.SwapReference(spare_);
+      replanned_ = true;
       ++installed_;
     }
     state_.store(kIdle, std::memory_order_release);
   }
   const FieldVector field = tracker_.Update(m);
   const StateEstimate& est = tracker_.estimator().estimate();
-  if (m.time >= next_request_ - 1e-12) {
-    next_request_ += options_.replan_period;
-    if (next_request_ <= m.time) next_request_ = m.time + options_.replan_period;
-    if (state_.load(std::memory_order_acquire) == kIdle && est.valid && !tracker_.Finished() &&
-        tracker_.next_waypoint() < scenario_.waypoints.size()) {
-      request_.time = m.time;
-      request_.pose = {est.position.x(), est.position.y(), est.body_angle};
-      request_.field = field;
-      request_.next_waypoint = tracker_.next_waypoint();
-      ++requested_;
-      state_.store(kRequested, std::memory_order_release);
-      if (options_.threaded) wake_.notify_one();
-    }
+  // A re-plan is asked for every replan_period, when the previous one is done — and deferred
+  // tick by tick while the field is outside the plans' magnitude bounds (a field the tracker
+  // swings round quickly through small magnitudes): no plan could start from it.
+  const double magnitude = field.norm();
+  const bool due = m.time >= next_request_ - 1e-12 &&
+                   state_.load(std::memory_order_acquire) == kIdle && est.valid &&
+                   !tracker_.Finished() && tracker_.next_waypoint() < scenario_.waypoints.size();
+  const bool startable =
+      magnitude >= planning_.field.min_magnitude && magnitude <= planning_.field.max_magnitude;
+  if (due && !startable) ++deferred_;
+  if (due && startable) {
+    next_request_ = m.time + options_.replan_period;
+    request_.time = m.time;
+    request_.pose = {est.position.x(), est.position.y(), est.body_angle};
+    request_.field = field;
+    request_.next_waypoint = tracker_.next_waypoint();
+    const std::size_t last =
+        std::min(scenario_.waypoints.size(),
+                 request_.next_waypoint + static_cast<std::size_t>(options_.horizon_waypoints)) -
+        1;
+    // The followed plan is held against the offer only while it can still deliver: the cell
+    // near it (within the last waypoint's radius) and short of its arrival there.
+    const ReferencePath& followed = tracker_.reference();
+    const double remaining =
+        followed.arrival(last) -
+        followed.samples()[std::min(tracker_.progress(), followed.samples().size() - 1)].time;
+    const bool trusted = replanned_ && remaining > 0.0 &&
+                         tracker_.tracking_error() <= scenario_.waypoints[last].radius;
+    request_.followed_remaining = trusted ? remaining : std::numeric_limits<double>::quiet_NaN();
+    ++requested_;
+    state_.store(kRequested, std::memory_order_release);
+    if (options_.threaded) wake_.notify_one();
   }
   return field;
 }

@@ -85,6 +85,7 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   const auto n_ext = static_cast<std::size_t>(std::ceil(extension / step));
   samples_.clear();
   samples_.reserve(n + n_ext);
+  std::fill(arrivals_.begin(), arrivals_.end(), std::numeric_limits<double>::quiet_NaN());
   // The nominal path by the model's own integrator (adaptive Dormand–Prince on the overdamped
   // model, integrators.hpp), sampled every `step` up to the plan's end.
   std::size_t hint = 0;
@@ -135,6 +136,21 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   }
 }
 
+void ReferencePath::FindArrivals(const std::vector<model::Waypoint>& route, std::size_t first) {
+  arrivals_.assign(route.size(), std::numeric_limits<double>::quiet_NaN());
+  std::size_t next = first;
+  for (std::size_t i = 0; i < plan_samples_ && next < route.size(); ++i) {
+    const model::Waypoint& w = route[next];
+    if ((Eigen::Vector2d(samples_[i].x, samples_[i].y) - w.position).norm() <= w.radius) {
+      arrivals_[next++] = samples_[i].time;
+    }
+  }
+}
+
+double ReferencePath::arrival(std::size_t index) const {
+  return index < arrivals_.size() ? arrivals_[index] : std::numeric_limits<double>::quiet_NaN();
+}
+
 void TrackingController::Options::Validate() const {
   auto fail = [](const std::string& what) {
     throw std::invalid_argument("tracking controller: " + what);
@@ -177,6 +193,7 @@ void TrackingController::Reset(const ControlContext& context) {
   const model::Scenario& s = *scenario_;
   reference_->Build(options_.plan_cell.value_or(s.cell), s.start, plan_, options_.reference_step,
                     options_.extension, options_.weights);
+  reference_->FindArrivals(s.waypoints, 0);
   estimator_.Reset(context, options_.estimator);
   forces_.emplace(s.cell);
   rotational_drag_ = s.cell.RotationalDrag();
@@ -200,6 +217,7 @@ void TrackingController::Reset(const ControlContext& context) {
   field_ = context.initial_field.value_or(FieldVector::Zero());
   first_ = true;
   index_ = 0;
+  tracking_error_ = 0.0;
   judge_.emplace(s.waypoints);
   finished_ = false;
 }
@@ -255,6 +273,7 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
       if (d < best_d) best_d = d, best = j;
     }
     index_ = best;
+    tracking_error_ = std::sqrt(best_d);
     const ReferencePath::Sample& r = ref[index_];
     const Eigen::Vector2d normal(-std::sin(r.heading), std::cos(r.heading));
     const double ey = (est.position - Eigen::Vector2d(r.x, r.y)).dot(normal);

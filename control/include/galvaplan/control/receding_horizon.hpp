@@ -1,16 +1,20 @@
 // RecedingHorizonController: re-plans the rest of the route from the estimated state and
 // tracks each new plan.
 //
-// Every replan_period it asks for a plan of the next horizon_waypoints waypoints (those the
-// tracker's own judge has not yet seen passed) from the estimated state at that tick — the
-// centre, the body axis b as the planner's heading (the axis the cilia act at), and the field
-// just commanded as the start field, fixed in the transcription so the new plan starts exactly
-// where the electrodes are (ReplanningProblem, optimal_control/replanning.hpp: built once,
-// warm-started from the previous solution and seeded with the first plan). A converged,
-// verified plan becomes a ReferencePath (tracking.hpp) and is handed to the tracker by a
-// pointer swap; the tracker's progress search then finds where the cell has got to on it, and
-// its field moves to the new plan's within the rate limit — every tick, splices included,
-// obeys the electrodes' limits by construction.
+// Every replan_period (the first at the first frame: the first plan assumed the scenario's
+// start, and the swaying axis starts up to 63° off it) it asks for a plan of the next
+// horizon_waypoints waypoints (those the tracker's own judge has not yet seen passed) from the
+// estimated state at that tick — the centre, the body axis b as the planner's heading (the axis
+// the cilia act at), and the field just commanded as the start field, fixed in the
+// transcription so the new plan starts exactly where the electrodes are (ReplanningProblem,
+// optimal_control/replanning.hpp: built once, warm-started from the previous solution and
+// seeded with the first plan). A request falls due when the previous one is done; it waits,
+// tick by tick, while the field is outside the plans' magnitude bounds (the tracker swings the
+// field round through small magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can
+// start there). A converged, verified plan becomes a ReferencePath (tracking.hpp) and is handed
+// to the tracker by a pointer swap; the tracker's progress search then finds where the cell has
+// got to on it, and its field moves to the new plan's within the rate limit — every tick,
+// splices included, obeys the electrodes' limits by construction.
 //
 // Where the work runs.
 //  - Deterministic (the default; the closed-loop simulation): the solve runs in
@@ -21,8 +25,13 @@
 //    result is usable as soon as it is ready. Update only reads an atomic flag and swaps
 //    pointers: it never waits for the solver.
 // A result is refused as stale when it arrives more than max_age after its request, or when the
-// tracker has passed the waypoint it started from in the meantime; a failed solve (iteration
-// limit, deadline, infeasible, not verified) keeps the previous plan. Both are counted.
+// tracker has passed the waypoint it started from in the meantime; it is refused as worse when
+// it reaches the last waypoint of its window more than max_delay later than the plan being
+// followed does (arrival times on each reference's own nominal path, ReferencePath::
+// FindArrivals): min-time problems through waypoints have many local optima — turn left or
+// right round a waypoint — and a solve from a cell that has drifted off its plan may land in a
+// loop the plan never needed. A failed solve (iteration limit, deadline, infeasible, not
+// verified) keeps the previous plan. All are counted.
 //
 // Update allocates nothing and throws nothing; Reset may allocate (it builds the first
 // reference and seeds the problem).
@@ -49,7 +58,11 @@ class RecedingHorizonController final : public Controller {
     int max_iterations = 150;    ///< Ipopt iterations per re-plan (deterministic budget)
     double latency =
         0.05;  ///< deterministic mode: a result is usable this long after its request [s]
-    double max_age = 0.3;    ///< a result older than this on arrival is refused [s]
+    double max_age = 0.3;  ///< a result older than this on arrival is refused [s]
+    /// A result that reaches the last waypoint of its window more than this much later than the
+    /// plan being followed does is refused [s] (a solve that found a new, worse optimum, such
+    /// as a loop round the waypoint); ∞: never.
+    double max_delay = 0.3;
     bool threaded = false;   ///< solve in a worker thread (a rig) instead of BackgroundWork
     double deadline = 0.08;  ///< threaded mode: wall-clock limit of a solve [s]
     TrackingController::Options tracking;
@@ -64,7 +77,9 @@ class RecedingHorizonController final : public Controller {
     long requested = 0;  ///< re-plans asked for
     long installed = 0;  ///< handed to the tracker
     long failed = 0;     ///< solver or verification failed: the previous plan kept
-    long stale = 0;      ///< refused on arrival
+    long stale = 0;      ///< refused on arrival: too old, or its waypoint passed meanwhile
+    long worse = 0;      ///< refused on arrival: later than the plan followed (max_delay)
+    long deferred = 0;  ///< ticks a due request waited for the field to be within the plans' bounds
   };
 
   /// Keeps a reference to `scenario` (which must outlive the controller) and a copy of the first
@@ -91,6 +106,7 @@ class RecedingHorizonController final : public Controller {
     model::Pose pose;
     FieldVector field = FieldVector::Zero();
     std::size_t next_waypoint = 0;
+    double followed_remaining = 0.0;  // on the followed plan, to the window's last waypoint [s]
   };
   void Solve(bool threaded) noexcept;  // the request → spare_ (or a failure)
   void StopWorker();
@@ -107,7 +123,10 @@ class RecedingHorizonController final : public Controller {
   std::atomic<int> state_{kIdle};
   double ready_at_ = 0.0;
   double next_request_ = 0.0;
-  std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0};
+  std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
+  std::atomic<long> deferred_{0};
+  bool replanned_ = false;       // the tracker follows a re-plan (not the first plan)
+  std::size_t window_last_ = 0;  // the request's last waypoint
   // Threaded mode.
   std::thread worker_;
   std::mutex mutex_;

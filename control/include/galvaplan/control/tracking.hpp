@@ -107,6 +107,14 @@ class ReferencePath {
              const model::FieldSchedule& schedule, double step, double extension,
              const Weights& weights);
 
+  /// Records when the plan (its samples before the extension) first comes within each waypoint's
+  /// radius, in order, from route[first] on: what a re-planning controller compares plans by.
+  /// Allocates (once per route size).
+  void FindArrivals(const std::vector<model::Waypoint>& route, std::size_t first);
+  /// Plan time at which waypoint `index` of the route is reached; NaN when it is not reached,
+  /// not searched for, or FindArrivals was not called.
+  [[nodiscard]] double arrival(std::size_t index) const;
+
   [[nodiscard]] const std::vector<Sample>& samples() const { return samples_; }
   [[nodiscard]] std::size_t plan_samples() const {
     return plan_samples_;
@@ -116,6 +124,7 @@ class ReferencePath {
 
  private:
   std::vector<Sample> samples_;
+  std::vector<double> arrivals_;
   std::size_t plan_samples_ = 0;
   double step_ = 0.0, duration_ = 0.0;
 };
@@ -160,6 +169,9 @@ class TrackingController final : public Controller {
   /// The last field commanded [V/m].
   [[nodiscard]] const FieldVector& field() const { return field_; }
   [[nodiscard]] std::size_t progress() const { return index_; }
+  /// The estimated centre's distance from the reference sample it has progressed to, at the last
+  /// Update [m] (0 before the first frame).
+  [[nodiscard]] double tracking_error() const { return tracking_error_; }
   [[nodiscard]] const Options& options() const { return options_; }
 
   /// τ⁻¹: the relative angle α = b − ψ at which the nominal cell's torque is `torque` at field
@@ -181,6 +193,7 @@ class TrackingController final : public Controller {
   FieldVector field_ = FieldVector::Zero();
   bool free_start_ = true, first_ = true;
   std::size_t index_ = 0;
+  double tracking_error_ = 0.0;
   std::optional<model::WaypointSequence> judge_;
   bool finished_ = false;
 };
