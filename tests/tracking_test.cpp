@@ -145,6 +145,47 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
   EXPECT_GE(good, 18);
 }
 
+// Stepping the bank between frames moves work off the frame's tick; the estimate must be the
+// one the bank gives when it takes all the steps on the frame's arrival, bit for bit: with the
+// reference camera, with the rig's response lag (the lag's state is stepped too), and with a
+// slow camera of short latency, where the bank catches up with the newest moment a frame still
+// to come can have been taken and must wait there.
+TEST(StateEstimator, StepsBetweenFramesWithoutChangingTheEstimate) {
+  for (const char* plant :
+       {"", "plant: {response_lag_ms: 100}\n", "plant: {camera_hz: 30, camera_latency_ms: 3}\n"}) {
+    const Scenario s = Example("turn90", plant);
+    StateEstimator spread, at_frames;
+    StateEstimator::Options o;
+    spread.Reset(ContextFor(s), o);
+    o.step_between_frames = false;
+    at_frames.Reset(ContextFor(s), o);
+    model::Plant p(s, 3.0);
+    p.Reset(model::DrawPlantCell(s, 4, 0), s.start_field);
+    int compared = 0;
+    for (int k = 0; k < 2500 && p.status() == model::Plant::Status::kRunning; ++k) {
+      const Measurement m = Frame(p);
+      const StateEstimate a = spread.Update(m);
+      const StateEstimate b = at_frames.Update(m);
+      ASSERT_EQ(a.valid, b.valid) << "tick " << k;
+      if (a.valid) {
+        ASSERT_EQ(a.position, b.position) << "tick " << k;
+        ASSERT_EQ(a.body_angle, b.body_angle) << "tick " << k;
+        ASSERT_EQ(a.sway_phase, b.sway_phase) << "tick " << k;
+        ASSERT_EQ(a.phase_confidence, b.phase_confidence) << "tick " << k;
+        ASSERT_EQ(a.acting_field, b.acting_field) << "tick " << k;
+        ++compared;
+      }
+      // A field that turns, so that a step taken with the wrong tick's field would show.
+      const double angle = 0.002 * k;
+      const FieldVector e = 400.0 * FieldVector(std::cos(angle), std::sin(angle));
+      spread.Applied(e);
+      at_frames.Applied(e);
+      p.Step(e);
+    }
+    EXPECT_GT(compared, 2000) << plant;
+  }
+}
+
 TEST(StateEstimator, UpdateNeitherAllocatesNorThrows) {
   const Scenario s = Example("straight");
   const ControlContext c = ContextFor(s);

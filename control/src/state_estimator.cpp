@@ -63,6 +63,8 @@ void StateEstimator::Reset(const ControlContext& context, const Options& options
   const auto span = static_cast<std::size_t>(
       std::ceil((context.camera_latency + 3.0 * context.camera_period) / period_) + 8.0);
   applied_.assign(span, FieldVector::Zero());
+  // A frame that arrives at tick a was taken at a tick ≥ a − ⌈latency / Δ⌉.
+  ahead_margin_ = static_cast<long>(std::ceil(context.camera_latency / period_ - 1e-9)) + 1;
   applied_count_ = 0;
   before_start_ = context.initial_field.value_or(FieldVector::Zero());
   bank_tick_ = 0;
@@ -276,6 +278,13 @@ const StateEstimate& StateEstimator::Update(const Measurement& m) noexcept {
   if (now - bank_tick_ > span) {  // no frame for the buffer's span: dead reckoning
     AdvanceBank(now - span);
     rebuilt = true;
+  } else if (options_.step_between_frames && !rebuilt && bank_tick_ < now - ahead_margin_) {
+    // Between frames the bank moves one tick toward the oldest moment a frame still to come
+    // can have been taken (now − latency, less a tick's rounding): the same steps with the same
+    // fields it would take when that frame arrives, done one per tick instead of all at once, so
+    // the frame's tick is left only the correction. The estimate is unchanged (the prediction to
+    // now is the best filter's mean, stepped alike).
+    AdvanceBank(bank_tick_ + 1);
   }
   if (rebuilt) {
     best_ = 0;

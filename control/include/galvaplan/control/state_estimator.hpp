@@ -27,8 +27,11 @@
 // newest frame's time: on a new frame it is stepped from its time to t_f with the fields the
 // controller applied then (kept in a ring buffer), updated, and the estimate is the best
 // filter's mean predicted from t_f to now (the mean only, with the same fields). Between
-// frames the prediction to now advances one tick per call. Without frames the bank follows
-// now − (buffer span), so a lost camera degrades to dead reckoning.
+// frames the prediction to now advances one tick per call, and so does the bank, up to the
+// oldest moment a frame still to come can have been taken (now − latency): the steps it would
+// take on that frame's arrival, spread over the ticks before it, leave the arrival only the
+// correction. Without frames the bank follows now − (buffer span), so a lost camera degrades
+// to dead reckoning.
 //
 // Without sway (the context has none) θ and φ̄ drop out: one filter, b = φ. Update allocates
 // nothing and throws nothing; Reset sizes every buffer.
@@ -83,6 +86,10 @@ class StateEstimator {
     /// Standard deviation of the start heading the scenario gives (the prior on φ at the first
     /// frame) [rad]; ≤ 0 switches the prior off. Default 0.1 (≈ ±10° uniform).
     double start_heading_sigma = 0.1;
+    /// Step the bank between frames, one tick per Update, instead of all at once when a frame
+    /// arrives (default true): the same estimate, bit for bit, and a frame's tick left only
+    /// the correction.
+    bool step_between_frames = true;
     /// Throws std::invalid_argument naming the option when invalid.
     void Validate() const;
   };
@@ -131,6 +138,7 @@ class StateEstimator {
   Eigen::Vector3d measurement_variance_ = Eigen::Vector3d::Zero();
   std::vector<Filter> bank_;
   long bank_tick_ = 0;
+  long ahead_margin_ = 1;  // the bank stays this many ticks behind now between frames
   FieldVector bank_acting_ = FieldVector::Zero();
   bool started_ = false;
   double last_frame_time_ = -1.0;
