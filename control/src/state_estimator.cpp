@@ -63,8 +63,12 @@ void StateEstimator::Reset(const ControlContext& context, const Options& options
   const auto span = static_cast<std::size_t>(
       std::ceil((context.camera_latency + 3.0 * context.camera_period) / period_) + 8.0);
   applied_.assign(span, FieldVector::Zero());
-  // A frame that arrives at tick a was taken at a tick ≥ a − ⌈latency / Δ⌉.
-  ahead_margin_ = static_cast<long>(std::ceil(context.camera_latency / period_ - 1e-9)) + 1;
+  // A frame that arrives at tick a was taken at tick a − L, L = ⌈latency / Δ⌉ (frames are taken
+  // on ticks and delivered at the first tick at or after their time + latency): at tick n every
+  // frame still to come was taken at n + 1 − L or later, and the fields are known up to n − 1.
+  const long latency_ticks =
+      std::max(1L, static_cast<long>(std::ceil(context.camera_latency / period_ - 1e-9)));
+  ahead_margin_ = latency_ticks - 1;
   applied_count_ = 0;
   before_start_ = context.initial_field.value_or(FieldVector::Zero());
   bank_tick_ = 0;
@@ -280,10 +284,10 @@ const StateEstimate& StateEstimator::Update(const Measurement& m) noexcept {
     rebuilt = true;
   } else if (options_.step_between_frames && !rebuilt && bank_tick_ < now - ahead_margin_) {
     // Between frames the bank moves one tick toward the oldest moment a frame still to come
-    // can have been taken (now − latency, less a tick's rounding): the same steps with the same
-    // fields it would take when that frame arrives, done one per tick instead of all at once, so
-    // the frame's tick is left only the correction. The estimate is unchanged (the prediction to
-    // now is the best filter's mean, stepped alike).
+    // can have been taken: the same steps with the same fields it would take when that frame
+    // arrives, done one per tick instead of all at once, so the frame's tick is left only the
+    // correction. The estimate is unchanged (the prediction to now is the best filter's mean,
+    // stepped alike).
     AdvanceBank(bank_tick_ + 1);
   }
   if (rebuilt) {

@@ -138,7 +138,7 @@ class StateEstimator {
   Eigen::Vector3d measurement_variance_ = Eigen::Vector3d::Zero();
   std::vector<Filter> bank_;
   long bank_tick_ = 0;
-  long ahead_margin_ = 1;  // the bank stays this many ticks behind now between frames
+  long ahead_margin_ = 0;  // between frames the bank stays more than this many ticks behind now
   FieldVector bank_acting_ = FieldVector::Zero();
   bool started_ = false;
   double last_frame_time_ = -1.0;
