@@ -23,15 +23,13 @@
 // of the scenario's start heading on φ = b − φ̄ at the first frame), and the estimate is the
 // most likely filter's. `phase_confidence` is its posterior weight among the bank.
 //
-// Latency. A frame taken at t_f reaches the controller at t_f + latency. The bank lags at the
-// newest frame's time: on a new frame it is stepped from its time to t_f with the fields the
-// controller applied then (kept in a ring buffer), updated, and the estimate is the best
-// filter's mean predicted from t_f to now (the mean only, with the same fields). Between
-// frames the prediction to now advances one tick per call, and so does the bank, up to the
-// oldest moment a frame still to come can have been taken (now − latency): the steps it would
-// take on that frame's arrival, spread over the ticks before it, leave the arrival only the
-// correction. Without frames the bank follows now − (buffer span), so a lost camera degrades
-// to dead reckoning.
+// Latency. A frame taken at t_f reaches the controller at t_f + latency. The bank is kept at
+// the oldest moment a frame still to come can have been taken (now − latency): between frames
+// it takes one tick's step per call with the fields the controller applied then (kept in a
+// ring buffer), so that on a frame's arrival it is at t_f, is updated, and the estimate is the
+// best filter's mean predicted from t_f to now (the mean only, with the same fields). Between
+// frames the prediction to now advances one tick per call. Without frames the bank follows
+// now − (buffer span), so a lost camera degrades to dead reckoning.
 //
 // Without sway (the context has none) θ and φ̄ drop out: one filter, b = φ. Update allocates
 // nothing and throws nothing; Reset sizes every buffer.
