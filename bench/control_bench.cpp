@@ -10,6 +10,10 @@
 // with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
 // mismatch, start error or camera; everything else off), 200 cells: success.
+// BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
+// tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
+// after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
+// same core (its share: after_solve_share); rest_p99_us over the others.
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
 // the schedule integrator's Monte Carlo (model/monte_carlo.hpp) on the same cells at the same
@@ -17,10 +21,14 @@
 // Run: build/bench/control_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
@@ -28,6 +36,7 @@
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/monte_carlo.hpp"
+#include "galvaplan/model/plant.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 
@@ -159,6 +168,60 @@ max_duration_s: 10
                               "speed");
 }
 
+// The receding-horizon controller's Update, timed tick by tick on one thread (10 cells of the
+// reference condition), the ticks right after a re-plan's solve (which ran in BackgroundWork
+// on the same core just before) apart from the rest.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& example) {
+  const Scenario& s = StoredExample(example);
+  control::RecedingHorizonController rhc(s, TrackedPlan(example), {});
+  std::vector<double> after_solve, rest;
+  for (auto _ : state) {
+    after_solve.clear();
+    rest.clear();
+    for (int cell = 0; cell < 10; ++cell) {
+      rhc.Reset(control::PlantContext(s));
+      model::Plant plant(s, 8.0);
+      plant.Reset(model::DrawPlantCell(s, 1, static_cast<std::uint64_t>(cell)), s.start_field);
+      bool solved = false;
+      for (int k = 0; k < 8000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+        control::Measurement m;
+        m.time = plant.time();
+        if (const model::CameraFrame* f = plant.latest_frame()) {
+          m.valid = true;
+          m.frame_time = f->time;
+          m.position = f->position;
+          m.body_angle = f->body_angle;
+        }
+        const long requested = rhc.counters().requested;
+        const auto t0 = std::chrono::steady_clock::now();
+        const model::FieldVector e = rhc.Update(m);
+        const double us =
+            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0)
+                .count();
+        (solved ? after_solve : rest).push_back(us);
+        solved = rhc.counters().requested != requested;  // BackgroundWork solves it now
+        rhc.BackgroundWork();
+        plant.Step(e);
+      }
+    }
+  }
+  std::vector<double> all = rest;
+  all.insert(all.end(), after_solve.begin(), after_solve.end());
+  state.counters["p50_us"] = Quantile(all, 0.5);
+  state.counters["p99_us"] = Quantile(all, 0.99);
+  state.counters["after_solve_p50_us"] = Quantile(after_solve, 0.5);
+  state.counters["after_solve_p99_us"] = Quantile(after_solve, 0.99);
+  state.counters["rest_p99_us"] = Quantile(rest, 0.99);
+  state.counters["after_solve_share"] =
+      static_cast<double>(after_solve.size()) / static_cast<double>(all.size());
+}
+
 void BM_PlantSpeed(benchmark::State& state) {
   const Scenario scenario = SpeedScenario();
   const model::FieldSchedule field(
@@ -216,6 +279,13 @@ void Register() {
         ("BM_NoSway/" + std::string(example) + "/tracking").c_str(),
         [example](benchmark::State& s) { BM_Reference(s, example, "tracking"); })
         ->Arg(1)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  for (const char* example : {"turn90", "uturn", "obstacle"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_RecedingHorizonUpdate/" + std::string(example)).c_str(),
+        [example](benchmark::State& s) { BM_RecedingHorizonUpdate(s, example); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
