@@ -190,14 +190,7 @@ void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& exampl
       plant.Reset(model::DrawPlantCell(s, 1, static_cast<std::uint64_t>(cell)), s.start_field);
       bool solved = false;
       for (int k = 0; k < 8000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-        control::Measurement m;
-        m.time = plant.time();
-        if (const model::CameraFrame* f = plant.latest_frame()) {
-          m.valid = true;
-          m.frame_time = f->time;
-          m.position = f->position;
-          m.body_angle = f->body_angle;
-        }
+        const control::Measurement m = control::PlantMeasurement(plant);
         const long requested = rhc.counters().requested;
         const auto t0 = std::chrono::steady_clock::now();
         const model::FieldVector e = rhc.Update(m);

@@ -56,15 +56,7 @@ ControlContext ContextFor(const Scenario& s) {
 }
 
 Measurement Frame(const model::Plant& plant) {
-  Measurement m;
-  m.time = plant.time();
-  if (const model::CameraFrame* f = plant.latest_frame()) {
-    m.valid = true;
-    m.frame_time = f->time;
-    m.position = f->position;
-    m.body_angle = f->body_angle;
-  }
-  return m;
+  return PlantMeasurement(plant);
 }
 
 // The plan a tracker follows: planned on TrackingScenario (which the tests check is plannable).

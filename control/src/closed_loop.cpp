@@ -101,14 +101,7 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
   Outcome outcome = Outcome::kTimeout;
   double time = 0.0;
   for (;;) {
-    Measurement m;
-    m.time = plant.time();
-    if (const model::CameraFrame* frame = plant.latest_frame()) {
-      m.valid = true;
-      m.frame_time = frame->time;
-      m.position = frame->position;
-      m.body_angle = frame->body_angle;
-    }
+    const Measurement m = PlantMeasurement(plant);
     const auto t0 = std::chrono::steady_clock::now();
     const FieldVector command = controller.Update(m);
     const auto t1 = std::chrono::steady_clock::now();
@@ -204,6 +197,18 @@ std::string Seconds(double s) {
 }
 
 }  // namespace
+
+Measurement PlantMeasurement(const model::Plant& plant) {
+  Measurement m;
+  m.time = plant.time();
+  if (const model::CameraFrame* frame = plant.latest_frame()) {
+    m.valid = true;
+    m.frame_time = frame->time;
+    m.position = frame->position;
+    m.body_angle = frame->body_angle;
+  }
+  return m;
+}
 
 ControlContext PlantContext(const model::Scenario& scenario) {
   ControlContext context;

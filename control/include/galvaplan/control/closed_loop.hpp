@@ -49,6 +49,10 @@ double DefaultTimeout(const model::Scenario& scenario);
 /// controller with, and what a program that steps a Plant itself gives its controller.
 ControlContext PlantContext(const model::Scenario& scenario);
 
+/// What a controller of `plant` knows at the plant's current tick: the loop's time and the
+/// newest frame the camera has delivered (Measurement::valid false before the first).
+Measurement PlantMeasurement(const model::Plant& plant);
+
 /// The Wilson score interval of `successes` out of `trials` at z = 1.96 (95 %): [low, high].
 std::array<double, 2> WilsonInterval(long successes, long trials);
 
