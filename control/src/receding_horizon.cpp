@@ -12,10 +12,9 @@ namespace {
 bool PositiveFinite(double v) {
   return std::isfinite(v) && v > 0.0;
 }
-// The tracker of re-plans made on `planning`: their cell.
-TrackingController::Options ForPlansOf(TrackingController::Options o,
-                                       const model::Scenario& planning) {
-  o.plan_cell = planning.cell;
+TrackingController::Options WithPlanCell(TrackingController::Options o,
+                                         const model::CellParameters& cell) {
+  o.plan_cell = cell;
   return o;
 }
 }  // namespace
@@ -45,7 +44,7 @@ RecedingHorizonController::RecedingHorizonController(const model::Scenario& scen
       planning_(TrackingScenario(scenario, options.reserve)),
       plan_(std::move(plan)),
       options_(options),
-      tracker_(plan_, ForPlansOf(options.tracking, planning_)),
+      tracker_(plan_, WithPlanCell(options.tracking, planning_.cell)),
       spare_(std::make_unique<ReferencePath>()) {
   options_.Validate();
   problem_ = std::make_unique<optimal_control::ReplanningProblem>(planning_, options_.replanning);
@@ -139,7 +138,6 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     spare_->Build(planning_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
                   options_.tracking.extension, options_.tracking.weights);
     spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
-    window_last_ = request_.next_waypoint + ahead_.size() - 1;
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ready_at_ = request_.time + (threaded ? elapsed : options_.latency);
@@ -162,7 +160,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     // the followed plan (from its progress then: a late cell is not held against the offer) and
     // on the offered one. NaN — the followed plan does not get there, or it is the first plan,
     // made before the cell was seen — accepts.
-    const double offered = spare_->arrival(window_last_);
+    const double offered = spare_->arrival(request_.window_last);
     if (late || passed) {
       ++stale_;
     } else if (offered > request_.followed_remaining + options_.max_delay) {
@@ -196,6 +194,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
         std::min(scenario_.waypoints.size(),
                  request_.next_waypoint + static_cast<std::size_t>(options_.horizon_waypoints)) -
         1;
+    request_.window_last = last;
     // The followed plan is held against the offer only while it can still deliver: the cell
     // near it (within the last waypoint's radius) and short of its arrival there.
     const ReferencePath& followed = tracker_.reference();

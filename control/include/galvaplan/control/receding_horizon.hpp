@@ -106,7 +106,8 @@ class RecedingHorizonController final : public Controller {
     model::Pose pose;
     FieldVector field = FieldVector::Zero();
     std::size_t next_waypoint = 0;
-    double followed_remaining = 0.0;  // on the followed plan, to the window's last waypoint [s]
+    std::size_t window_last = 0;      // the last waypoint the re-plan covers
+    double followed_remaining = 0.0;  // on the followed plan, to that waypoint [s]
   };
   void Solve(bool threaded) noexcept;  // the request → spare_ (or a failure)
   void StopWorker();
@@ -125,8 +126,7 @@ class RecedingHorizonController final : public Controller {
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
   std::atomic<long> deferred_{0};
-  bool replanned_ = false;       // the tracker follows a re-plan (not the first plan)
-  std::size_t window_last_ = 0;  // the request's last waypoint
+  bool replanned_ = false;  // the tracker follows a re-plan (not the first plan)
   // Threaded mode.
   std::thread worker_;
   std::mutex mutex_;
