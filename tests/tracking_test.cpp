@@ -55,10 +55,6 @@ ControlContext ContextFor(const Scenario& s) {
   return PlantContext(s);
 }
 
-Measurement Frame(const model::Plant& plant) {
-  return PlantMeasurement(plant);
-}
-
 // The plan a tracker follows: planned on TrackingScenario (which the tests check is plannable).
 model::FieldSchedule TrackingPlan(const Scenario& s) {
   const planners::PlanResult plan = planners::Plan(TrackingScenario(s), planners::PlanOptions{});
@@ -117,7 +113,7 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
     double sp = 0, sb = 0, sm = 0;
     int n = 0;
     for (int k = 0; k < 3000; ++k) {
-      const StateEstimate& e = estimator.Update(Frame(plant));
+      const StateEstimate& e = estimator.Update(PlantMeasurement(plant));
       const FieldVector field(500.0, 0.0);
       estimator.Applied(field);
       if (plant.time() >= 1.5) {
@@ -140,8 +136,9 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
 // Stepping the bank between frames moves work off the frame's tick; the estimate must be the
 // one the bank gives when it takes all the steps on the frame's arrival, bit for bit: with the
 // reference camera, with the rig's response lag (the lag's state is stepped too), and with a
-// slow camera of short latency, where the bank catches up with the newest moment a frame still
-// to come can have been taken and must wait there.
+// 30 Hz camera 3 ms late (long gaps between frames, a short lag). Between frames the bank
+// stands at the newest moment a frame still to come can have been taken; one step further and
+// that frame would be missed.
 TEST(StateEstimator, StepsBetweenFramesWithoutChangingTheEstimate) {
   for (const char* plant :
        {"", "plant: {response_lag_ms: 100}\n", "plant: {camera_hz: 30, camera_latency_ms: 3}\n"}) {
@@ -155,7 +152,7 @@ TEST(StateEstimator, StepsBetweenFramesWithoutChangingTheEstimate) {
     p.Reset(model::DrawPlantCell(s, 4, 0), s.start_field);
     int compared = 0;
     for (int k = 0; k < 2500 && p.status() == model::Plant::Status::kRunning; ++k) {
-      const Measurement m = Frame(p);
+      const Measurement m = PlantMeasurement(p);
       const StateEstimate a = spread.Update(m);
       const StateEstimate b = at_frames.Update(m);
       ASSERT_EQ(a.valid, b.valid) << "tick " << k;
@@ -188,7 +185,7 @@ TEST(StateEstimator, UpdateNeitherAllocatesNorThrows) {
   const long before = testing::AllocationCount();
   for (int k = 0; k < 2000; ++k) {
     static_assert(noexcept(estimator.Update(kProbe)));
-    (void)estimator.Update(Frame(plant));
+    (void)estimator.Update(PlantMeasurement(plant));
     estimator.Applied(FieldVector(0.0, 400.0));
     plant.Step(FieldVector(0.0, 400.0));
   }
@@ -343,7 +340,7 @@ TEST(TrackingController, UpdateNeitherAllocatesNorThrows) {
   const long before = testing::AllocationCount();
   for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
     static_assert(noexcept(tc.Update(kProbe)));
-    plant.Step(tc.Update(Frame(plant)));
+    plant.Step(tc.Update(PlantMeasurement(plant)));
   }
   EXPECT_EQ(testing::AllocationCount(), before);
 }
@@ -379,7 +376,7 @@ TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
   std::optional<FieldVector> last;
   double worst = 0.0;
   for (int k = 0; k < 6000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-    const FieldVector e = rhc.Update(Frame(plant));
+    const FieldVector e = rhc.Update(PlantMeasurement(plant));
     rhc.BackgroundWork();
     if (last) worst = std::max(worst, (e - *last).norm());
     last = e;
@@ -422,7 +419,7 @@ TEST(RecedingHorizonController, RefusesAStaleReplan) {
   model::Plant plant(s, 8.0);
   plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
   for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-    const FieldVector e = rhc.Update(Frame(plant));
+    const FieldVector e = rhc.Update(PlantMeasurement(plant));
     rhc.BackgroundWork();
     plant.Step(e);
   }
@@ -441,7 +438,7 @@ std::pair<double, double> RunCell(const Scenario& s, RecedingHorizonController& 
   double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
   for (int k = 0; k < ticks && plant.status() == model::Plant::Status::kRunning; ++k) {
     const long before = rhc.counters().requested;
-    const FieldVector e = rhc.Update(Frame(plant));
+    const FieldVector e = rhc.Update(PlantMeasurement(plant));
     if (rhc.counters().requested > before) {
       lo = std::min(lo, e.norm());
       hi = std::max(hi, e.norm());
@@ -507,7 +504,7 @@ TEST(RecedingHorizonController, UpdateNeitherAllocatesNorThrows) {
   for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
     static_assert(noexcept(rhc.Update(kProbe)));
     const long before = testing::AllocationCount();
-    const FieldVector e = rhc.Update(Frame(plant));
+    const FieldVector e = rhc.Update(PlantMeasurement(plant));
     update_allocations += testing::AllocationCount() - before;
     rhc.BackgroundWork();  // the solver's work: allocates, outside Update
     plant.Step(e);
@@ -527,7 +524,7 @@ TEST(RecedingHorizonController, ThreadedModeInstallsPlansWithoutBlockingUpdate) 
   model::Plant plant(s, 8.0);
   plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
   for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-    plant.Step(rhc.Update(Frame(plant)));
+    plant.Step(rhc.Update(PlantMeasurement(plant)));
     if (k % 100 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   EXPECT_GT(rhc.counters().requested, 0);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -107,18 +108,12 @@ RecedingHorizonController::Counters RecedingHorizonController::counters() const 
 void RecedingHorizonController::Solve(bool threaded) noexcept {
   try {
     const auto t0 = std::chrono::steady_clock::now();
+    // The request's window: next_waypoint … window_last (never empty: a request needs a
+    // waypoint still to reach).
     const auto& all = planning_.waypoints;
-    ahead_.clear();
-    for (std::size_t k = request_.next_waypoint;
-         k < all.size() && ahead_.size() < static_cast<std::size_t>(options_.horizon_waypoints);
-         ++k) {
-      ahead_.push_back(all[k]);
-    }
-    if (ahead_.empty()) {
-      ++failed_;
-      state_.store(kIdle, std::memory_order_release);
-      return;
-    }
+    const auto first = static_cast<std::ptrdiff_t>(request_.next_waypoint);
+    const auto last = static_cast<std::ptrdiff_t>(request_.window_last);
+    ahead_.assign(all.begin() + first, all.begin() + last + 1);
     optimal_control::StartState start;
     start.pose = request_.pose;
     start.field = request_.field;
