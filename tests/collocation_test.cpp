@@ -58,16 +58,25 @@ Eigen::VectorXd RandomPoint(const detail::Transcription& t, unsigned seed) {
   }
   for (int k = 0; k < t.legs(); ++k)
     z[t.DurationIndex(k)] = 1.5 + 0.5 * u(rng);
+  if (t.has_sway()) {  // node times near, not on, their durations' (a point off the time rows)
+    t.FillNodeTimes(z);
+    for (int j = 1; j < t.nodes(); ++j)
+      z[t.TimeIndex(j)] += 0.05 * u(rng);
+  }
   return z;
 }
 
-class Derivatives : public ::testing::TestWithParam<std::tuple<Options::Scheme, model::Objective>> {
-};
+class Derivatives
+    : public ::testing::TestWithParam<std::tuple<Options::Scheme, model::Objective, bool>> {};
 
 TEST_P(Derivatives, JacobianAndHessianMatchFiniteDifferences) {
   Options o;
   o.scheme = std::get<0>(GetParam());
-  const model::Scenario s = Rich(std::get<1>(GetParam()));
+  model::Scenario s = Rich(std::get<1>(GetParam()));
+  if (std::get<2>(GetParam())) {  // the paper's sway, planned for, at a phase off its symmetries
+    s.planned_sway = model::SwayParameters{};
+    s.planned_sway->phase = 0.7;
+  }
   // A uniform mesh and a refined, non-uniform one (h = T · fraction per interval).
   const detail::Transcription uniform(s, o, 4);
   const detail::Transcription refined(s, o, {{0.1, 0.2, 0.3, 0.4}, {0.5, 0.25, 0.125, 0.125}});
@@ -144,7 +153,8 @@ INSTANTIATE_TEST_SUITE_P(Schemes, Derivatives,
                          ::testing::Combine(::testing::Values(Options::Scheme::kTrapezoidal,
                                                               Options::Scheme::kHermiteSimpson),
                                             ::testing::Values(model::Objective::kMinTime,
-                                                              model::Objective::kMinEnergy)));
+                                                              model::Objective::kMinEnergy),
+                                            ::testing::Bool()));
 
 TEST(CollocationSolver, IpoptsDerivativeCheckerIsClean) {
   Options o;
@@ -192,6 +202,28 @@ TEST_P(ExampleScenarios, AreSolvedAndVerifiedWithinTheRateLimit) {
 INSTANTIATE_TEST_SUITE_P(Examples, ExampleScenarios,
                          ::testing::Values("turn90.yaml", "uturn.yaml", "zigzag5.yaml",
                                            "obstacle.yaml", "narrow_chamber.yaml", "wall.yaml"));
+
+// A plan made with the paper's sway (Sec. 3.5) at a known phase is verified on the swaying
+// model, where the plan made without it misses: the sway turns the axis by up to ±63°.
+class SwayingScenarios : public ::testing::TestWithParam<std::tuple<const char*, double>> {};
+
+TEST_P(SwayingScenarios, ArePlannedAndVerifiedOnTheSwayingModel) {
+  model::Scenario s = Example(std::get<0>(GetParam()));
+  model::Scenario swaying = s;
+  swaying.planned_sway = model::SwayParameters{};
+  swaying.planned_sway->phase = std::get<1>(GetParam());
+  const auto r = CollocationSolver().Solve(swaying);
+  ExpectVerifiedWithinLimits(swaying, r);
+  const auto nominal = CollocationSolver().Solve(s);
+  ASSERT_TRUE(nominal.verification.passed);
+  EXPECT_FALSE(model::VerifySchedule(swaying, nominal.schedule).passed)
+      << "the nominal plan should not survive the sway it ignores";
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, SwayingScenarios,
+                         ::testing::Combine(::testing::Values("straight.yaml", "turn90.yaml",
+                                                              "obstacle.yaml"),
+                                            ::testing::Values(0.0, 2.0, 4.0)));
 
 TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {
   Options o;

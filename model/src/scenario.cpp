@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 
 #include "galvaplan/model/units.hpp"
 
@@ -133,6 +134,15 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
                 "field.max_V_per_cm] = [" + Num(field.min_magnitude / v_per_cm) + ", " +
                 Num(field.max_magnitude / v_per_cm) +
                 "] V/cm (the field of a running schedule is on and within its bounds)");
+    }
+  }
+
+  if (planned_sway) {
+    try {
+      planned_sway->Validate();
+      if (!planned_sway->spiral) throw std::invalid_argument("spiral is off: leave it empty");
+    } catch (const std::invalid_argument& e) {
+      c.Add("planned_sway", e.what());
     }
   }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "galvaplan/model/monte_carlo.hpp"
@@ -178,12 +179,25 @@ RatePeak PeakRate(const FieldSchedule& schedule) {
   return peak;
 }
 
+SwayPath PlannedSwayPath(const Scenario& scenario, double from, double duration) {
+  if (!scenario.planned_sway) return SwayPath();
+  SwayParameters p = *scenario.planned_sway;
+  p.noise_magnitude = 0.0;
+  p.phase += p.angular_velocity / p.amplitude_x * from;  // the spiral's phase at `from`
+  return SwayPath(p, duration, 0);
+}
+
 FullDynamics::State InitialFullState(const Scenario& scenario) {
   FullDynamics::State q =
       FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
   if (scenario.start_field) {
+    // A swaying cell's cilia act at the swayed axis (Sec. 3.5; sway.hpp, noise-free at t = 0).
+    const double axis =
+        scenario.planned_sway
+            ? scenario.start.heading + PlannedSwayPath(scenario, 0.0, 0.0).SpiralAngle(0.0)
+            : scenario.start.heading;
     const OverdampedDynamics::State rates =
-        OverdampedDynamics(scenario.cell).Rates(scenario.start.heading, *scenario.start_field);
+        OverdampedDynamics(scenario.cell).Rates(axis, *scenario.start_field);
     q[FullDynamics::kVelocityX] = rates[0];
     q[FullDynamics::kVelocityY] = rates[1];
     q[FullDynamics::kAngularVelocity] = rates[2];
@@ -232,8 +246,12 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
           rep.duration - t0 <= kSegment * (1.0 + 1e-12) ? rep.duration : t0 + kSegment;
       SimulationOptions seg_options = so;
       seg_options.duration = t1 - t0;
-      const auto seg =
-          sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(schedule, t0) : schedule, seg_options);
+      const std::optional<SwayPath> sway =
+          scenario.planned_sway
+              ? std::optional<SwayPath>(PlannedSwayPath(scenario, t0, seg_options.duration))
+              : std::nullopt;
+      const auto seg = sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(schedule, t0) : schedule,
+                                    seg_options, sway ? &*sway : nullptr);
       for (std::size_t i = t0 > 0.0 ? 1 : 0; i < seg.times.size(); ++i, ++k) {
         const double t = t0 + seg.times[i];
         const Pose pose = PoseOf(seg.states[i]);

@@ -7,6 +7,7 @@
 
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/verification.hpp"
 #include "guess_path.hpp"
 
 namespace galvaplan::optimal_control::detail {
@@ -255,7 +256,8 @@ void FillStraightLegs(const Transcription& t, const model::Scenario& s, int firs
   }
 }
 
-// The overdamped path of `schedule` from the scenario's start, split at each waypoint's disc in
+// The overdamped path of `schedule` from the scenario's start (on its swaying model when it plans
+// for a sway), split at each waypoint's disc in
 // turn: fills the legs it reaches and returns how many.
 int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
                      const model::FieldSchedule& schedule, Eigen::VectorXd& guess,
@@ -264,8 +266,10 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
   model::SimulationOptions so;
   so.duration = std::max(schedule.Duration(), 1e-3);
   so.output_interval = 0.005;
-  const auto r = model::AdaptiveIntegrator(dyn).Simulate({s.start.x, s.start.y, s.start.heading},
-                                                         schedule, so);
+  // On the scenario's model: with a planned sway, the cilia act at the swayed axis.
+  const model::SwayPath sway = model::PlannedSwayPath(s, 0.0, so.duration);
+  const auto r = model::AdaptiveIntegrator(dyn).Simulate(
+      {s.start.x, s.start.y, s.start.heading}, schedule, so, s.planned_sway ? &sway : nullptr);
   std::size_t i = 0;
   int filled = 0;
   for (int k = 0; k < t.legs(); ++k) {

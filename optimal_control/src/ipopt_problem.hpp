@@ -12,11 +12,17 @@ namespace galvaplan::optimal_control::detail {
 
 class IpoptProblem : public Ipopt::TNLP {
  public:
+  /// `start`'s node times (with a planned sway) are set from its leg durations.
   IpoptProblem(const Transcription& transcription, Eigen::VectorXd start)
-      : t_(transcription), start_(std::move(start)) {}
+      : t_(transcription), start_(std::move(start)) {
+    t_.FillNodeTimes(start_);
+  }
 
-  /// A new starting point for the next solve of the same transcription.
-  void SetStart(Eigen::VectorXd start) { start_ = std::move(start); }
+  /// A new starting point for the next solve of the same transcription (node times as above).
+  void SetStart(Eigen::VectorXd start) {
+    start_ = std::move(start);
+    t_.FillNodeTimes(start_);
+  }
   /// Asked at every iteration; returning false stops Ipopt (USER_REQUESTED_STOP). Empty: never.
   std::function<bool()> keep_going;
 

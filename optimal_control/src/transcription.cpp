@@ -12,10 +12,38 @@ namespace galvaplan::optimal_control::detail {
 namespace {
 
 constexpr double kInfinity = 2e19;  // beyond Ipopt's 1e19: no bound
-constexpr int kNonlinear = 7;       // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T)
+constexpr int kNonlinear = 9;       // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T, t_a, t_b)
+constexpr int kUntimed = 7;         // the first seven: all there is without a planned sway
 constexpr double kBackOff = 1e-5;   // relative back-off of the field bounds
 
-using Jet = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNonlinear, 1>>;
+template <int N>
+using JetN = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
+
+// φ̄(t) = atan(u), u = −a sin(ν t + θ) (sway.hpp), with
+//   φ̄' = u' / (1 + u²),  φ̄'' = u'' / (1 + u²) − 2 u u'² / (1 + u²)²,
+//   u' = −a ν cos(ν t + θ),  u'' = −ν² u.
+struct SpiralAngle {
+  double slope = 0.0, frequency = 0.0, phase = 0.0;
+  void Evaluate(double t, double& angle, double& rate, double& acceleration) const {
+    const double arg = frequency * t + phase;
+    const double u = -slope * std::sin(arg), du = -slope * frequency * std::cos(arg);
+    const double ddu = -frequency * frequency * u, q = 1.0 + u * u;
+    angle = std::atan(u);
+    rate = du / q;
+    acceleration = ddu / q - 2.0 * u * du * du / (q * q);
+  }
+  double operator()(double t) const {
+    double a, r, c;
+    Evaluate(t, a, r, c);
+    return a;
+  }
+  template <typename D>
+  Eigen::AutoDiffScalar<D> operator()(const Eigen::AutoDiffScalar<D>& t) const {
+    double a, r, c;
+    Evaluate(t.value(), a, r, c);
+    return Eigen::AutoDiffScalar<D>(a, r * t.derivatives());
+  }
+};
 
 }  // namespace
 
@@ -36,6 +64,7 @@ Transcription::Transcription(const model::Scenario& scenario,
       dynamics_(scenario.cell, options.kink_smoothing),
       legs_(static_cast<int>(scenario.waypoints.size())),
       leg_fractions_(std::move(leg_fractions)) {
+  TakeSway(scenario);
   if (static_cast<int>(leg_fractions_.size()) != legs_) {
     throw std::invalid_argument("collocation needs one mesh per leg");
   }
@@ -119,11 +148,16 @@ Transcription::Transcription(const model::Scenario& scenario,
     }
   }
   if (scenario.max_duration) AddRow(Kind::kDuration, 0, 0, -kInfinity, *scenario.max_duration);
+  if (sway_) {
+    for (int i = 0; i < intervals; ++i)
+      AddRow(Kind::kNodeTime, i, 0, 0.0, 0.0);
+  }
 
   // Record the sparsity once, at a harmless point.
   Eigen::VectorXd z = Eigen::VectorXd::Constant(num_variables(), 0.5);
   for (int j = 0; j < nodes(); ++j)
     z[Index(j, 3)] = 1.0;
+  FillNodeTimes(z);
   jacobian_.Begin(nullptr);
   EmitJacobian(z);
   jacobian_.End();
@@ -155,6 +189,7 @@ bool Transcription::SameStructure(const model::Scenario& s) const {
                      s.obstacles[o].radius == scenario_.obstacles[o].radius;
   }
   return s.start_field.has_value() == scenario_.start_field.has_value() &&
+         s.planned_sway.has_value() == scenario_.planned_sway.has_value() &&
          s.max_duration.has_value() == scenario_.max_duration.has_value() && same_obstacles &&
          same_chamber(s.chamber, scenario_.chamber) && same_cell(s.cell, scenario_.cell) &&
          s.field.max_magnitude == scenario_.field.max_magnitude &&
@@ -170,7 +205,33 @@ void Transcription::SetRoute(const model::Scenario& s) {
   scenario_.start_field = s.start_field;
   scenario_.waypoints = s.waypoints;
   scenario_.max_duration = s.max_duration;
+  scenario_.planned_sway = s.planned_sway;
+  TakeSway(s);
   RouteBounds();
+}
+
+void Transcription::TakeSway(const model::Scenario& s) {
+  sway_ = s.planned_sway.has_value();
+  if (!sway_) return;
+  const model::SwayParameters& p = *s.planned_sway;
+  sway_slope_ = p.angular_velocity * p.amplitude_y / p.amplitude_x;
+  sway_frequency_ = p.angular_velocity / p.amplitude_x;
+  sway_phase_ = p.phase;
+}
+
+Transcription::SwayValue Transcription::Sway(double t) const {
+  SwayValue v;
+  if (sway_) {
+    SpiralAngle{sway_slope_, sway_frequency_, sway_phase_}.Evaluate(t, v.angle, v.rate,
+                                                                    v.acceleration);
+  }
+  return v;
+}
+
+void Transcription::FillNodeTimes(Eigen::VectorXd& z) const {
+  if (!sway_ || z.size() != num_variables()) return;  // (an empty start: nothing to fill)
+  for (int j = 0; j < nodes(); ++j)
+    z[TimeIndex(j)] = NodeTime(z, j);
 }
 
 void Transcription::RouteBounds() {
@@ -204,17 +265,20 @@ namespace {
 // The nonlinear part D of interval i's defect (the defect is x_b − x_a + D) for any scalar.
 // Written component by component: Eigen's matrix expressions do not mix nested AutoDiff
 // scalars with doubles.
+// With a planned sway (`sway` non-null) the rates are those of the swayed axis ψ = φ + φ̄(t)
+// (Sec. 3.5) at the node times w[7], w[8] and, for Hermite–Simpson, at the midpoint's
+// (t_a + t_b)/2; φ itself, the mean axis, is the state.
 template <typename T>
 std::array<T, 3> DefectPart(const model::OverdampedDynamics& dyn, bool hermite_simpson,
-                            double divisor, const T* w) {
+                            double divisor, const T* w, const SpiralAngle* sway) {
   auto f = [&](const T& phi, const T& ex, const T& ey) {
     const Eigen::Matrix<T, 3, 1> r =
         dyn.RatesT<T>(phi, T(kVoltsPerMetrePerUnit * ex), T(kVoltsPerMetrePerUnit * ey));
     return std::array<T, 3>{T(r[0] / kMetresPerUnit), T(r[1] / kMetresPerUnit), r[2]};
   };
   const T h = w[6] / divisor;
-  const std::array<T, 3> fa = f(w[0], w[1], w[2]);
-  const std::array<T, 3> fb = f(w[3], w[4], w[5]);
+  const std::array<T, 3> fa = f(sway ? T(w[0] + (*sway)(w[7])) : w[0], w[1], w[2]);
+  const std::array<T, 3> fb = f(sway ? T(w[3] + (*sway)(w[8])) : w[3], w[4], w[5]);
   std::array<T, 3> out;
   if (!hermite_simpson) {
     for (int c = 0; c < 3; ++c)
@@ -222,7 +286,8 @@ std::array<T, 3> DefectPart(const model::OverdampedDynamics& dyn, bool hermite_s
     return out;
   }
   // Only φ_m enters f at the midpoint (f does not depend on X, Y).
-  const T phi_m = 0.5 * (w[0] + w[3]) + (h / 8.0) * (fa[2] - fb[2]);
+  T phi_m = 0.5 * (w[0] + w[3]) + (h / 8.0) * (fa[2] - fb[2]);
+  if (sway) phi_m += (*sway)(T(0.5 * (w[7] + w[8])));
   const std::array<T, 3> fm = f(phi_m, T(0.5 * (w[1] + w[4])), T(0.5 * (w[2] + w[5])));
   for (int c = 0; c < 3; ++c)
     out[c] = -(h / 6.0) * (fa[c] + 4.0 * fm[c] + fb[c]);
@@ -268,57 +333,80 @@ LocalRates Local(const model::OverdampedDynamics& dyn, double phi, double ex, do
 
 }  // namespace
 
-// ∇²(Σ_c λ_c D_c) over w = (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T), by the chain rule from the
-// second derivatives of f at the interval's points (three variables each). D = −(T/(κn)) S with
-// h = T/n (n = N on a uniform leg, 1/fraction otherwise), S = f_a + f_b (trapezoidal, κ = 2) or
-// f_a + 4 f_m + f_b (Hermite–Simpson, κ = 6), where v_m = (φ_m, u_m),
-// φ_m = (φ_a + φ_b)/2 + (T/8n)(f_φ(v_a) − f_φ(v_b)), u_m = (u_a + u_b)/2.
-Eigen::Matrix<double, 7, 7> Transcription::DefectHessian(bool hermite_simpson, double divisor,
+// ∇²(Σ_c λ_c D_c) over w = (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T, t_a, t_b), by the chain rule
+// from the second derivatives of f at the interval's points (three variables each: the swayed
+// axis ψ and the field). D = −(T/(κn)) S with h = T/n (n = N on a uniform leg, 1/fraction
+// otherwise), S = f_a + f_b (trapezoidal, κ = 2) or f_a + 4 f_m + f_b (Hermite–Simpson, κ = 6).
+// At an end point ψ = φ + φ̄(t) (∂ψ/∂t = φ̄', ∂²ψ/∂t² = φ̄''); at the midpoint
+// ψ_m = (φ_a + φ_b)/2 + (T/8n)(f_φ(a) − f_φ(b)) + φ̄((t_a + t_b)/2), u_m = (u_a + u_b)/2.
+// Without a planned sway φ̄ ≡ 0 and the node-time columns vanish.
+Eigen::Matrix<double, 9, 9> Transcription::DefectHessian(bool hermite_simpson, double divisor,
                                                          const double* w,
                                                          const Eigen::Vector3d& lambda) const {
-  using Mat7 = Eigen::Matrix<double, 7, 7>;
-  using Row7 = Eigen::Matrix<double, 1, 7>;
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+  using Row9 = Eigen::Matrix<double, 1, 9>;
+  using Map = Eigen::Matrix<double, 3, 9>;  // ∂(ψ, ex, ey)/∂w at a point
   const double n = divisor, T = w[6];
-  const LocalRates a = Local(dynamics_, w[0], w[1], w[2]);
-  const LocalRates b = Local(dynamics_, w[3], w[4], w[5]);
+  const SwayValue sa = sway_ ? Sway(w[7]) : SwayValue{};
+  const SwayValue sb = sway_ ? Sway(w[8]) : SwayValue{};
+  const LocalRates a = Local(dynamics_, w[0] + sa.angle, w[1], w[2]);
+  const LocalRates b = Local(dynamics_, w[3] + sb.angle, w[4], w[5]);
+  Map Pa = Map::Zero(), Pb = Map::Zero();
+  Pa(0, 0) = 1.0;
+  Pa(0, 7) = sa.rate;
+  Pa(1, 1) = Pa(2, 2) = 1.0;
+  Pb(0, 3) = 1.0;
+  Pb(0, 8) = sb.rate;
+  Pb(1, 4) = Pb(2, 5) = 1.0;
+  // Gradient and Hessian of component c of f at an end point (time column `tc`).
+  const auto grad = [](const LocalRates& L, const Map& P, int c) -> Row9 {
+    return L.jacobian.row(c) * P;
+  };
+  const auto hess = [](const LocalRates& L, const Map& P, int c, int tc, double acc) -> Mat9 {
+    Mat9 H = P.transpose() * L.hessian[c] * P;
+    H(tc, tc) += L.jacobian(c, 0) * acc;
+    return H;
+  };
   const double kappa = hermite_simpson ? 6.0 : 2.0;
-  Mat7 out = Mat7::Zero();
+  Mat9 out = Mat9::Zero();
   // Midpoint quantities (Hermite–Simpson only).
   LocalRates m{};
-  Eigen::Matrix<double, 3, 7> Jm = Eigen::Matrix<double, 3, 7>::Zero();
-  Mat7 Hphi_m = Mat7::Zero();
+  Map Pm = Map::Zero();
+  Mat9 Hpsi_m = Mat9::Zero();
   if (hermite_simpson) {
     const double c8 = T / (8.0 * n);
     const double phi_m = 0.5 * (w[0] + w[3]) + c8 * (a.f[2] - b.f[2]);
-    m = Local(dynamics_, phi_m, 0.5 * (w[1] + w[4]), 0.5 * (w[2] + w[5]));
-    Jm.block<1, 3>(0, 0) = c8 * a.jacobian.row(2);
-    Jm.block<1, 3>(0, 3) = -c8 * b.jacobian.row(2);
-    Jm(0, 0) += 0.5;
-    Jm(0, 3) += 0.5;
-    Jm(0, 6) = (a.f[2] - b.f[2]) / (8.0 * n);
-    Jm(1, 1) = Jm(1, 4) = 0.5;
-    Jm(2, 2) = Jm(2, 5) = 0.5;
-    Hphi_m.block<3, 3>(0, 0) = c8 * a.hessian[2];
-    Hphi_m.block<3, 3>(3, 3) = -c8 * b.hessian[2];
-    for (int k = 0; k < 3; ++k) {
-      Hphi_m(6, k) = Hphi_m(k, 6) = a.jacobian(2, k) / (8.0 * n);
-      Hphi_m(6, 3 + k) = Hphi_m(3 + k, 6) = -b.jacobian(2, k) / (8.0 * n);
+    const SwayValue sm = sway_ ? Sway(0.5 * (w[7] + w[8])) : SwayValue{};
+    m = Local(dynamics_, phi_m + sm.angle, 0.5 * (w[1] + w[4]), 0.5 * (w[2] + w[5]));
+    const Row9 ga = grad(a, Pa, 2), gb = grad(b, Pb, 2);
+    Pm.row(0) = c8 * (ga - gb);
+    Pm(0, 0) += 0.5;
+    Pm(0, 3) += 0.5;
+    Pm(0, 6) += (a.f[2] - b.f[2]) / (8.0 * n);
+    Pm(0, 7) += 0.5 * sm.rate;
+    Pm(0, 8) += 0.5 * sm.rate;
+    Pm(1, 1) = Pm(1, 4) = 0.5;
+    Pm(2, 2) = Pm(2, 5) = 0.5;
+    Hpsi_m = c8 * (hess(a, Pa, 2, 7, sa.acceleration) - hess(b, Pb, 2, 8, sb.acceleration));
+    for (int k = 0; k < 9; ++k) {
+      Hpsi_m(6, k) += (ga[k] - gb[k]) / (8.0 * n);
+      Hpsi_m(k, 6) += (ga[k] - gb[k]) / (8.0 * n);
+    }
+    for (int r : {7, 8}) {
+      for (int c : {7, 8})
+        Hpsi_m(r, c) += 0.25 * sm.acceleration;
     }
   }
   for (int c = 0; c < 3; ++c) {
     if (lambda[c] == 0.0) continue;
-    Row7 grad_s = Row7::Zero();
-    Mat7 hess_s = Mat7::Zero();
-    grad_s.segment<3>(0) = a.jacobian.row(c);
-    grad_s.segment<3>(3) = b.jacobian.row(c);
-    hess_s.block<3, 3>(0, 0) = a.hessian[c];
-    hess_s.block<3, 3>(3, 3) = b.hessian[c];
+    Row9 grad_s = grad(a, Pa, c) + grad(b, Pb, c);
+    Mat9 hess_s = hess(a, Pa, c, 7, sa.acceleration) + hess(b, Pb, c, 8, sb.acceleration);
     if (hermite_simpson) {
-      grad_s += 4.0 * m.jacobian.row(c) * Jm;
-      hess_s += 4.0 * (Jm.transpose() * m.hessian[c] * Jm + m.jacobian(c, 0) * Hphi_m);
+      grad_s += 4.0 * m.jacobian.row(c) * Pm;
+      hess_s += 4.0 * (Pm.transpose() * m.hessian[c] * Pm + m.jacobian(c, 0) * Hpsi_m);
     }
-    Mat7 hess_d = -(T / (kappa * n)) * hess_s;
-    for (int k = 0; k < 7; ++k) {
+    Mat9 hess_d = -(T / (kappa * n)) * hess_s;
+    for (int k = 0; k < 9; ++k) {
       hess_d(6, k) -= grad_s[k] / (kappa * n);
       hess_d(k, 6) -= grad_s[k] / (kappa * n);
     }
@@ -361,6 +449,7 @@ void Transcription::VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& uppe
     lower[DurationIndex(k)] = 1e-3;
     upper[DurationIndex(k)] = scenario_.max_duration.value_or(1e3);
   }
+  if (sway_) lower[TimeIndex(0)] = upper[TimeIndex(0)] = 0.0;  // the planned sway's t = 0
 }
 
 Transcription::MidpointClearance Transcription::Midpoint(const Eigen::VectorXd& z, int interval,
@@ -384,14 +473,16 @@ double Transcription::NodePosition(int leg, int node) const {
   return node == first ? 0.0 : node_position_[static_cast<std::size_t>(node)];
 }
 
-std::array<int, 7> Transcription::DefectColumns(int i) const {
+std::array<int, 9> Transcription::DefectColumns(int i) const {
   return {Index(i, 2),
           Index(i, 3),
           Index(i, 4),
           Index(i + 1, 2),
           Index(i + 1, 3),
           Index(i + 1, 4),
-          DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)])};
+          DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)]),
+          sway_ ? TimeIndex(i) : -1,
+          sway_ ? TimeIndex(i + 1) : -1};
 }
 
 int Transcription::MaxIntervalsPerLeg() const {
@@ -476,10 +567,12 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
         const int i = row.a;
         if (i != defect_interval) {
           const std::array<int, kNonlinear> cols = DefectColumns(i);
-          double w[kNonlinear];
+          double w[kNonlinear] = {};
           for (int v = 0; v < kNonlinear; ++v)
-            w[v] = z[cols[v]];
-          const std::array<double, 3> d = DefectPart<double>(dynamics_, hs, divisor_[i], w);
+            w[v] = cols[v] >= 0 ? z[cols[v]] : 0.0;
+          const SpiralAngle sway{sway_slope_, sway_frequency_, sway_phase_};
+          const std::array<double, 3> d =
+              DefectPart<double>(dynamics_, hs, divisor_[i], w, sway_ ? &sway : nullptr);
           for (int c = 0; c < 3; ++c)
             defect[c] = d[c] + z[Index(i + 1, c)] - z[Index(i, c)];
           defect_interval = i;
@@ -533,6 +626,12 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
         g[r] = sum;
         break;
       }
+      case Kind::kNodeTime: {
+        const int i = row.a;
+        g[r] = z[TimeIndex(i + 1)] - z[TimeIndex(i)] -
+               z[DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)])] / divisor_[i];
+        break;
+      }
     }
   }
 }
@@ -541,6 +640,22 @@ void Transcription::JacobianValues(const Eigen::VectorXd& z, Eigen::VectorXd& va
   values.setZero(static_cast<Eigen::Index>(JacobianStructure().size()));
   jacobian_.Begin(values.data());
   EmitJacobian(z);
+}
+
+template <int N>
+void Transcription::DefectJacobian(const Eigen::VectorXd& z, int interval,
+                                   const std::array<int, 9>& cols, bool hermite_simpson,
+                                   Eigen::Matrix<double, 3, 9>& dD) const {
+  using Jet = JetN<N>;
+  Jet w[kNonlinear];
+  for (int v = 0; v < N; ++v)
+    w[v] = Jet(z[cols[v]], N, v);
+  const SpiralAngle sway{sway_slope_, sway_frequency_, sway_phase_};
+  const auto D = DefectPart<Jet>(dynamics_, hermite_simpson, divisor_[interval], w,
+                                 N == kNonlinear ? &sway : nullptr);
+  dD.setZero();
+  for (int c = 0; c < 3; ++c)
+    dD.row(c).head<N>() = D[c].derivatives().transpose();
 }
 
 void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
@@ -555,12 +670,11 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         const int i = row.a;
         const std::array<int, kNonlinear> cols = DefectColumns(i);
         if (i != defect_interval) {
-          Jet w[kNonlinear];
-          for (int v = 0; v < kNonlinear; ++v)
-            w[v] = Jet(z[cols[v]], kNonlinear, v);
-          const auto D = DefectPart<Jet>(dynamics_, hs, divisor_[i], w);
-          for (int c = 0; c < 3; ++c)
-            dD.row(c) = D[c].derivatives().transpose();
+          if (sway_) {
+            DefectJacobian<kNonlinear>(z, i, cols, hs, dD);
+          } else {
+            DefectJacobian<kUntimed>(z, i, cols, hs, dD);
+          }
           defect_interval = i;
         }
         const int c = row.b;
@@ -569,6 +683,7 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
           J.Add(r, Index(i + 1, c), 1.0);
         }
         for (int v = 0; v < kNonlinear; ++v) {
+          if (cols[v] < 0) continue;
           double value = dD(c, v);
           if (c == 2 && v == 0) value -= 1.0;  // −φ_a
           if (c == 2 && v == 3) value += 1.0;  // +φ_b
@@ -634,6 +749,13 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         for (int k = 0; k < legs_; ++k)
           J.Add(r, DurationIndex(k), 1.0);
         break;
+      case Kind::kNodeTime: {
+        const int i = row.a;
+        J.Add(r, TimeIndex(i + 1), 1.0);
+        J.Add(r, TimeIndex(i), -1.0);
+        J.Add(r, DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)]), -1.0 / divisor_[i]);
+        break;
+      }
     }
   }
 }
@@ -676,14 +798,16 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
         if (row.b != 0) break;  // one pass per interval, for its three rows together
         const int i = row.a;
         const std::array<int, kNonlinear> cols = DefectColumns(i);
-        double w[kNonlinear];
+        double w[kNonlinear] = {};
         for (int v = 0; v < kNonlinear; ++v)
-          w[v] = z[cols[v]];
+          w[v] = cols[v] >= 0 ? z[cols[v]] : 0.0;
         const Eigen::Matrix<double, kNonlinear, kNonlinear> M = DefectHessian(
             hs, divisor_[i], w, Eigen::Vector3d(lambda[r], lambda[r + 1], lambda[r + 2]));
         for (int a = 0; a < kNonlinear; ++a) {
-          for (int b = 0; b <= a; ++b)
-            H.Add(cols[a], cols[b], M(a, b), true);
+          if (cols[a] < 0) continue;
+          for (int b = 0; b <= a; ++b) {
+            if (cols[b] >= 0) H.Add(cols[a], cols[b], M(a, b), true);
+          }
         }
         break;
       }
@@ -742,6 +866,7 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
         }
         break;
       case Kind::kDuration:
+      case Kind::kNodeTime:  // linear
         break;
     }
   }

@@ -64,8 +64,9 @@ class Transcription {
   Transcription(const model::Scenario& scenario, const CollocationSolver::Options& options,
                 std::vector<std::vector<double>> leg_fractions);
 
-  // Layout: node j (0 … M) holds (X, Y, φ, ex, ey) at 5j; the leg durations T_k follow. Leg k
-  // runs from node LegFirstNode(k) to LegEndNode(k) (shared with the next leg).
+  // Layout: node j (0 … M) holds (X, Y, φ, ex, ey) at 5j; the leg durations T_k follow; with a
+  // planned sway, the node times t_j (0 … M) come last. Leg k runs from node LegFirstNode(k) to
+  // LegEndNode(k) (shared with the next leg).
   int legs() const { return legs_; }
   int intervals() const { return static_cast<int>(fraction_.size()); }
   int nodes() const { return intervals() + 1; }
@@ -85,10 +86,19 @@ class Transcription {
   double turning_radius() const { return turning_radius_; }
   /// Largest number of intervals in a leg.
   int MaxIntervalsPerLeg() const;
-  int num_variables() const { return 5 * nodes() + legs_; }
+  int num_variables() const { return 5 * nodes() + legs_ + (sway_ ? nodes() : 0); }
   int num_constraints() const { return static_cast<int>(lower_.size()); }
   int DurationIndex(int leg) const { return 5 * nodes() + leg; }
   static int Index(int node, int component) { return 5 * node + component; }
+  /// With a planned sway: the column of node j's time t_j (t_0 = 0, t_{i+1} = t_i + h_i).
+  int TimeIndex(int node) const { return 5 * nodes() + legs_ + node; }
+  /// True when the scenario has a planned sway: the model is evaluated at the swayed axis
+  /// φ + φ̄(t_j), so the node times are variables (TimeIndex).
+  bool has_sway() const { return sway_; }
+  /// Sets the node times of `z` from its leg durations (no-op without a planned sway or when z is
+  /// not of num_variables()): what a
+  /// guess built from (X, Y, φ, ex, ey) and T alone needs before it is solved.
+  void FillNodeTimes(Eigen::VectorXd& z) const;
 
   void VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& upper) const;
   const Eigen::VectorXd& ConstraintLower() const { return lower_; }
@@ -127,13 +137,14 @@ class Transcription {
     kWaypoint,
     kHeading,
     kObstacle,
-    kDuration
+    kDuration,
+    kNodeTime
   };
   struct Row {
     Kind kind;
     int a = 0, b = 0;  // defect: interval; magnitude: node; rate: interval; waypoint/heading:
                        // waypoint (node b); obstacle: obstacle a at node b (or midpoint if
-                       // b < 0: interval −b−1); duration: —
+                       // b < 0: interval −b−1); duration: —; node time: interval
   };
   // The chord midpoint of an interval against an obstacle: d = m − c, u = p_{i+1} − p_i and the
   // clearance it needs, q = radius + margin + κ|u|² (κ|u|² the sagitta bound).
@@ -143,15 +154,26 @@ class Transcription {
   };
   MidpointClearance Midpoint(const Eigen::VectorXd& z, int interval, int obstacle) const;
   // Columns of the variables interval i's defect depends on nonlinearly:
-  // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T_leg).
-  std::array<int, 7> DefectColumns(int interval) const;
+  // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T_leg, t_a, t_b); the node times are −1 without a sway.
+  std::array<int, 9> DefectColumns(int interval) const;
   void AddRow(Kind kind, int a, int b, double lower, double upper);
   // The bounds of the waypoint, heading and duration rows from scenario_.
   void RouteBounds();
   void EmitJacobian(const Eigen::VectorXd& z) const;
+  // ∂D/∂w of interval `interval`'s defect by forward AD over the first N of its columns.
+  template <int N>
+  void DefectJacobian(const Eigen::VectorXd& z, int interval, const std::array<int, 9>& cols,
+                      bool hermite_simpson, Eigen::Matrix<double, 3, 9>& dD) const;
   void EmitHessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& lambda) const;
-  Eigen::Matrix<double, 7, 7> DefectHessian(bool hermite_simpson, double fraction, const double* w,
+  Eigen::Matrix<double, 9, 9> DefectHessian(bool hermite_simpson, double fraction, const double* w,
                                             const Eigen::Vector3d& lambda) const;
+  // φ̄(t) and its first two derivatives for the planned sway (zero without one).
+  struct SwayValue {
+    double angle = 0.0, rate = 0.0, acceleration = 0.0;
+  };
+  SwayValue Sway(double t) const;
+  // The planned sway's constants (SetRoute takes the phase): φ̄(t) = atan(−a sin(ν t + θ)).
+  void TakeSway(const model::Scenario& scenario);
 
   model::Scenario scenario_;
   CollocationSolver::Options options_;
@@ -167,6 +189,8 @@ class Transcription {
   double rate_limit_ = 0.0;            // V/cm/s; 0 = unlimited
   double turning_radius_ = 0.0;        // [m]
   double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
+  bool sway_ = false;                  // a planned sway: node times are variables
+  double sway_slope_ = 0.0, sway_frequency_ = 0.0, sway_phase_ = 0.0;  // a, ν, θ
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;
   mutable SparseAccumulator jacobian_, hessian_;

@@ -15,6 +15,7 @@
 
 #include "galvaplan/model/cell_parameters.hpp"
 #include "galvaplan/model/simulation.hpp"
+#include "galvaplan/model/sway.hpp"
 
 namespace galvaplan::model {
 
@@ -110,6 +111,13 @@ struct Scenario {
   /// across the join. Empty (the default): the first field is free, as when a field is
   /// switched on. When given, E_min ≤ |E| ≤ E_max.
   std::optional<Eigen::Vector2d> start_field;
+  /// The spiral sway of the cell's axis (Sec. 3.5, sway.hpp) that a plan accounts for: the
+  /// cilia act at φ + φ̄(t), with φ̄ of these ω, V_X̄, V_Ȳ and the phase θ at this scenario's
+  /// t = 0 (a controller that has estimated the phase re-plans with it). Planned, verified and
+  /// tracked on that swaying model; its brown noise is not planned for (noise_magnitude is
+  /// ignored). Empty (the default): the nominal model, no sway. Set in code only; scenario files
+  /// do not carry it.
+  std::optional<SwayParameters> planned_sway;
   PlantOptions plant;  ///< the closed-loop world of `galvaplan track`
 
   using Problem = ScenarioProblem;

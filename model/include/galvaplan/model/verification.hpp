@@ -2,7 +2,8 @@
 //
 // The schedule is simulated with the full 6-state model (Eq. 10) from the scenario's start, at
 // rest (or, when the scenario has a start field, already swimming under it), for the schedule's
-// length (or max_duration_s when the schedule is a single row). Then:
+// length (or max_duration_s when the schedule is a single row); with the scenario's planned_sway,
+// the cilia act at the swayed axis φ + φ̄(t) (Sec. 3.5, noise-free). Then:
 //
 //  - Waypoints, in order (route_judge.hpp): waypoint k is reached at the first time after
 //    waypoint k−1 was reached at which the centre is within its radius (and the heading within
@@ -82,6 +83,10 @@ struct VerificationReport {
 /// The full state verification starts from: the scenario's start at rest, or, with a start
 /// field, already swimming under it (the overdamped velocities).
 FullDynamics::State InitialFullState(const Scenario& scenario);
+
+/// The noise-free spiral of the scenario's planned_sway from scenario time `from` on, for
+/// `duration` seconds (its t = 0 is `from`); the no-sway path when it has none.
+SwayPath PlannedSwayPath(const Scenario& scenario, double from, double duration);
 
 /// Throws ScenarioError if the scenario is invalid, std::invalid_argument on bad options.
 VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,

@@ -8,6 +8,12 @@
 //   trapezoidal:     x_{i+1} − x_i − (h/2)(f_i + f_{i+1}) = 0
 //   Hermite–Simpson: x_m = (x_i + x_{i+1})/2 + (h/8)(f_i − f_{i+1}),  E_m = (E_i + E_{i+1})/2,
 //                    x_{i+1} − x_i − (h/6)(f_i + 4 f(x_m, E_m) + f_{i+1}) = 0
+// With the scenario's planned_sway (a cell whose sway phase is known, Sec. 3.5), the cilia act at
+// the swayed axis: f is evaluated at φ + φ̄(t), φ̄(t) = atan(−a sin(ν t + θ)) (sway.hpp), and φ is
+// the sway's mean axis. The node times t_j become variables (t_0 = 0, t_{i+1} − t_i − h_i = 0,
+// linear rows), so each defect depends on its two node times as well (the Hermite–Simpson
+// midpoint at (t_i + t_{i+1})/2), and its Jacobian and Hessian stay local; verification and
+// mesh refinement run on the same swaying model.
 // Constraints: x_0 = start; E_min² ≤ |E_j|² ≤ E_max² at every node and E_i·E_{i+1} ≥ E_min²
 // on every interval (with the nodes' bounds this keeps |E| ≥ E_min along the whole linear
 // interval: Bernstein form); |E_{i+1} − E_i|² ≤ (rate · h)² on every interval; the last node of leg

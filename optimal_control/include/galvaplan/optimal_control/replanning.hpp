@@ -2,7 +2,7 @@
 // pattern), for controllers that re-plan the rest of a route from the state a cell is in.
 //
 // A ReplanningProblem keeps, per problem structure (the number of waypoints ahead, which of
-// them have heading windows, whether the start carries a field), the transcription — its
+// them have heading windows, whether the start carries a field and a sway), the transcription — its
 // sparsity recorded once, its automatic-differentiation workspaces — and an initialized Ipopt
 // application; each Solve only re-parameterises them: the start state (position, heading, and
 // the field applied at that moment, fixed at the first node so the schedule joins the one it
@@ -51,7 +51,11 @@ struct StartState {
   std::optional<model::FieldVector> field;
   /// The moment on the caller's clock [s]: the returned schedule's t = 0 is this time; it also
   /// counts against the scenario's max_duration_s and shifts the previous solution.
-  double time = 0.0;
+  double time = 0.0;  /// The cell's spiral sway with its phase θ at this moment (sway.hpp; t = 0 of
+                      /// the plan): the
+  /// plan is made, warm-started and verified on the swaying model (model::Scenario::
+  /// planned_sway). Empty: on the scenario's own model (its planned_sway, if any, is dropped).
+  std::optional<model::SwayParameters> sway;
 };
 
 class ReplanningProblem {
