@@ -305,6 +305,38 @@ TEST(Plant, HeadingWindowsAreJudgedOnTheDirectionOfTravel) {
   }
 }
 
+TEST(Plant, AWallAfterTheRouteIsCompletedIsNotJudged) {
+  // The swaying cell of the test above, in a chamber whose wall lies 600 µm past the disc: it
+  // reaches the disc, and swims into the wall before the judge (T/2 behind) has seen it do so —
+  // a success, as without the delay. A wall met before the disc still fails the run.
+  Scenario s = Quiet("");
+  s.plant.sway = true;
+  s.start.heading = 0.0;
+  s.waypoints = {Waypoint{Eigen::Vector2d(2000e-6, 0), 400e-6, 0.0, 10 * kDeg}};
+  s.chamber = Chamber{-500e-6, 2600e-6, -1000e-6, 1000e-6};
+  Plant plant(s, 10.0);
+  for (int cell = 0; cell < 8; ++cell) {
+    plant.Reset(DrawPlantCell(s, 5, cell), FieldVector(500, 0));
+    double wall = -1.0;  // when the cell leaves the chamber
+    while (plant.status() == Plant::Status::kRunning && plant.time() < 8.0) {
+      plant.Step(FieldVector(500, 0));
+      if (wall < 0.0 && plant.state()[FullDynamics::kX] > 2600e-6) wall = plant.time();
+    }
+    EXPECT_EQ(plant.status(), Plant::Status::kSucceeded) << cell;
+    ASSERT_GT(wall, 0.0) << "the cell must reach the wall before the judge decides";
+    EXPECT_LT(plant.decided_time(), wall) << cell;
+  }
+  s.chamber->y_min = -200e-6;  // the path weaves by ±350 µm: out before it reaches the disc
+  s.chamber->y_max = 200e-6;
+  Plant walled(s, 10.0);
+  for (int cell = 0; cell < 8; ++cell) {
+    walled.Reset(DrawPlantCell(s, 5, cell), FieldVector(500, 0));
+    while (walled.status() == Plant::Status::kRunning && walled.time() < 8.0)
+      walled.Step(FieldVector(500, 0));
+    EXPECT_EQ(walled.status(), Plant::Status::kChamber) << cell;
+  }
+}
+
 TEST(Plant, StepAndResetDoNotAllocate) {
   Scenario s = ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 0}
 waypoints: [{x_um: 1000, y_um: 0, radius_um: 25, heading_deg: 0}]

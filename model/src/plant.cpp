@@ -154,8 +154,8 @@ void Plant::Reset(const PlantCell& cell, const std::optional<FieldVector>& initi
   has_latest_ = false;
   waypoints_.Reset();
   constraints_.Reset();
-  status_ = Status::kRunning;
-  decided_time_ = 0.0;
+  status_ = violation_ = Status::kRunning;
+  decided_time_ = violation_time_ = 0.0;
   delay_ticks_ = 0;
   if (judge_headings_ && cell.sway) {
     delay_ticks_ = std::lround(0.5 * sway.Period() / period_);
@@ -222,16 +222,27 @@ void Plant::Step(const FieldVector& command) {
 
 void Plant::Record() {
   const double x = state_[FullDynamics::kX], y = state_[FullDynamics::kY];
-  if (status_ == Status::kRunning) {
+  if (status_ == Status::kRunning && violation_ == Status::kRunning) {
     constraints_.Add(time_, Pose{x, y, body_angle_});
     if (constraints_.Violated()) {
-      status_ = constraints_.TouchedObstacle() ? Status::kCollision : Status::kChamber;
-      decided_time_ = time_;
+      violation_ = constraints_.TouchedObstacle() ? Status::kCollision : Status::kChamber;
+      violation_time_ = time_;
     }
   }
-  // The waypoints, judged delay_ticks_ behind on the direction of travel.
+  // The waypoints, judged delay_ticks_ behind on the direction of travel. A violation decides
+  // the run when the judge reaches its moment with a waypoint still to reach: what the cell
+  // does after it completed the route is not judged, with a delay or without.
+  const auto judge = [&](double t, const Pose& pose) {
+    if (status_ != Status::kRunning) return;
+    if (violation_ != Status::kRunning && t >= violation_time_) {
+      status_ = violation_;
+      decided_time_ = violation_time_;
+      return;
+    }
+    waypoints_.Add(t, pose);
+  };
   if (delay_ticks_ == 0) {
-    waypoints_.Add(time_, Pose{x, y, body_angle_});
+    judge(time_, Pose{x, y, body_angle_});
   } else {
     const std::size_t n = history_.size();
     const auto at = [&](long k) -> const Sample& {
@@ -245,7 +256,7 @@ void Plant::Record() {
       const Sample& behind = at(std::max(0L, j - delay_ticks_));
       const double dx = ahead.x - behind.x, dy = ahead.y - behind.y;
       const double travel = dx != 0.0 || dy != 0.0 ? std::atan2(dy, dx) : s.body;
-      waypoints_.Add(s.t, Pose{s.x, s.y, travel});
+      judge(s.t, Pose{s.x, s.y, travel});
     }
   }
   if (status_ == Status::kRunning && waypoints_.Complete()) {

@@ -34,7 +34,10 @@
 // of the sway's mean axis when the cell sways freely, and the body axis when a controller holds
 // the axis straight. The waypoints are then judged T/2 behind the cell (the plant runs on until
 // the judge has seen the window); without a heading window, or without sway (the direction of
-// travel is then the body axis), there is no delay.
+// travel is then the body axis), there is no delay. An obstacle touched or the chamber left
+// fails the run when the judge reaches that moment with a waypoint still to reach: a cell that
+// completed the route and then swam into a wall, within T/2, succeeded, as it does without
+// the delay.
 //
 // Every random number of a cell comes from its own streams, StreamSeed(StreamSeed(seed, index),
 // k) for the sway (k = 1), the mismatch (2), the start (3), the noise path (4) and the camera
@@ -171,6 +174,8 @@ class Plant {
   long delay_ticks_ = 0;
   std::vector<Sample> history_;  // ring buffer of the last 2·delay + 1 samples
   Status status_ = Status::kRunning;
+  Status violation_ = Status::kRunning;  // the first obstacle or wall touched, not yet judged
+  double violation_time_ = 0.0;
   double decided_time_ = 0.0;
 };
 
