@@ -23,6 +23,8 @@
 #include "galvaplan/model/plant.hpp"
 #include "galvaplan/model/route_judge.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/model/verification.hpp"
+#include "galvaplan/optimal_control/collocation.hpp"
 #include "galvaplan/planners/pipeline.hpp"
 #include "test_support.hpp"
 
@@ -279,6 +281,45 @@ TEST(ReferencePath, FindsWhenThePlanFirstReachesEachWaypoint) {
   EXPECT_TRUE(std::isnan(ref.arrival(5))) << "beyond the route";
 }
 
+// A plan made with the sway is followed on the swaying model: the samples are the path of an
+// independent integration with the cilia at φ + φ̄(t), their heading is that body axis, and
+// their turn rate its rate (against central differences of the headings).
+TEST(ReferencePath, OnTheSwayingModelFollowsTheBodyAxis) {
+  Scenario s = TrackingScenario(Example("turn90"));
+  s.planned_sway = model::SwayParameters{};
+  s.planned_sway->phase = 1.0;
+  const auto planned = optimal_control::CollocationSolver().Solve(s);
+  ASSERT_TRUE(planned.verification.passed) << planned.summary.message;
+  const model::FieldSchedule& plan = planned.schedule;
+  const model::SwayPath sway = model::PlannedSwayPath(s, 0.0, 0.0);
+  ReferencePath ref;
+  ref.Build(s.cell, s.start, plan, 2e-3, 1.0, {}, &sway);
+  const model::OverdampedDynamics dyn(s.cell);
+  model::OverdampedDynamics::State x(s.start.x, s.start.y, s.start.heading);
+  const double h = 1e-6;
+  std::size_t hint = 0;
+  double t = 0.0;
+  for (; t < plan.Duration() - 0.5 * h; t += h)
+    x += h * dyn.Rates(x[2] + sway.SpiralAngle(t), plan.FieldAt(t, &hint));
+  const auto& end = ref.samples()[ref.plan_samples() - 1];
+  constexpr double kPositionTol = 0.05e-6;  // as above: both integrations ≪ 0.05 µm off
+  EXPECT_NEAR(end.x, x[0], kPositionTol);
+  EXPECT_NEAR(end.y, x[1], kPositionTol);
+  EXPECT_NEAR(end.heading, x[2] + sway.SpiralAngle(end.time), 1e-6);
+  // ḃ by central differences over 2 ms: the field's rows make b'' jump, so the difference is
+  // off by up to ~h·|Δb''| (≲ 0.02 rad/s); the sway alone adds up to 4 rad/s.
+  constexpr double kRateTol = 0.05;
+  const auto& r = ref.samples();
+  double largest_sway = 0.0;
+  for (std::size_t i = 1; i + 1 < ref.plan_samples(); ++i) {
+    const double central = (r[i + 1].heading - r[i - 1].heading) / (r[i + 1].time - r[i - 1].time);
+    EXPECT_NEAR(r[i].turn_rate, central, kRateTol) << "sample " << i;
+    EXPECT_NEAR(r[i].sway_rate, sway.SpiralRate(r[i].time), 1e-12);
+    largest_sway = std::max(largest_sway, std::abs(r[i].sway_rate));
+  }
+  EXPECT_GT(largest_sway, 1.0) << "the plan should span a good part of the sway";
+}
+
 TEST(TrackingScenario, TakesTheReserveOutAndRejectsABadOne) {
   const Scenario s = Example("obstacle");
   const Scenario t = TrackingScenario(s);
@@ -406,6 +447,38 @@ TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
   }
   EXPECT_EQ(a.succeeded, b.succeeded);
   EXPECT_EQ(a.clipped_ticks, 0);
+}
+
+// Under the reference condition the re-planner reaches every waypoint on most cells of three
+// examples (measured 98, 98, 90 % on 50 cells, docs/control.md): at p = 0.9, 13 or fewer of 20
+// cells has probability < 0.01, so 70 % over 20 seeded cells fails only when it breaks. Once
+// the phase is estimated its plans are made with the sway (their samples carry φ̄').
+TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheReferenceCondition) {
+  for (const char* name : {"straight", "turn90", "wall"}) {
+    const Scenario s = Example(name);
+    const model::FieldSchedule plan = TrackingPlan(s);
+    ClosedLoopOptions run;
+    run.cells = 20;
+    run.seed = 7;
+    const ClosedLoopSummary r = RunClosedLoop(s, Receding(s, plan, {}), run);
+    EXPECT_GE(r.success_fraction, 0.7) << name << ": " << r.BriefReport();
+    EXPECT_EQ(r.clipped_ticks, 0) << name;
+  }
+  // One cell by hand: the plan it follows at the end was made with the sway.
+  const Scenario s = Example("straight");
+  RecedingHorizonController rhc(s, TrackingPlan(s), {});
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 5.0);
+  plant.Reset(model::DrawPlantCell(s, 7, 0), s.start_field);
+  for (int k = 0; k < 600 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    plant.Step(rhc.Update(PlantMeasurement(plant)));
+    rhc.BackgroundWork();
+  }
+  ASSERT_GT(rhc.counters().installed, 0);
+  double largest_sway = 0.0;
+  for (const ReferencePath::Sample& r : rhc.tracker().reference().samples())
+    largest_sway = std::max(largest_sway, std::abs(r.sway_rate));
+  EXPECT_GT(largest_sway, 0.5);
 }
 
 // A result that arrives later than max_age after its request is refused, and counted.

@@ -46,6 +46,7 @@ struct TrackFlags {
   int threads = 0;
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
+  bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
   double reserve_turn = -1.0;
@@ -228,8 +229,9 @@ int RunTrack(const TrackFlags& o) {
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
 
-  const control::ControllerFactory factory = control::MakeControllerFactory(
-      o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3);
+  const control::ControllerFactory factory =
+      control::MakeControllerFactory(o.controller, scenario, schedule ? &*schedule : nullptr,
+                                     reserve, o.replan_period_ms * 1e-3, !o.no_sway_planning);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
@@ -352,6 +354,8 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--replan-period-ms", o->replan_period_ms,
                   "receding-horizon: time between re-plans [ms]")
       ->capture_default_str();
+  app->add_flag("--no-sway-planning", o->no_sway_planning,
+                "receding-horizon: re-plan on the nominal model, without the estimated sway");
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
   app->add_option("--reserve-clearance-um", o->reserve_clearance_um,
                   "tracking, receding-horizon: the plan's extra clearance from obstacles and walls "

@@ -14,7 +14,8 @@ bool IsControllerName(const std::string& name) {
 
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
-                                        const TrackingReserve& reserve, double replan_period) {
+                                        const TrackingReserve& reserve, double replan_period,
+                                        bool plan_with_sway) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -35,6 +36,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   }
   RecedingHorizonController::Options o;
   o.replan_period = replan_period;
+  o.plan_with_sway = plan_with_sway;
   o.reserve = reserve;
   o.Validate();
   return [&scenario, schedule, o] {

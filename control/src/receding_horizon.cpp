@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -84,6 +85,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
   deferred_ = 0;
   replanned_ = false;
+  sway_ = context.sway;
   if (options_.threaded) {
     worker_ = std::thread([this] {
       while (!stop_.load()) {
@@ -118,6 +120,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     start.pose = request_.pose;
     start.field = request_.field;
     start.time = request_.time;
+    if (request_.swaying) start.sway = request_.sway;
     optimal_control::ReplanningProblem::Budget budget;
     budget.max_iterations = options_.max_iterations;
     if (threaded) {
@@ -130,8 +133,13 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
       state_.store(kIdle, std::memory_order_release);
       return;
     }
+    model::SwayParameters sway = request_.sway;
+    sway.noise_magnitude = 0.0;  // no allocation: the noise-free spiral
+    const model::SwayPath path =
+        request_.swaying ? model::SwayPath(sway, 0.0, 0) : model::SwayPath();
     spare_->Build(planning_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
-                  options_.tracking.extension, options_.tracking.weights);
+                  options_.tracking.extension, options_.tracking.weights,
+                  request_.swaying ? &path : nullptr);
     spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -182,7 +190,19 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
   if (due && startable) {
     next_request_ = m.time + options_.replan_period;
     request_.time = m.time;
-    request_.pose = {est.position.x(), est.position.y(), est.body_angle};
+    // With the phase known, the plan is made on the swaying model from the mean axis, its sway's
+    // phase moved to the request's time (φ̄(t) = atan(−a sin(ν t + θ)), ν = ω / V_X̄).
+    request_.swaying = options_.plan_with_sway && sway_.has_value() &&
+                       est.phase_confidence >= options_.tracking.sway_confidence;
+    if (request_.swaying) {
+      request_.sway = *sway_;
+      request_.sway.phase =
+          std::remainder(est.sway_phase + sway_->angular_velocity / sway_->amplitude_x * m.time,
+                         2.0 * std::numbers::pi);
+      request_.pose = {est.position.x(), est.position.y(), est.mean_axis};
+    } else {
+      request_.pose = {est.position.x(), est.position.y(), est.body_angle};
+    }
     request_.field = field;
     request_.next_waypoint = tracker_.next_waypoint();
     const std::size_t last =

@@ -68,7 +68,7 @@ model::Scenario TrackingScenario(const model::Scenario& scenario, const Tracking
 
 void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
                           const model::FieldSchedule& schedule, double step, double extension,
-                          const Weights& weights) {
+                          const Weights& weights, const model::SwayPath* sway) {
   if (schedule.empty()) throw std::invalid_argument("reference path: the schedule is empty");
   if (!PositiveFinite(step)) throw std::invalid_argument("reference path: step must be > 0");
   if (!(std::isfinite(extension) && extension >= 0.0)) {
@@ -90,30 +90,40 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   // model, integrators.hpp), sampled every `step` up to the plan's end.
   std::size_t hint = 0;
   const auto field = [&](double t) { return schedule.FieldAt(std::min(t, duration_), &hint); };
+  // With the plan's sway, the body axis b = φ + φ̄(t) is what the cilia act at (Sec. 3.5):
+  // the sample's heading is b, its turn rate ḃ = τ/D' + φ̄'(t).
   const auto sample = [&](double t, const model::OverdampedDynamics::State& x) {
     const model::FieldVector e = field(t);
-    const auto d = dynamics.Derivative(x, e);
-    samples_.push_back({t, x[0], x[1], x[2], d[2], std::hypot(d[0], d[1]), e.norm(), 0.0, 0.0});
+    const double swayed = sway ? sway->SpiralAngle(t) : 0.0;
+    const double sway_rate = sway ? sway->SpiralRate(t) : 0.0;
+    const auto d = dynamics.Rates(x[2] + swayed, e);
+    samples_.push_back({t, x[0], x[1], x[2] + swayed, d[2] + sway_rate, std::hypot(d[0], d[1]),
+                        e.norm(), 0.0, 0.0, sway_rate});
   };
+  double mean_axis = start.heading;  // φ at the plan's end
   const model::OverdampedDynamics::State x0(start.x, start.y, start.heading);
   if (duration_ > 0.0) {
     model::SimulationOptions so;
     so.duration = duration_;
     so.output_interval = step;
-    const auto run = model::AdaptiveIntegrator(dynamics).Simulate(x0, schedule, so);
+    const auto run = model::AdaptiveIntegrator(dynamics).Simulate(x0, schedule, so, sway);
     for (std::size_t i = 0; i < run.times.size(); ++i)
       sample(run.times[i], run.states[i]);
+    mean_axis = run.states.back()[2];
   } else {
     sample(0.0, x0);
   }
   plan_samples_ = samples_.size();
   const Sample last = samples_.back();
   const double v = std::max(last.speed, 1e-9);
+  // Straight on along the mean axis; a swaying body axis keeps swaying about it.
   for (std::size_t j = 1; j <= n_ext; ++j) {
-    const double dt = static_cast<double>(j) * step;
-    samples_.push_back({last.time + dt, last.x + v * dt * std::cos(last.heading),
-                        last.y + v * dt * std::sin(last.heading), last.heading, 0.0, v,
-                        last.magnitude, 0.0, 0.0});
+    const double dt = static_cast<double>(j) * step, t = last.time + dt;
+    const double swayed = sway ? sway->SpiralAngle(t) : 0.0;
+    const double sway_rate = sway ? sway->SpiralRate(t) : 0.0;
+    samples_.push_back({t, last.x + v * dt * std::cos(mean_axis),
+                        last.y + v * dt * std::sin(mean_axis), mean_axis + swayed, sway_rate, v,
+                        last.magnitude, 0.0, 0.0, sway_rate});
   }
   // The Riccati pass, backward from P_N = Q.
   const Eigen::Matrix2d Q = Eigen::Vector2d(1.0 / (weights.cross_track * weights.cross_track),
@@ -289,7 +299,8 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
                                 options_.max_turn_rate);
     const double rate = r.turn_rate + u;
     const bool cancel = options_.cancel_sway && est.phase_confidence >= options_.sway_confidence;
-    const double sway_rate = cancel ? est.sway_rate : 0.0;
+    // The sway the cilia need not supply: the estimated one, else the plan's (0 without one).
+    const double sway_rate = cancel ? est.sway_rate : r.sway_rate;
     const double k_torque = std::clamp(est.torque_scale, 0.5, 1.5);
     const double torque = rotational_drag_ * (rate - sway_rate) / k_torque;
     // The plan's magnitude, raised where the torque asked for needs more (τ_peak ∝ 1 + β|E|),

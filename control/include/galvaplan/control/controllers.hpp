@@ -16,11 +16,12 @@ bool IsControllerName(const std::string& name);
 
 /// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and
 /// receding-horizon follow (made on TrackingScenario(scenario, reserve) for those two); point
-/// ignores it. `scenario` and `schedule` must outlive the controllers made. Throws
+/// ignores it. `plan_with_sway`: receding-horizon's option of that name. `scenario` and
+/// `schedule` must outlive the controllers made. Throws
 /// std::invalid_argument for an unknown name, a missing schedule or invalid options.
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve = {},
-                                        double replan_period = 0.1);
+                                        double replan_period = 0.1, bool plan_with_sway = true);
 
 }  // namespace galvaplan::control

@@ -41,6 +41,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -65,6 +66,10 @@ class RecedingHorizonController final : public Controller {
     double max_delay = 0.3;
     bool threaded = false;   ///< solve in a worker thread (a rig) instead of BackgroundWork
     double deadline = 0.08;  ///< threaded mode: wall-clock limit of a solve [s]
+    /// Plan with the sway once its phase is estimated (the context tells the sway, and the
+    /// estimator's phase confidence has reached tracking.sway_confidence): each re-plan is made
+    /// on the swaying model from the mean axis, with the estimated phase, and tracked as such.
+    bool plan_with_sway = true;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve;
@@ -108,6 +113,8 @@ class RecedingHorizonController final : public Controller {
     std::size_t next_waypoint = 0;
     std::size_t window_last = 0;      // the last waypoint the re-plan covers
     double followed_remaining = 0.0;  // on the followed plan, to that waypoint [s]
+    bool swaying = false;             // planned on the swaying model, with `sway`
+    model::SwayParameters sway;       // its phase at the request's time
   };
   void Solve(bool threaded) noexcept;  // the request → spare_ (or a failure)
   void StopWorker();
@@ -126,7 +133,8 @@ class RecedingHorizonController final : public Controller {
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
   std::atomic<long> deferred_{0};
-  bool replanned_ = false;  // the tracker follows a re-plan (not the first plan)
+  bool replanned_ = false;                     // the tracker follows a re-plan (not the first plan)
+  std::optional<model::SwayParameters> sway_;  // the context's (its phase unknown)
   // Threaded mode.
   std::thread worker_;
   std::mutex mutex_;

@@ -52,6 +52,7 @@
 #include "galvaplan/control/state_estimator.hpp"
 #include "galvaplan/model/field_schedule.hpp"
 #include "galvaplan/model/route_judge.hpp"
+#include "galvaplan/model/sway.hpp"
 
 namespace galvaplan::control {
 
@@ -93,6 +94,7 @@ class ReferencePath {
     double speed;             ///< v_i [m/s]
     double magnitude;         ///< m_i [V/m]
     double gain_y, gain_phi;  ///< K_i
+    double sway_rate = 0.0;   ///< the plan's φ̄'(t_i) [rad/s] (0 when planned without sway)
   };
   struct Weights {
     double cross_track = 20e-6;  ///< ŷ [m]
@@ -101,11 +103,13 @@ class ReferencePath {
   };
 
   /// Samples `schedule` from `start` on the nominal model of `cell` every `step` seconds, adds
-  /// `extension` seconds straight, and runs the Riccati pass. Allocates; throws
-  /// std::invalid_argument on an empty schedule or invalid numbers.
+  /// `extension` seconds straight, and runs the Riccati pass. With `sway` (the plan's, its t = 0
+  /// the plan's), the model is the swaying one: `start.heading` is the mean axis φ, and each
+  /// sample's heading is the body axis φ + φ̄(t). Allocates; throws std::invalid_argument on an
+  /// empty schedule or invalid numbers.
   void Build(const model::CellParameters& cell, const model::Pose& start,
              const model::FieldSchedule& schedule, double step, double extension,
-             const Weights& weights);
+             const Weights& weights, const model::SwayPath* sway = nullptr);
 
   /// Records when the plan (its samples before the extension) first comes within each waypoint's
   /// radius, in order, from route[first] on: what a re-planning controller compares plans by.
