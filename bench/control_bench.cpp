@@ -107,7 +107,7 @@ void BM_Reference(benchmark::State& state, const std::string& example,
   if (state.range(0) == 1) scenario.plant.sway = false;
   const double nominal = NominalPlan(example).Duration();
   control::ClosedLoopOptions o;
-  o.cells = controller == "receding-horizon" ? 50 : kCells;
+  o.cells = controller == "receding-horizon" ? 100 : kCells;  // each re-plans every 100 ms
   o.seed = 1;
   control::ClosedLoopSummary s;
   for (auto _ : state)

@@ -231,6 +231,18 @@ TEST(Plant, TheElectrodesKeepTheRateAndTheMagnitudeAndCountWhatTheyClip) {
   plant.Step(FieldVector(0, 500));
   EXPECT_EQ(plant.applied_field(), FieldVector(0, 500));
   EXPECT_EQ(plant.clipped_ticks(), 0);
+  plant.Step(FieldVector(500, 0));
+  EXPECT_NEAR((plant.applied_field() - FieldVector(0, 500)).norm(), 2.5, 1e-9);
+  // The field off is not a first command: switched on later, it is still applied whole.
+  plant.Reset(DrawPlantCell(s, 1, 0));
+  for (int k = 0; k < 10; ++k)
+    plant.Step(FieldVector::Zero());
+  EXPECT_EQ(plant.applied_field(), FieldVector::Zero());
+  plant.Step(FieldVector(0, 500));
+  EXPECT_EQ(plant.applied_field(), FieldVector(0, 500));
+  EXPECT_EQ(plant.clipped_ticks(), 0);
+  plant.Step(FieldVector(500, 0));
+  EXPECT_NEAR((plant.applied_field() - FieldVector(0, 500)).norm(), 2.5, 1e-9);
 }
 
 TEST(Plant, TouchingAnObstacleFailsEvenWhenTheWaypointIsReached) {

@@ -194,6 +194,44 @@ TEST(StateEstimator, UpdateNeitherAllocatesNorThrows) {
   EXPECT_EQ(testing::AllocationCount(), before);
 }
 
+// With field_off_until_first_frame and a free start the field is off until the first frame
+// arrives (10 ms late), then switched on whole; without it the plan's field is played at once.
+TEST(TrackingController, CanKeepTheFieldOffUntilTheFirstFrame) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = TrackingPlan(s);
+  for (bool off : {true, false}) {
+    TrackingController::Options o;
+    o.plan_cell = TrackingScenario(s).cell;
+    o.field_off_until_first_frame = off;
+    TrackingController tc(plan, o);
+    tc.Reset(ContextFor(s));
+    model::Plant plant(s, 1.0);
+    plant.Reset(model::DrawPlantCell(s, 1, 0));
+    FieldVector first_on = FieldVector::Zero();
+    int off_ticks = 0;
+    for (int k = 0; k < 30; ++k) {
+      const Measurement m = PlantMeasurement(plant);
+      const FieldVector e = tc.Update(m);
+      if (e.isZero()) {
+        ++off_ticks;
+        EXPECT_FALSE(m.valid) << "the field is off only before the first frame";
+      } else if (first_on.isZero()) {
+        first_on = e;
+        if (off) EXPECT_TRUE(m.valid);
+      }
+      plant.Step(e);
+    }
+    if (off) {
+      EXPECT_EQ(off_ticks, 10);  // the first frame, taken at t = 0, arrives at 10 ms
+      EXPECT_GT(first_on.norm(), s.field.min_magnitude) << "switched on whole";
+    } else {
+      EXPECT_EQ(off_ticks, 0);
+      EXPECT_LT((first_on - plan.FieldAt(0.0)).norm(), 1e-9);
+    }
+    EXPECT_EQ(plant.clipped_ticks(), 0);
+  }
+}
+
 TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
   const Scenario s = Example("straight");
   TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)));

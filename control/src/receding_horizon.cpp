@@ -85,6 +85,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
   deferred_ = 0;
   replanned_ = false;
+  swaying_asked_ = false;
   sway_ = context.sway;
   if (options_.threaded) {
     worker_ = std::thread([this] {
@@ -181,7 +182,10 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
   // tick by tick while the field is outside the plans' magnitude bounds (a field the tracker
   // swings round quickly through small magnitudes): no plan could start from it.
   const double magnitude = field.norm();
-  const bool due = m.time >= next_request_ - 1e-12 &&
+  // A plan with the sway is asked for as soon as the phase is known, not a period later.
+  const bool sway_known = options_.plan_with_sway && sway_.has_value() &&
+                          est.phase_confidence >= options_.tracking.sway_confidence;
+  const bool due = (m.time >= next_request_ - 1e-12 || (sway_known && !swaying_asked_)) &&
                    state_.load(std::memory_order_acquire) == kIdle && est.valid &&
                    !tracker_.Finished() && tracker_.next_waypoint() < scenario_.waypoints.size();
   const bool startable =
@@ -192,8 +196,8 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     request_.time = m.time;
     // With the phase known, the plan is made on the swaying model from the mean axis, its sway's
     // phase moved to the request's time (φ̄(t) = atan(−a sin(ν t + θ)), ν = ω / V_X̄).
-    request_.swaying = options_.plan_with_sway && sway_.has_value() &&
-                       est.phase_confidence >= options_.tracking.sway_confidence;
+    request_.swaying = sway_known;
+    swaying_asked_ = sway_known;
     if (request_.swaying) {
       request_.sway = *sway_;
       request_.sway.phase =

@@ -267,7 +267,13 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
   const std::vector<ReferencePath::Sample>& ref = reference_->samples();
   FieldVector target;
   if (!est.valid) {
-    // Before the first frame: the plan's field, open loop.
+    // Before the first frame: the field off when the start is free (it is switched on at the
+    // first frame, whole, toward the axis the camera saw), else the plan's field, open loop.
+    if (free_start_ && options_.field_off_until_first_frame) {
+      field_ = FieldVector::Zero();
+      estimator_.Applied(field_);
+      return field_;
+    }
     target = plan_.FieldAt(m.time);
   } else {
     // Progress: the nearest sample ahead within the window.

@@ -189,7 +189,7 @@ void Plant::Step(const FieldVector& command) {
   }
   if (!finite || (next - command).norm() > 1e-9 * e_max) ++clipped_;
   applied_ = next;
-  free_start_ = false;
+  free_start_ = free_start_ && applied_.isZero();  // the field stays off until switched on
 
   // The cell, under the field it acts on (the lag is exact: E_a is held over the period). The
   // stages ask at t0, t0 + Δ/2 (twice) and t0 + Δ: the sway's spiral angle is evaluated once

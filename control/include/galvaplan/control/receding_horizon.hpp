@@ -135,6 +135,7 @@ class RecedingHorizonController final : public Controller {
   std::atomic<long> deferred_{0};
   bool replanned_ = false;                     // the tracker follows a re-plan (not the first plan)
   std::optional<model::SwayParameters> sway_;  // the context's (its phase unknown)
+  bool swaying_asked_ = false;                 // the last request was for a plan with the sway
   // Threaded mode.
   std::thread worker_;
   std::mutex mutex_;

@@ -38,7 +38,12 @@
 // linearization about the plan does not hold. Inverting the torque (exact, Eq. 5) keeps the
 // body axis on the plan and leaves the LQR the small path-frame errors it linearizes well.
 //
-// Before the first frame the plan's field is played open loop. Finished() turns true when the
+// Before the first frame, with a free start, the field is off (field_off_until_first_frame): the
+// swaying axis starts up to 63° off the plan's heading, and a plan's first field aimed for the
+// plan's heading can be on the wrong side of it, where the rate limit takes ~0.3 s to swing it
+// across; the first command after the first frame, aimed at the axis the camera saw, is applied
+// whole (the plant's free start is the field's switching on). Otherwise, and with a start field,
+// the plan's field is played open loop until the first frame. Finished() turns true when the
 // progress index has reached the plan's end and the estimated centre has passed every
 // waypoint in order (the controller's own judge, on the estimate), or the extension runs out.
 #pragma once
@@ -146,6 +151,9 @@ class TrackingController final : public Controller {
     /// Cancel the sway with the estimator's φ̄' once its phase confidence reaches this (0: always).
     double sway_confidence = 0.5;
     bool cancel_sway = true;
+    /// With a free start, keep the field off until the first frame (see above); false: play
+    /// the plan's field open loop until then.
+    bool field_off_until_first_frame = false;
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
     std::optional<model::CellParameters> plan_cell;

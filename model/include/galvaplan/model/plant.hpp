@@ -102,8 +102,9 @@ class Plant {
 
   /// Starts `cell` at t = 0, at rest. With `initial_field` [V/m], that field is applied before
   /// the first tick and the first command is rate-limited from it (a schedule that continues
-  /// another one); without, the start is free like a plan's first field: the first command is
-  /// applied whole (within E_max), and the rate limit holds from then on.
+  /// another one); without, the start is free like a plan's first field: the field is off until
+  /// the first non-zero command, which is applied whole (within E_max) — switching the field on
+  /// — and the rate limit holds from then on.
   void Reset(const PlantCell& cell, const std::optional<FieldVector>& initial_field = {});
   /// Applies `command` [V/m] for one actuator period (within the electrodes' limits) and steps
   /// the cell, the camera and the judge to the next tick.
@@ -160,7 +161,7 @@ class Plant {
   long ticks_ = 0;
   FieldVector applied_ = FieldVector::Zero(), acting_ = FieldVector::Zero();
   long clipped_ = 0;
-  bool free_start_ = false;  // the first command is applied whole
+  bool free_start_ = false;  // the first non-zero command is applied whole
   // Camera.
   long frames_taken_ = 0;
   std::vector<PendingFrame> pending_;  // ring buffer of frames on their way
