@@ -92,6 +92,38 @@ TEST(ReplanningProblem, KeepsItsStructureAndBuildsOnlyForANewOne) {
   EXPECT_EQ(problem.structures(), 2);
 }
 
+// With the cell's sway in the start state the re-plan is made and verified on the swaying model
+// (another structure: node times are variables), with the start field held at the join; the
+// sway-free re-plan from the same state misses on that model, and a new phase re-uses the
+// structure.
+TEST(ReplanningProblem, AStartWithTheSwayIsPlannedOnTheSwayingModel) {
+  const model::Scenario s = Example("turn90");
+  const CollocationSolver::Result plan = CollocationSolver().Solve(s);
+  ASSERT_TRUE(plan.summary.IsSuccess());
+  ReplanningProblem problem(s);
+  problem.Seed(0.0, plan.schedule);
+  StartState start;
+  start.pose = s.start;
+  start.field = plan.schedule.FieldAt(0.0);
+  const auto plain = problem.Solve(start, s.waypoints);
+  ASSERT_TRUE(plain.summary.IsSuccess()) << plain.summary.message;
+  for (double phase : {0.5, 2.5}) {
+    start.sway = model::SwayParameters{};
+    start.sway->phase = phase;
+    ReplanningProblem::Budget budget;
+    budget.max_iterations = 300;  // from a sway-free seed: more than the default 100
+    const auto swaying = problem.Solve(start, s.waypoints, budget);
+    ASSERT_TRUE(swaying.summary.IsSuccess()) << phase << ": " << swaying.summary.message;
+    EXPECT_EQ(swaying.schedule.rows().front().field, *start.field);
+    model::Scenario world = s;
+    world.start_field = start.field;
+    world.planned_sway = start.sway;
+    EXPECT_TRUE(model::VerifySchedule(world, swaying.schedule).passed) << phase;
+    EXPECT_FALSE(model::VerifySchedule(world, plain.schedule).passed) << phase;
+  }
+  EXPECT_EQ(problem.structures(), 2);
+}
+
 TEST(ReplanningProblem, TheWarmStartTakesFewerIterationsThanTheDefaultGuess) {
   const Planned& p = Zigzag();
   const auto [start, ahead] = p.At(1.1);

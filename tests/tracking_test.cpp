@@ -217,7 +217,9 @@ TEST(TrackingController, CanKeepTheFieldOffUntilTheFirstFrame) {
         EXPECT_FALSE(m.valid) << "the field is off only before the first frame";
       } else if (first_on.isZero()) {
         first_on = e;
-        if (off) EXPECT_TRUE(m.valid);
+        if (off) {
+          EXPECT_TRUE(m.valid);
+        }
       }
       plant.Step(e);
     }
