@@ -4,12 +4,15 @@
 // plant: block defaults): counters success (fraction), ci_low, ci_high (Wilson 95 %),
 // median_s (completion, successful cells), nominal_s (the collocation plan's duration),
 // clipped (electrode ticks clipped per cell).
-// The tracking controller (tracking) and the receding-horizon one (receding-horizon, 50 cells:
+// The tracking controller (tracking) and the receding-horizon one (receding-horizon, 100 cells:
 // every cell re-plans every 100 ms) follow the plan made on TrackingScenario; tracked_s is its
 // duration, ratio = median_s / nominal_s. BM_NoSway/<example>/tracking: the reference condition
 // with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
 // mismatch, start error or camera; everything else off), 200 cells: success.
+// BM_Envelope/<example>/<perturbation>: the receding-horizon controller (50 cells) under the
+// reference condition with one perturbation pushed (camera30, latency50, mismatch20, lag300,
+// sway1.5): success, median, and the failures by kind.
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
@@ -159,6 +162,34 @@ void BM_Perturbation(benchmark::State& state, const std::string& example,
   Report(state, s, NominalPlan(example).Duration());
 }
 
+// The reference condition with one of its perturbations pushed (the controllers issue's
+// envelope): camera 30 Hz, latency 50 ms, mismatch ±20 %, response lag 300 ms, sway ×1.5.
+Scenario Pushed(const std::string& example, const std::string& perturbation) {
+  Scenario s = Example(example);
+  if (perturbation == "camera30") s.plant.camera_rate = 30.0;
+  if (perturbation == "latency50") s.plant.camera_latency = 0.050;
+  if (perturbation == "mismatch20") s.plant.mismatch_fraction = 0.2;
+  if (perturbation == "lag300") s.plant.response_lag = 0.3;
+  if (perturbation == "sway1.5") s.plant.sway_amplitude = 1.5;
+  return s;
+}
+
+void BM_Envelope(benchmark::State& state, const std::string& example,
+                 const std::string& perturbation) {
+  const Scenario scenario = Pushed(example, perturbation);
+  control::ClosedLoopOptions o;
+  o.cells = 50;
+  o.seed = 1;
+  control::ClosedLoopSummary s;
+  for (auto _ : state)
+    s = control::RunClosedLoop(scenario, Factory("receding-horizon", example), o);
+  Report(state, s, NominalPlan(example).Duration());
+  state.counters["collision"] = s.collision;
+  state.counters["chamber"] = s.chamber;
+  state.counters["timeout"] = s.timeout;
+  state.counters["missed"] = s.missed_waypoint;
+}
+
 // A waypoint never reached, so every cell swims the whole 10 s.
 Scenario SpeedScenario() {
   return model::ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 90}
@@ -281,6 +312,15 @@ void Register() {
         [example](benchmark::State& s) { BM_RecedingHorizonUpdate(s, example); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
+  }
+  for (const char* example : {"straight", "turn90", "obstacle"}) {
+    for (const char* perturbation : {"camera30", "latency50", "mismatch20", "lag300", "sway1.5"}) {
+      benchmark::RegisterBenchmark(
+          ("BM_Envelope/" + std::string(example) + "/" + perturbation).c_str(),
+          [example, perturbation](benchmark::State& s) { BM_Envelope(s, example, perturbation); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
   }
   for (const char* example : kExamples) {
     for (const char* perturbation : {"sway", "mismatch", "start", "camera"}) {
