@@ -490,8 +490,8 @@ TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
 }
 
 // Under the reference condition the re-planner reaches every waypoint on most cells of three
-// examples (measured 98, 98, 90 % on 50 cells, docs/control.md): at p = 0.9, 13 or fewer of 20
-// cells has probability < 0.01, so 70 % over 20 seeded cells fails only when it breaks. Once
+// examples (measured 100, 98, 88 % on 100 cells, docs/control.md): at p = 0.88, 13 or fewer of
+// 20 cells has probability 0.007, so 70 % over 20 seeded cells fails only when it breaks. Once
 // the phase is estimated its plans are made with the sway (their samples carry φ̄').
 TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheReferenceCondition) {
   for (const char* name : {"straight", "turn90", "wall"}) {
