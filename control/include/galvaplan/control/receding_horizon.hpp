@@ -8,9 +8,13 @@
 // the cilia act at), and the field just commanded as the start field, fixed in the
 // transcription so the new plan starts exactly where the electrodes are (ReplanningProblem,
 // optimal_control/replanning.hpp: built once, warm-started from the previous solution and
-// seeded with the first plan). A request falls due when the previous one is done; it waits,
-// tick by tick, while the field is outside the plans' magnitude bounds (the tracker swings the
-// field round through small magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can
+// seeded with the first plan). Once the estimator's phase confidence reaches
+// tracking.sway_confidence (plan_with_sway; the first such request at once), the heading is the
+// estimated mean axis φ and the plan is made on the swaying model with the estimated phase moved
+// to the request's time (StartState::sway): it turns with the sway instead of against it, and
+// its ReferencePath is the swaying model's. A request falls due when the previous one is done; it
+// waits, tick by tick, while the field is outside the plans' magnitude bounds (the tracker swings
+// the field round through small magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can
 // start there). A converged, verified plan becomes a ReferencePath (tracking.hpp) and is handed
 // to the tracker by a pointer swap; the tracker's progress search then finds where the cell has
 // got to on it, and its field moves to the new plan's within the rate limit — every tick,

@@ -4,7 +4,11 @@
 // from the plan's start pose, sampled every h (reference_step): p_i, φ_i, the turning rate
 // ω_i = φ̇_i, the speed v_i and the field magnitude m_i = |E_p(t_i)|; after the plan's end it
 // goes on straight along φ_N for `extension` seconds (a cell a little short of the last disc
-// carries on into it). The reference is indexed by progress, not by the clock: each tick the
+// carries on into it). A plan made with the sway (its phase known, model::Scenario::
+// planned_sway) is sampled on the swaying model: the cilia act at b = φ + φ̄(t), φ_i in a sample
+// is that planned body axis and ω_i = ḃ_i includes the planned φ̄'(t_i) (Sample::sway_rate);
+// past the plan's end the reference goes on along the mean axis, still swaying.
+// The reference is indexed by progress, not by the clock: each tick the
 // index i advances (never back) to the sample nearest the estimated centre within
 // `search_window` seconds ahead, so a late cell is steered along the path, not toward where
 // the plan would be by now.
@@ -22,7 +26,9 @@
 // The field that gives it. The estimator (state_estimator.hpp) says how fast the sway turns
 // the axis, φ̄'(t), and how strong the cell's torque is, k_τ; the cilia must supply
 //   τ* = D' (ḃ* − φ̄'(t)) / k_τ                                                          (Eq. 9)
-// — the sway is cancelled, not fought by feedback. At the plan's magnitude m = m_i (clamped to
+// — the sway is cancelled, not fought by feedback (with a plan made with the sway ω_i holds the
+// planned φ̄', so the cilia supply only its difference from the estimated one; before the phase
+// is estimated the planned φ̄' stands in for it). At the plan's magnitude m = m_i (clamped to
 // [E_min, E_max]) τ(α, m) is odd in the relative angle α = b − ψ and |τ| rises on [0, α*] to
 // its peak (Eq. 5), so α = −sign(τ*) τ⁻¹(|τ*|) by bisection on [0, α*] (α* when |τ*| is beyond
 // the peak), and the target field is E* = m (cos ψ, sin ψ), ψ = b − α.
