@@ -15,6 +15,7 @@
 
 #include "galvaplan/model/analysis.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/model/verification.hpp"
 #include "guess_path.hpp"
 #include "initial_guess.hpp"
 #include "mesh_refinement.hpp"
@@ -504,46 +505,67 @@ TEST(CollocationSolver, PathBetweenNodesClearsTheObstacle) {
 // The local error estimate: ~0 on nodes taken from an accurate simulation, and a node moved by
 // δ shows up as δ in the two intervals that touch it and nowhere else.
 TEST(MeshRefinement, IntervalErrorsLocateAnInconsistentNode) {
-  const model::Scenario s = Example("uturn.yaml");
-  const Options o;
-  const detail::Transcription t20(s, o, 20);
-  // Exact nodes: integrate accurately under a rotating field and sample at the nodes.
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(t20.num_variables());
-  z[t20.DurationIndex(0)] = 1.0;
-  const model::OverdampedDynamics dyn(s.cell, o.kink_smoothing);
-  model::OverdampedDynamics::State x(0, 0, 0);
-  const model::OverdampedStepper stepper(dyn);
-  auto field_at = [](double t) {
-    return model::FieldVector(500.0 * std::cos(2.0 * t + 1.0), 500.0 * std::sin(2.0 * t + 1.0));
-  };
-  for (int j = 0; j < t20.nodes(); ++j) {
-    const double tj = j / 20.0;
-    if (j > 0) {
-      for (int k = 0; k < 100; ++k) {  // 0.5 ms steps: far below the estimate's own 5 ms
-        const double a = tj - 0.05 + k * 5e-4;
-        x = stepper.Step(x, field_at(a), field_at(a + 5e-4), 5e-4);
-      }
+  // Without and with a planned sway (the estimate then runs on the swaying model).
+  for (bool swaying : {false, true}) {
+    model::Scenario s = Example("uturn.yaml");
+    if (swaying) {
+      s.planned_sway = model::SwayParameters{};
+      s.planned_sway->phase = 0.4;
     }
-    z[detail::Transcription::Index(j, 0)] = x[0] / detail::kMetresPerUnit;
-    z[detail::Transcription::Index(j, 1)] = x[1] / detail::kMetresPerUnit;
-    z[detail::Transcription::Index(j, 2)] = x[2];
-    z[detail::Transcription::Index(j, 3)] = field_at(tj).x() / detail::kVoltsPerMetrePerUnit;
-    z[detail::Transcription::Index(j, 4)] = field_at(tj).y() / detail::kVoltsPerMetrePerUnit;
-  }
-  // The reference used a rotating field; the estimate a linear one between nodes: their gap is
-  // the chord's, |E| lower by 1 − cos(0.05) ≈ 1.2e-3 over 50 ms — well under 0.1 µm.
-  for (double e : detail::IntervalErrors(t20, z, s, o.kink_smoothing))
-    EXPECT_LT(e, 0.1e-6);
-  constexpr double kShift = 3e-6;  // m
-  z[detail::Transcription::Index(7, 1)] += kShift / detail::kMetresPerUnit;
-  const std::vector<double> e = detail::IntervalErrors(t20, z, s, o.kink_smoothing);
-  for (int i = 0; i < 20; ++i) {
-    if (i == 6) {
-      EXPECT_NEAR(e[6], kShift, 0.1e-6);  // its end moved
-    } else if (i == 7) {
-      EXPECT_NEAR(e[7], kShift, 0.1e-6);  // its start moved (f does not depend on X, Y)
-    } else {
-      EXPECT_LT(e[static_cast<std::size_t>(i)], 0.1e-6) << i;
+    const model::SwayPath sway = model::PlannedSwayPath(s, 0.0, 0.0);
+    const Options o;
+    const detail::Transcription t20(s, o, 20);
+    // Exact nodes: integrate accurately under a rotating field and sample at the nodes.
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(t20.num_variables());
+    z[t20.DurationIndex(0)] = 1.0;
+    const model::OverdampedDynamics dyn(s.cell, o.kink_smoothing);
+    model::OverdampedDynamics::State x(0, 0, 0);
+    const model::OverdampedStepper stepper(dyn);
+    auto field_at = [](double t) {
+      return model::FieldVector(500.0 * std::cos(2.0 * t + 1.0), 500.0 * std::sin(2.0 * t + 1.0));
+    };
+    // The swaying reference: classical RK4 at 0.5 ms (local error ~ h⁵, ≪ 1 nm per step).
+    auto rates = [&](double t, const model::OverdampedDynamics::State& y) {
+      return dyn.Rates(y[2] + sway.SpiralAngle(t), field_at(t));
+    };
+    for (int j = 0; j < t20.nodes(); ++j) {
+      const double tj = j / 20.0;
+      if (j > 0) {
+        for (int k = 0; k < 100; ++k) {  // 0.5 ms steps: far below the estimate's own 5 ms
+          const double a = tj - 0.05 + k * 5e-4, h = 5e-4;
+          if (!swaying) {
+            x = stepper.Step(x, field_at(a), field_at(a + h), h);
+            continue;
+          }
+          const auto k1 = rates(a, x);
+          const auto k2 = rates(a + h / 2, x + h / 2 * k1);
+          const auto k3 = rates(a + h / 2, x + h / 2 * k2);
+          const auto k4 = rates(a + h, x + h * k3);
+          x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+        }
+      }
+      z[detail::Transcription::Index(j, 0)] = x[0] / detail::kMetresPerUnit;
+      z[detail::Transcription::Index(j, 1)] = x[1] / detail::kMetresPerUnit;
+      z[detail::Transcription::Index(j, 2)] = x[2];
+      z[detail::Transcription::Index(j, 3)] = field_at(tj).x() / detail::kVoltsPerMetrePerUnit;
+      z[detail::Transcription::Index(j, 4)] = field_at(tj).y() / detail::kVoltsPerMetrePerUnit;
+    }
+    t20.FillNodeTimes(z);
+    // The reference used a rotating field; the estimate a linear one between nodes: their gap
+    // is the chord's, |E| lower by 1 − cos(0.05) ≈ 1.2e-3 over 50 ms — well under 0.1 µm.
+    for (double e : detail::IntervalErrors(t20, z, s, o.kink_smoothing))
+      EXPECT_LT(e, 0.1e-6) << swaying;
+    constexpr double kShift = 3e-6;  // m
+    z[detail::Transcription::Index(7, 1)] += kShift / detail::kMetresPerUnit;
+    const std::vector<double> e = detail::IntervalErrors(t20, z, s, o.kink_smoothing);
+    for (int i = 0; i < 20; ++i) {
+      if (i == 6) {
+        EXPECT_NEAR(e[6], kShift, 0.1e-6);  // its end moved
+      } else if (i == 7) {
+        EXPECT_NEAR(e[7], kShift, 0.1e-6);  // its start moved (f does not depend on X, Y)
+      } else {
+        EXPECT_LT(e[static_cast<std::size_t>(i)], 0.1e-6) << i << " " << swaying;
+      }
     }
   }
 }

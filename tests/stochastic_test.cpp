@@ -159,6 +159,9 @@ TEST(SwayPath, PhaseShiftsTheSpiralAndTheRateIsItsDerivative) {
     EXPECT_NEAR(sway.SpiralAngle(t), std::atan(-2.0 * std::sin(2.0 * t + 1.1)), 1e-15);
     const double fd = (sway.SpiralAngle(t + kH) - sway.SpiralAngle(t - kH)) / (2 * kH);
     EXPECT_NEAR(sway.SpiralRate(t), fd, kTol) << t;
+    // The same bound for the rate's difference, with the fourth derivative ≲ 1e3 rad/s⁴: 2e-8.
+    const double fd2 = (sway.SpiralRate(t + kH) - sway.SpiralRate(t - kH)) / (2 * kH);
+    EXPECT_NEAR(sway.SpiralAcceleration(t), fd2, 10 * kTol) << t;
   }
   EXPECT_NEAR(p.Period(), std::numbers::pi, 1e-15);
 }

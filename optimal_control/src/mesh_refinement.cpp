@@ -12,30 +12,20 @@ namespace {
 
 constexpr double kReferenceStep = 5e-3;    // s: DP5 local error ≪ 1e-3 µm at this step
 constexpr double kErrorBudgetShare = 0.5;  // of the smallest margin, for all of a leg's intervals
-constexpr double kSwayStep = 1e-3;  // s: classical RK4 under the sway (period π s): error ≪ 1 nm
 
-// The overdamped model at the swayed axis φ + φ̄(t) (Sec. 3.5) over one interval, by RK4 with
-// steps of at most kSwayStep: the node times are those of the leg durations.
+// The interval from node i on the swaying model (the cilia at φ + φ̄(t), Sec. 3.5) by the
+// model's adaptive integrator, under the interval's linear field, from node time t0 on.
 model::OverdampedDynamics::State SwayedStep(const model::OverdampedDynamics& dyn,
-                                            const model::SwayPath& sway,
-                                            model::OverdampedDynamics::State x, double t0, double h,
-                                            const model::FieldVector& ea,
+                                            const model::Scenario& s,
+                                            const model::OverdampedDynamics::State& x, double t0,
+                                            double h, const model::FieldVector& ea,
                                             const model::FieldVector& eb) {
-  const int steps = std::max(1, static_cast<int>(std::ceil(h / kSwayStep)));
-  const double dt = h / steps;
-  auto f = [&](double t, const model::OverdampedDynamics::State& s) {
-    const model::FieldVector e = ea + (eb - ea) * ((t - t0) / h);
-    return dyn.Rates(s[2] + sway.SpiralAngle(t), e);
-  };
-  for (int k = 0; k < steps; ++k) {
-    const double t = t0 + k * dt;
-    const auto k1 = f(t, x);
-    const auto k2 = f(t + dt / 2, x + dt / 2 * k1);
-    const auto k3 = f(t + dt / 2, x + dt / 2 * k2);
-    const auto k4 = f(t + dt, x + dt * k3);
-    x += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
-  }
-  return x;
+  const model::SwayPath sway = model::PlannedSwayPath(s, t0, h);
+  model::SimulationOptions so;
+  so.duration = h;
+  return model::AdaptiveIntegrator(dyn)
+      .Simulate(x, model::FieldSchedule({{0.0, ea}, {h, eb}}), so, &sway)
+      .final_state;
 }
 
 }  // namespace
@@ -55,14 +45,13 @@ std::vector<double> IntervalErrors(const Transcription& t, const Eigen::VectorXd
            kVoltsPerMetrePerUnit;
   };
   std::vector<double> errors(static_cast<std::size_t>(t.intervals()));
-  const model::SwayPath sway = model::PlannedSwayPath(s, 0.0, 0.0);
   for (int i = 0; i < t.intervals(); ++i) {
     const double h = z[t.DurationIndex(t.LegOfInterval(i))] / t.Divisor(i);
     const int steps = std::max(1, static_cast<int>(std::ceil(h / kReferenceStep)));
     const model::FieldVector ea = field(i), eb = field(i + 1);
     model::OverdampedDynamics::State x = state(i);
     if (t.has_sway()) {
-      x = SwayedStep(dynamics, sway, x, t.NodeTime(z, i), h, ea, eb);
+      x = SwayedStep(dynamics, s, x, t.NodeTime(z, i), h, ea, eb);
       const model::OverdampedDynamics::State d = x - state(i + 1);
       errors[static_cast<std::size_t>(i)] = std::max(d.head<2>().norm(), r_min * std::abs(d[2]));
       continue;

@@ -1,6 +1,7 @@
 #include "transcription.hpp"
 
 #include "galvaplan/model/analysis.hpp"
+#include "galvaplan/model/verification.hpp"
 
 #include <algorithm>
 #include <array>
@@ -19,29 +20,15 @@ constexpr double kBackOff = 1e-5;   // relative back-off of the field bounds
 template <int N>
 using JetN = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
 
-// φ̄(t) = atan(u), u = −a sin(ν t + θ) (sway.hpp), with
-//   φ̄' = u' / (1 + u²),  φ̄'' = u'' / (1 + u²) − 2 u u'² / (1 + u²)²,
-//   u' = −a ν cos(ν t + θ),  u'' = −ν² u.
+// φ̄(t) of the planned sway (sway.hpp) at a time of any scalar: doubles, and forward-mode jets
+// (φ̄' times the time's derivatives).
 struct SpiralAngle {
-  double slope = 0.0, frequency = 0.0, phase = 0.0;
-  void Evaluate(double t, double& angle, double& rate, double& acceleration) const {
-    const double arg = frequency * t + phase;
-    const double u = -slope * std::sin(arg), du = -slope * frequency * std::cos(arg);
-    const double ddu = -frequency * frequency * u, q = 1.0 + u * u;
-    angle = std::atan(u);
-    rate = du / q;
-    acceleration = ddu / q - 2.0 * u * du * du / (q * q);
-  }
-  double operator()(double t) const {
-    double a, r, c;
-    Evaluate(t, a, r, c);
-    return a;
-  }
+  const model::SwayPath* path = nullptr;
+  double operator()(double t) const { return path->SpiralAngle(t); }
   template <typename D>
   Eigen::AutoDiffScalar<D> operator()(const Eigen::AutoDiffScalar<D>& t) const {
-    double a, r, c;
-    Evaluate(t.value(), a, r, c);
-    return Eigen::AutoDiffScalar<D>(a, r * t.derivatives());
+    return Eigen::AutoDiffScalar<D>(path->SpiralAngle(t.value()),
+                                    path->SpiralRate(t.value()) * t.derivatives());
   }
 };
 
@@ -212,20 +199,12 @@ void Transcription::SetRoute(const model::Scenario& s) {
 
 void Transcription::TakeSway(const model::Scenario& s) {
   sway_ = s.planned_sway.has_value();
-  if (!sway_) return;
-  const model::SwayParameters& p = *s.planned_sway;
-  sway_slope_ = p.angular_velocity * p.amplitude_y / p.amplitude_x;
-  sway_frequency_ = p.angular_velocity / p.amplitude_x;
-  sway_phase_ = p.phase;
+  sway_path_ = model::PlannedSwayPath(s, 0.0, 0.0);  // noise-free: no allocation
 }
 
 Transcription::SwayValue Transcription::Sway(double t) const {
-  SwayValue v;
-  if (sway_) {
-    SpiralAngle{sway_slope_, sway_frequency_, sway_phase_}.Evaluate(t, v.angle, v.rate,
-                                                                    v.acceleration);
-  }
-  return v;
+  if (!sway_) return {};
+  return {sway_path_.SpiralAngle(t), sway_path_.SpiralRate(t), sway_path_.SpiralAcceleration(t)};
 }
 
 void Transcription::FillNodeTimes(Eigen::VectorXd& z) const {
@@ -570,7 +549,7 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
           double w[kNonlinear] = {};
           for (int v = 0; v < kNonlinear; ++v)
             w[v] = cols[v] >= 0 ? z[cols[v]] : 0.0;
-          const SpiralAngle sway{sway_slope_, sway_frequency_, sway_phase_};
+          const SpiralAngle sway{&sway_path_};
           const std::array<double, 3> d =
               DefectPart<double>(dynamics_, hs, divisor_[i], w, sway_ ? &sway : nullptr);
           for (int c = 0; c < 3; ++c)
@@ -650,7 +629,7 @@ void Transcription::DefectJacobian(const Eigen::VectorXd& z, int interval,
   Jet w[kNonlinear];
   for (int v = 0; v < N; ++v)
     w[v] = Jet(z[cols[v]], N, v);
-  const SpiralAngle sway{sway_slope_, sway_frequency_, sway_phase_};
+  const SpiralAngle sway{&sway_path_};
   const auto D = DefectPart<Jet>(dynamics_, hermite_simpson, divisor_[interval], w,
                                  N == kNonlinear ? &sway : nullptr);
   dD.setZero();

@@ -16,6 +16,7 @@
 
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/scenario.hpp"
+#include "galvaplan/model/sway.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
 
 namespace galvaplan::optimal_control::detail {
@@ -172,7 +173,7 @@ class Transcription {
     double angle = 0.0, rate = 0.0, acceleration = 0.0;
   };
   SwayValue Sway(double t) const;
-  // The planned sway's constants (SetRoute takes the phase): φ̄(t) = atan(−a sin(ν t + θ)).
+  // The planned sway, noise-free (SetRoute takes its phase).
   void TakeSway(const model::Scenario& scenario);
 
   model::Scenario scenario_;
@@ -190,7 +191,7 @@ class Transcription {
   double turning_radius_ = 0.0;        // [m]
   double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
   bool sway_ = false;                  // a planned sway: node times are variables
-  double sway_slope_ = 0.0, sway_frequency_ = 0.0, sway_phase_ = 0.0;  // a, ν, θ
+  model::SwayPath sway_path_;          // its noise-free spiral φ̄(t)
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;
   mutable SparseAccumulator jacobian_, hessian_;

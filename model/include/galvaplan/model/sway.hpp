@@ -58,6 +58,8 @@ class SwayPath {
   [[nodiscard]] double SpiralAngle(double t) const;
   /// dφ̄/dt [rad/s]: the rate at which the sway turns the body axis.
   [[nodiscard]] double SpiralRate(double t) const;
+  /// d²φ̄/dt² [rad/s²] (a planner's second derivatives need it).
+  [[nodiscard]] double SpiralAcceleration(double t) const;
   /// N(t) (dimensionless).
   [[nodiscard]] double Noise(double t) const;
   /// (φ + φ̄(t)) (1 + N(t)) [rad].
