@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <numbers>
 
 #include "galvaplan/model/scenario_reader.hpp"
@@ -188,6 +189,23 @@ TEST(Scenario, BuiltInCodeIsValidatedTheSameWay) {
   s.field.min_magnitude = 50.0;
   s.cell.boundary_offset = 20e-6;
   EXPECT_EQ(s.Problems().front().key, "cell.boundary_offset_um");
+}
+
+// A planned sway (set in code) is checked like the rest: a bad one names planned_sway.
+TEST(Scenario, APlannedSwayIsValidated) {
+  Scenario s = ParseScenario(kMinimal, "min.yaml");
+  s.planned_sway = SwayParameters{};
+  EXPECT_TRUE(s.Problems().empty());
+  s.planned_sway->amplitude_x = 0.0;
+  ASSERT_FALSE(s.Problems().empty());
+  EXPECT_EQ(s.Problems().front().key, "planned_sway");
+  s.planned_sway = SwayParameters{};
+  s.planned_sway->phase = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(s.Validate(), ScenarioError);
+  s.planned_sway->phase = 0.0;
+  s.planned_sway->spiral = false;
+  ASSERT_FALSE(s.Problems().empty());
+  EXPECT_NE(s.Problems().front().message.find("spiral"), std::string::npos);
 }
 
 TEST(ScenarioReader, MissingFileAndDirectoryAreNamed) {
