@@ -17,6 +17,9 @@
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
 // same core (its share: after_solve_share); rest_p99_us over the others.
+// BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
+// millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
+// max_us, and the share of re-plans installed (installed_share).
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
 // the schedule integrator's Monte Carlo (model/monte_carlo.hpp) on the same cells at the same
@@ -31,6 +34,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "galvaplan/control/baselines.hpp"
@@ -246,6 +250,47 @@ void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& exampl
       static_cast<double>(after_solve.size()) / static_cast<double>(all.size());
 }
 
+// Threaded mode at a rig's pace: the loop ticks once per millisecond of wall time (it sleeps to
+// the next tick), the solver runs in the controller's worker thread under its deadline, and
+// each Update is timed (5 cells of the reference condition).
+void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& example) {
+  const Scenario& s = StoredExample(example);
+  control::RecedingHorizonController::Options o;
+  o.threaded = true;
+  std::vector<double> us;
+  long installed = 0, requested = 0;
+  for (auto _ : state) {
+    us.clear();
+    installed = requested = 0;
+    for (int cell = 0; cell < 5; ++cell) {
+      control::RecedingHorizonController rhc(s, TrackedPlan(example), o);
+      rhc.Reset(control::PlantContext(s));
+      model::Plant plant(s, 8.0);
+      plant.Reset(model::DrawPlantCell(s, 1, static_cast<std::uint64_t>(cell)), s.start_field);
+      auto next = std::chrono::steady_clock::now();
+      for (int k = 0; k < 8000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+        const control::Measurement m = control::PlantMeasurement(plant);
+        const auto t0 = std::chrono::steady_clock::now();
+        const model::FieldVector e = rhc.Update(m);
+        us.push_back(
+            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0)
+                .count());
+        plant.Step(e);
+        next += std::chrono::milliseconds(1);
+        std::this_thread::sleep_until(next);
+      }
+      installed += rhc.counters().installed;
+      requested += rhc.counters().requested;
+    }
+  }
+  state.counters["p50_us"] = Quantile(us, 0.5);
+  state.counters["p99_us"] = Quantile(us, 0.99);
+  state.counters["p999_us"] = Quantile(us, 0.999);
+  state.counters["max_us"] = Quantile(us, 1.0);
+  state.counters["installed_share"] =
+      requested > 0 ? static_cast<double>(installed) / static_cast<double>(requested) : 0.0;
+}
+
 void BM_PlantSpeed(benchmark::State& state) {
   const Scenario scenario = SpeedScenario();
   const model::FieldSchedule field(
@@ -310,6 +355,13 @@ void Register() {
     benchmark::RegisterBenchmark(
         ("BM_RecedingHorizonUpdate/" + std::string(example)).c_str(),
         [example](benchmark::State& s) { BM_RecedingHorizonUpdate(s, example); })
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  for (const char* example : {"turn90", "uturn", "obstacle"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_RecedingHorizonThreaded/" + std::string(example)).c_str(),
+        [example](benchmark::State& s) { BM_RecedingHorizonThreaded(s, example); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
