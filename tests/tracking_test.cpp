@@ -378,6 +378,31 @@ TEST(TrackingScenario, TakesTheReserveOutAndRejectsABadOne) {
   }
 }
 
+// The ladder a planner walks down when the full reserve finds no plan: the full one, half of it,
+// none (the last is the scenario itself: TrackingScenario changes nothing).
+TEST(TrackingScenario, RelaxedReservesHalveThenDropTheReserve) {
+  TrackingReserve full;
+  full.clearance = 40e-6;
+  full.turn_reserve = 0.3;
+  const std::array<TrackingReserve, 3> r = RelaxedReserves(full);
+  EXPECT_DOUBLE_EQ(r[0].clearance, 40e-6);
+  EXPECT_DOUBLE_EQ(r[0].turn_reserve, 0.3);
+  EXPECT_DOUBLE_EQ(r[1].waypoint_fraction, 0.75);
+  EXPECT_DOUBLE_EQ(r[1].clearance, 20e-6);
+  EXPECT_DOUBLE_EQ(r[1].turn_reserve, 0.15);
+  EXPECT_DOUBLE_EQ(r[1].rate_reserve, 0.5 * full.rate_reserve);
+  EXPECT_DOUBLE_EQ(r[1].min_field_fraction, 0.5 * full.min_field_fraction);
+  const Scenario s = Example("obstacle");
+  const Scenario none = TrackingScenario(s, r[2]);
+  EXPECT_DOUBLE_EQ(none.waypoints[0].radius, s.waypoints[0].radius);
+  EXPECT_DOUBLE_EQ(none.obstacles[0].radius, s.obstacles[0].radius);
+  EXPECT_DOUBLE_EQ(none.cell.delta, s.cell.delta);
+  EXPECT_DOUBLE_EQ(*none.field.max_rate, *s.field.max_rate);
+  EXPECT_DOUBLE_EQ(none.field.min_magnitude, s.field.min_magnitude);
+  for (const TrackingReserve& each : r)
+    EXPECT_NO_THROW(each.Validate());
+}
+
 // Without sway the tracker reaches the waypoints of three examples on most cells (measured 94-98 %
 // on 100 cells each, docs/control.md): at p = 0.94 fewer than 30 of 40 cells has probability
 // < 1e-3, so 75 % over 40 seeded cells fails only when the controller breaks.

@@ -200,15 +200,8 @@ int RunTrack(const TrackFlags& o) {
     } catch (const std::invalid_argument& e) {
       throw UsageError(std::string("--reserve-*: ") + e.what());
     }
-    control::TrackingReserve half = full;
-    half.waypoint_fraction = 0.75;
-    half.clearance *= 0.5;
-    half.turn_reserve *= 0.5;
-    half.rate_reserve *= 0.5;
-    half.min_field_fraction *= 0.5;
-    const control::TrackingReserve none{1.0, 0.0, 0.0, 0.0, 0.0};
     std::string why;
-    for (const control::TrackingReserve& r : {full, half, none}) {
+    for (const control::TrackingReserve& r : control::RelaxedReserves(full)) {
       const planners::PlanResult plan =
           planners::Plan(control::TrackingScenario(scenario, r), planners::PlanOptions{});
       if (plan.summary.IsSuccess()) {

@@ -43,6 +43,17 @@ void TrackingReserve::Validate() const {
   fraction("min_field_fraction", min_field_fraction, 1.0);
 }
 
+std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full) {
+  TrackingReserve half = full;
+  half.waypoint_fraction = 0.75;
+  half.clearance *= 0.5;
+  half.turn_reserve *= 0.5;
+  half.rate_reserve *= 0.5;
+  half.min_field_fraction *= 0.5;
+  const TrackingReserve none{1.0, 0.0, 0.0, 0.0, 0.0};
+  return {full, half, none};
+}
+
 model::Scenario TrackingScenario(const model::Scenario& scenario, const TrackingReserve& reserve) {
   reserve.Validate();
   model::Scenario s = scenario;

@@ -54,6 +54,7 @@
 // waypoint in order (the controller's own judge, on the estimate), or the extension runs out.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -94,6 +95,11 @@ struct TrackingReserve {
 /// not a valid scenario (a chamber narrower than twice the clearance, ...).
 model::Scenario TrackingScenario(const model::Scenario& scenario,
                                  const TrackingReserve& reserve = {});
+
+/// The reserves to try, in order, when no plan can be found with `full`: `full`, then half of it
+/// (waypoint_fraction 0.75, every other member halved), then none. A planner that fails at one
+/// tries the next; `galvaplan track` and the benchmarks do.
+std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full);
 
 /// A plan as the tracker follows it: samples of the nominal path, with their LQR gains.
 class ReferencePath {
