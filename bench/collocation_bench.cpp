@@ -13,6 +13,7 @@
 
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/optimal_control/collocation.hpp"
+#include "random_chains.hpp"
 
 namespace {
 
@@ -170,45 +171,7 @@ const bool kExamplesRegistered = [] {
 // 40 µm). Arg 0: Ipopt's adaptive barrier (the default until the LDLᵀ); arg k > 0: monotone from
 // mu_init = 10^−k. Counters: verified of 20, total and largest iterations, total solve time,
 // the sum of the schedules' durations.
-std::vector<galvaplan::model::Scenario> RandomChains(int count) {
-  std::vector<galvaplan::model::Scenario> scenarios;
-  for (unsigned seed = 1; seed <= static_cast<unsigned>(count); ++seed) {
-    galvaplan::model::Scenario s = Example("zigzag5.yaml");
-    s.waypoints.clear();
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> length(500e-6, 1200e-6), turn(-2.0, 2.0);
-    Eigen::Vector2d at(0.0, 0.0);
-    double direction = 0.0;
-    int rejected = 0;  // in a row
-    while (s.waypoints.size() < 3) {
-      // A chain can corner itself: near the box's corner, heading out, no draw within ±2 rad
-      // lands inside (seeds 202, 727, 2013, … would loop for ever). Such a chain starts again.
-      // Seeds 1–40 never reject more than 161 draws in a row, so their chains are unchanged.
-      if (rejected > 10000) {
-        s.waypoints.clear();
-        at.setZero();
-        direction = 0.0;
-        rejected = 0;
-      }
-      const double bearing = direction + turn(rng);
-      const Eigen::Vector2d next =
-          at + length(rng) * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
-      if (next.x() < -700e-6 || next.x() > 4700e-6 || std::abs(next.y()) > 1700e-6) {
-        ++rejected;
-        continue;
-      }
-      rejected = 0;
-      galvaplan::model::Waypoint w;
-      w.position = next;
-      w.radius = 40e-6;
-      s.waypoints.push_back(w);
-      at = next;
-      direction = bearing;
-    }
-    scenarios.push_back(s);
-  }
-  return scenarios;
-}
+using galvaplan::bench::RandomChains;
 
 // Solves every scenario; counters: verified, total and largest iterations, total solve time,
 // the sum of the verified schedules' durations.

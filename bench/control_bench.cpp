@@ -13,6 +13,14 @@
 // BM_Envelope/<example>/<perturbation>: the receding-horizon controller (50 cells) under the
 // reference condition with one perturbation pushed (camera30, latency50, mismatch20, lag300,
 // sway1.5): success, median, and the failures by kind.
+// BM_RandomChains/<controller>: the reference condition on 40 seeded random three-waypoint chains
+// (random_chains.hpp), 200 cells each (receding-horizon: 10 each), a deadline of 10× the chain's
+// nominal plan, pooled: success, ci_low,
+// ci_high (Wilson 95 % over all cells), worst_chain (the lowest chain's success), median_ratio
+// (over chains, of each chain's median completion over its nominal plan), plan_failed (chains
+// with no nominal or no tracked plan: left out for every controller), relaxed (chains whose
+// tracked plan needed a smaller reserve, control::RelaxedReserves, as galvaplan track does).
+// Each chain's result goes to stderr as it completes.
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
@@ -28,9 +36,11 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <string>
@@ -46,6 +56,7 @@
 #include "galvaplan/model/plant.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/planners/pipeline.hpp"
+#include "random_chains.hpp"
 
 namespace {
 
@@ -194,6 +205,92 @@ void BM_Envelope(benchmark::State& state, const std::string& example,
   state.counters["missed"] = s.missed_waypoint;
 }
 
+// The q-quantile of v (the nearest rank below), 0 for none.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+// One random chain with its two plans, made once for every controller.
+struct Chain {
+  int seed = 0;
+  Scenario scenario;
+  model::FieldSchedule nominal, tracked;
+  control::TrackingReserve reserve;  // the tracked plan's: the first of RelaxedReserves to plan
+  bool planned = false;
+  bool relaxed = false;  // the default reserve found no plan
+};
+
+const std::vector<Chain>& Chains() {
+  static const std::vector<Chain> chains = [] {
+    std::vector<Chain> out;
+    for (const Scenario& s : bench::RandomChains(40)) {
+      Chain c;
+      c.seed = static_cast<int>(out.size()) + 1;
+      c.scenario = s;
+      const planners::PlanResult nominal = planners::Plan(s);
+      c.nominal = nominal.schedule;
+      // As galvaplan track does: the default reserve, else half of it, else none.
+      for (const control::TrackingReserve& r : control::RelaxedReserves({})) {
+        const planners::PlanResult tracked = planners::Plan(control::TrackingScenario(s, r));
+        if (tracked.summary.IsSuccess()) {
+          c.tracked = tracked.schedule;
+          c.reserve = r;
+          c.planned = nominal.summary.IsSuccess();
+          break;
+        }
+        c.relaxed = true;
+      }
+      out.push_back(std::move(c));
+    }
+    return out;
+  }();
+  return chains;
+}
+
+void BM_RandomChains(benchmark::State& state, const std::string& controller) {
+  const bool tracked = controller == "tracking" || controller == "receding-horizon";
+  control::ClosedLoopOptions o;
+  o.cells = controller == "receding-horizon" ? 10 : kCells;
+  o.seed = 1;
+  long cells = 0, succeeded = 0;
+  int plan_failed = 0, relaxed = 0;
+  double worst = 1.0;
+  std::vector<double> ratios;
+  for (auto _ : state) {
+    for (const Chain& c : Chains()) {
+      if (!c.planned) {
+        ++plan_failed;
+        continue;
+      }
+      relaxed += c.relaxed ? 1 : 0;
+      const model::FieldSchedule* plan = controller == "point" ? nullptr
+                                         : tracked             ? &c.tracked
+                                                               : &c.nominal;
+      // A cell still swimming at 10× the nominal plan has failed by any measure (the chains'
+      // max_duration_s, the zigzag's 40 s, would spend most of the run on such cells).
+      o.timeout = 10.0 * c.nominal.Duration();
+      const control::ClosedLoopSummary s = control::RunClosedLoop(
+          c.scenario, control::MakeControllerFactory(controller, c.scenario, plan, c.reserve), o);
+      cells += s.cells;
+      succeeded += s.succeeded;
+      worst = std::min(worst, s.success_fraction);
+      if (s.succeeded > 0) ratios.push_back(s.completion_median / c.nominal.Duration());
+      std::fprintf(stderr, "%s chain %d: %s; median / nominal %.2f\n", controller.c_str(), c.seed,
+                   s.BriefReport().c_str(), s.completion_median / c.nominal.Duration());
+    }
+  }
+  const std::array<double, 2> ci = control::WilsonInterval(succeeded, cells);
+  state.counters["success"] = cells > 0 ? static_cast<double>(succeeded) / cells : 0.0;
+  state.counters["ci_low"] = ci[0];
+  state.counters["ci_high"] = ci[1];
+  state.counters["worst_chain"] = worst;
+  state.counters["median_ratio"] = Quantile(ratios, 0.5);
+  state.counters["plan_failed"] = plan_failed;
+  state.counters["relaxed"] = relaxed;
+}
+
 // A waypoint never reached, so every cell swims the whole 10 s.
 Scenario SpeedScenario() {
   return model::ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 90}
@@ -206,12 +303,6 @@ max_duration_s: 10
 // The receding-horizon controller's Update, timed tick by tick on one thread (10 cells of the
 // reference condition), the ticks right after a re-plan's solve (which ran in BackgroundWork
 // on the same core just before) apart from the rest.
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
-
 void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& example) {
   const Scenario& s = StoredExample(example);
   control::RecedingHorizonController rhc(s, TrackedPlan(example), {});
@@ -348,6 +439,13 @@ void Register() {
         ("BM_NoSway/" + std::string(example) + "/tracking").c_str(),
         [example](benchmark::State& s) { BM_Reference(s, example, "tracking"); })
         ->Arg(1)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  for (const char* controller : {"open-loop", "point", "tracking", "receding-horizon"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_RandomChains/" + std::string(controller)).c_str(),
+        [controller](benchmark::State& s) { BM_RandomChains(s, controller); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
