@@ -4,10 +4,7 @@
 // Run: build/bench/collocation_bench
 #include <benchmark/benchmark.h>
 
-#include <Eigen/Core>
 #include <algorithm>
-#include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
