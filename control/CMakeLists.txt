@@ -2,6 +2,7 @@ add_library(galvaplan_control
   src/baselines.cpp
   src/closed_loop.cpp
   src/controllers.cpp
+  src/perfect_knowledge.cpp
   src/receding_horizon.cpp
   src/state_estimator.cpp
   src/tracking.cpp

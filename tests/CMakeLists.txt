@@ -27,6 +27,8 @@ target_link_libraries(integrators_test PRIVATE Boost::headers)
 
 galvaplan_add_test(control_test control_test.cpp allocation_counter.cpp)
 target_link_libraries(control_test PRIVATE galvaplan::control)
+galvaplan_add_test(perfect_knowledge_test perfect_knowledge_test.cpp)
+target_link_libraries(perfect_knowledge_test PRIVATE galvaplan::control)
 
 galvaplan_add_test(collocation_test collocation_test.cpp)
 target_link_libraries(collocation_test PRIVATE galvaplan::optimal_control)
