@@ -1,0 +1,196 @@
+// What an oracle could do: the ceiling on the closed-loop figures of control_bench.
+//
+// BM_PerfectKnowledge/<example>: the same 200 cells of the reference condition as
+// control_bench's BM_Reference (seed 1), each planned with perfect knowledge of its parameters,
+// its start and its sway's phase (control/perfect_knowledge.hpp) and played open loop in its
+// plant. Counters: success (the plant's judge: every waypoint in order, nothing touched),
+// ci_low, ci_high (Wilson 95 %), planned (the share with a converged, verified plan),
+// judge_disagrees (verified plans the plant's judge does not pass: heading windows, which the
+// plant judges on the direction of travel over a sway period), median_ratio and p90_ratio (the
+// oracle's plan duration over the nominal plan's, successful cells), nominal_s.
+// BM_PerfectKnowledgeEscape/<example>: for every cell of the 200 the oracle found no plan for, a
+// cross-entropy search over field schedules (knots every 50 ms, played in the plant, through
+// the electrodes' limits) for the one that keeps the centre furthest from the chamber's walls
+// over the first second — the check that "no plan" is the cell's doom, not the solver's:
+// no_plan (cells), escapes (of them, a schedule found that keeps ≥ 1 µm from the walls).
+// Run: build/bench/perfect_knowledge_bench [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/perfect_knowledge.hpp"
+#include "galvaplan/model/plant.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
+
+namespace {
+
+using namespace galvaplan;
+using model::Scenario;
+
+constexpr int kCells = 200;
+constexpr std::uint64_t kSeed = 1;  // control_bench's cells
+const char* const kExamples[] = {"straight", "turn90",         "uturn", "zigzag5",
+                                 "obstacle", "narrow_chamber", "wall"};
+
+Scenario Example(const std::string& name) {
+  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
+                                 ".yaml");
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+// The oracle on every cell, two threads taking cells in turn (each cell's result depends only
+// on its index).
+std::vector<control::PerfectKnowledgeResult> Oracle(const Scenario& s) {
+  std::vector<control::PerfectKnowledgeResult> out(kCells);
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int i; (i = next.fetch_add(1)) < kCells;) {
+      out[static_cast<std::size_t>(i)] = control::PlanWithPerfectKnowledge(
+          s, model::DrawPlantCell(s, kSeed, static_cast<std::uint64_t>(i)));
+    }
+  };
+  std::thread helper(work);
+  work();
+  helper.join();
+  return out;
+}
+
+void BM_PerfectKnowledge(benchmark::State& state, const std::string& example) {
+  const Scenario s = Example(example);
+  const double nominal = optimal_control::CollocationSolver().Solve(s).summary.duration;
+  std::vector<control::PerfectKnowledgeResult> results;
+  for (auto _ : state)
+    results = Oracle(s);
+  long succeeded = 0, planned = 0, disagree = 0;
+  std::vector<double> ratios;
+  for (const auto& r : results) {
+    const bool verified =
+        r.planning == optimal_control::CollocationSolver::Summary::Termination::kSuccess;
+    planned += verified ? 1 : 0;
+    disagree += verified && !r.succeeded() ? 1 : 0;
+    if (r.succeeded()) {
+      ++succeeded;
+      ratios.push_back(r.duration / nominal);
+    }
+  }
+  const std::array<double, 2> ci = control::WilsonInterval(succeeded, kCells);
+  state.counters["success"] = static_cast<double>(succeeded) / kCells;
+  state.counters["ci_low"] = ci[0];
+  state.counters["ci_high"] = ci[1];
+  state.counters["planned"] = static_cast<double>(planned) / kCells;
+  state.counters["judge_disagrees"] = static_cast<double>(disagree);
+  state.counters["median_ratio"] = Quantile(ratios, 0.5);
+  state.counters["p90_ratio"] = Quantile(ratios, 0.9);
+  state.counters["nominal_s"] = nominal;
+}
+
+// The largest distance from the chamber's walls that `cell` can keep over [0, horizon], as far
+// as a cross-entropy search finds: knots of (Ex, Ey) every 50 ms, linear in between, commanded
+// to the plant (which applies them within the rate limit and E_max). Seeded by the cell index.
+double BestWallDistance(const Scenario& s, const model::PlantCell& cell, std::uint64_t seed) {
+  constexpr double kHorizon = 1.0, kKnot = 0.05, kVoltsPerCm = 100.0;
+  constexpr int kPopulation = 150, kElite = 15, kRounds = 40;
+  const int knots = static_cast<int>(std::ceil(kHorizon / kKnot)) + 1;
+  const model::Chamber& ch = *s.chamber;
+  model::Plant plant(s, kHorizon + 1.0);
+  auto rollout = [&](const std::vector<double>& p) {
+    plant.Reset(cell, s.start_field);
+    double worst = INFINITY;
+    while (plant.time() < kHorizon && plant.status() != model::Plant::Status::kChamber) {
+      const double u = plant.time() / kKnot;
+      const int k = std::min(static_cast<int>(u), knots - 2);
+      const double f = u - k;
+      const model::FieldVector e(((1 - f) * p[2 * k] + f * p[2 * k + 2]) * kVoltsPerCm,
+                                 ((1 - f) * p[2 * k + 1] + f * p[2 * k + 3]) * kVoltsPerCm);
+      plant.Step(e);
+      const auto& q = plant.state();
+      worst = std::min({worst, q[0] - ch.x_min, ch.x_max - q[0], q[1] - ch.y_min, ch.y_max - q[1]});
+    }
+    return worst;
+  };
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::vector<double> mean(2 * knots, 0.0), spread(2 * knots, 3.0);  // V/cm
+  double best = -INFINITY;
+  std::vector<std::pair<double, std::vector<double>>> population(kPopulation);
+  for (int round = 0; round < kRounds; ++round) {
+    for (auto& [score, p] : population) {
+      p.resize(mean.size());
+      for (std::size_t i = 0; i < p.size(); ++i)
+        p[i] = mean[i] + spread[i] * normal(rng);
+      score = rollout(p);
+    }
+    std::sort(population.begin(), population.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    best = std::max(best, population.front().first);
+    for (std::size_t i = 0; i < mean.size(); ++i) {
+      double m = 0.0, v = 0.0;
+      for (int j = 0; j < kElite; ++j)
+        m += population[j].second[i] / kElite;
+      for (int j = 0; j < kElite; ++j)
+        v += std::pow(population[j].second[i] - m, 2) / kElite;
+      mean[i] = m;
+      spread[i] = std::sqrt(v) + 0.05;
+    }
+  }
+  return best;
+}
+
+void BM_PerfectKnowledgeEscape(benchmark::State& state, const std::string& example) {
+  const Scenario s = Example(example);
+  int no_plan = 0, escapes = 0;
+  for (auto _ : state) {
+    const std::vector<control::PerfectKnowledgeResult> results = Oracle(s);
+    for (int i = 0; i < kCells; ++i) {
+      if (results[static_cast<std::size_t>(i)].planning ==
+          optimal_control::CollocationSolver::Summary::Termination::kSuccess)
+        continue;
+      ++no_plan;
+      constexpr double kClear = 1e-6;
+      const auto index = static_cast<std::uint64_t>(i);
+      if (BestWallDistance(s, model::DrawPlantCell(s, kSeed, index), index) >= kClear) ++escapes;
+    }
+  }
+  state.counters["no_plan"] = no_plan;
+  state.counters["escapes"] = escapes;
+}
+
+void Register() {
+  for (const char* example : kExamples) {
+    benchmark::RegisterBenchmark(
+        ("BM_PerfectKnowledge/" + std::string(example)).c_str(),
+        [example](benchmark::State& s) { BM_PerfectKnowledge(s, example); })
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  benchmark::RegisterBenchmark(
+      "BM_PerfectKnowledgeEscape/narrow_chamber",
+      [](benchmark::State& s) { BM_PerfectKnowledgeEscape(s, "narrow_chamber"); })
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Register();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
