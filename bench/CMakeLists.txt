@@ -28,5 +28,5 @@ galvaplan_add_benchmark(calibration_bench calibration_bench.cpp)
 target_link_libraries(calibration_bench PRIVATE galvaplan::calibration)
 
 galvaplan_add_benchmark(perfect_knowledge_bench perfect_knowledge_bench.cpp)
-target_link_libraries(perfect_knowledge_bench PRIVATE galvaplan::control)
+target_link_libraries(perfect_knowledge_bench PRIVATE galvaplan::control galvaplan::planners)
 target_compile_definitions(perfect_knowledge_bench PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,6 +13,13 @@
 // the electrodes' limits) for the one that keeps the centre furthest from the chamber's walls
 // over the first second — the check that "no plan" is the cell's doom, not the solver's:
 // no_plan (cells), escapes (of them, a schedule found that keeps ≥ 1 µm from the walls).
+// BM_AgainstOracle/<example>: the receding-horizon controller (as in control_bench's
+// BM_Reference, its plan made on TrackingScenario) on the first 100 of those cells, measured
+// against the oracle cell by cell: savable (cells the oracle takes through), success_savable,
+// ci_low, ci_high (the controller's success among them, Wilson 95 %), saved_unplanned (cells the
+// controller takes through that the oracle found no plan for: the oracle's solver, not the cell,
+// was the limit), median_ratio (over cells both take through, the controller's completion over
+// the oracle's plan), p90_ratio.
 // Run: build/bench/perfect_knowledge_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -28,9 +35,12 @@
 #include <vector>
 
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/perfect_knowledge.hpp"
+#include "galvaplan/control/tracking.hpp"
 #include "galvaplan/model/plant.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
+#include "galvaplan/planners/pipeline.hpp"
 
 namespace {
 
@@ -170,11 +180,57 @@ void BM_PerfectKnowledgeEscape(benchmark::State& state, const std::string& examp
   state.counters["escapes"] = escapes;
 }
 
+void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
+  constexpr int kControlled = 100;  // the re-planner re-plans every 100 ms: 100 cells, as in
+                                    // control_bench
+  const Scenario s = Example(example);
+  const planners::PlanResult plan = planners::Plan(control::TrackingScenario(s));
+  std::vector<control::PerfectKnowledgeResult> oracle;
+  std::vector<control::CellRecord> controlled;
+  for (auto _ : state) {
+    oracle = Oracle(s);
+    control::ClosedLoopOptions o;
+    o.cells = kControlled;
+    o.seed = kSeed;
+    o.on_cell = [&](const control::CellRecord& r) { controlled.push_back(r); };
+    control::RunClosedLoop(s, control::MakeControllerFactory("receding-horizon", s, &plan.schedule),
+                           o);
+  }
+  long savable = 0, saved = 0, saved_unplanned = 0;
+  std::vector<double> ratios;
+  for (const control::CellRecord& r : controlled) {
+    const control::PerfectKnowledgeResult& best = oracle[static_cast<std::size_t>(r.index)];
+    const bool ok = r.outcome == control::Outcome::kSucceeded;
+    if (best.succeeded()) {
+      ++savable;
+      saved += ok ? 1 : 0;
+      if (ok) ratios.push_back(r.time / best.duration);
+    } else if (ok && best.planning !=
+                         optimal_control::CollocationSolver::Summary::Termination::kSuccess) {
+      ++saved_unplanned;
+    }
+  }
+  const std::array<double, 2> ci = control::WilsonInterval(saved, savable);
+  state.counters["savable"] = static_cast<double>(savable);
+  state.counters["success_savable"] = savable > 0 ? static_cast<double>(saved) / savable : 0.0;
+  state.counters["ci_low"] = ci[0];
+  state.counters["ci_high"] = ci[1];
+  state.counters["saved_unplanned"] = static_cast<double>(saved_unplanned);
+  state.counters["median_ratio"] = Quantile(ratios, 0.5);
+  state.counters["p90_ratio"] = Quantile(ratios, 0.9);
+}
+
 void Register() {
   for (const char* example : kExamples) {
     benchmark::RegisterBenchmark(
         ("BM_PerfectKnowledge/" + std::string(example)).c_str(),
         [example](benchmark::State& s) { BM_PerfectKnowledge(s, example); })
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  for (const char* example : kExamples) {
+    benchmark::RegisterBenchmark(("BM_AgainstOracle/" + std::string(example)).c_str(),
+                                 [example](benchmark::State& s) { BM_AgainstOracle(s, example); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
