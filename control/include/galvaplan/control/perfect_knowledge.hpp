@@ -1,10 +1,10 @@
 // PerfectKnowledge: what the best possible controller could do for one cell of a closed-loop run.
 //
 // A controller sees its cell through a noisy, late camera, and knows neither the cell's own
-// parameters nor where on its spiral it is. An oracle knows all of it: cell i's mismatched β,
-// f0n, L and R (Eq. 1–7), the pose it really starts from, and the phase θ of its spiral sway
-// (Sec. 3.5: the body axis b = φ + φ̄(t), φ̄(t) = arctan(−ω V_Ȳ/V_X̄ sin(ω t / V_X̄ + θ))). For the
-// oracle the closed loop is an open-loop optimal control problem: collocation
+// parameters nor where on its spiral it is. An oracle knows all of it: cell i's β, f0n, L and R
+// (Table 1's, mismatched by the plant), the pose it really starts from, and the phase θ of its
+// spiral sway (Sec. 3.5: the body axis b = φ + φ̄(t), φ̄(t) = arctan(−ω V_Ȳ/V_X̄ sin(ω t / V_X̄ +
+// θ))). For the oracle the closed loop is an open-loop optimal control problem: collocation
 // (optimal_control/collocation.hpp) on the scenario with the cell's parameters, its start and its
 // sway as the planned sway (the brown noise, σ = 8e-9 /√s, dropped: over 20 s it moves the axis
 // by less than 1e-7 of itself), then the schedule played open loop in the very plant cell i is
