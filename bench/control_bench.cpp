@@ -4,8 +4,9 @@
 // plant: block defaults): counters success (fraction), ci_low, ci_high (Wilson 95 %),
 // median_s (completion, successful cells), nominal_s (the collocation plan's duration),
 // clipped (electrode ticks clipped per cell).
-// The tracking controller (tracking) and the receding-horizon one (receding-horizon, 100 cells:
-// every cell re-plans every 100 ms) follow the plan made on TrackingScenario; tracked_s is its
+// The tracking controller (tracking) and the receding-horizon one (receding-horizon, which
+// re-plans every 100 ms: ~45 min for the seven examples) follow the plan made on
+// TrackingScenario; tracked_s is its
 // duration, ratio = median_s / nominal_s. BM_NoSway/<example>/tracking: the reference condition
 // with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
@@ -125,7 +126,7 @@ void BM_Reference(benchmark::State& state, const std::string& example,
   if (state.range(0) == 1) scenario.plant.sway = false;
   const double nominal = NominalPlan(example).Duration();
   control::ClosedLoopOptions o;
-  o.cells = controller == "receding-horizon" ? 100 : kCells;  // each re-plans every 100 ms
+  o.cells = kCells;
   o.seed = 1;
   control::ClosedLoopSummary s;
   for (auto _ : state)
