@@ -95,6 +95,23 @@ TEST(PerfectKnowledge, ACellAimedAtANearWallCannotBeSaved) {
   EXPECT_TRUE(PlanWithPerfectKnowledge(level, model::DrawPlantCell(level, 1, 0)).succeeded());
 }
 
+// A heading window is judged half a sway period behind the cell; with a slow sway (ω = 0.05
+// rad/s: T = 126 s) the oracle's run must still fit the plant it builds.
+TEST(PerfectKnowledge, ASlowSwayWithAHeadingWindowRunsToTheJudgesEnd) {
+  const model::Scenario s = model::ParseScenario(R"(start: {x_um: 0, y_um: 0, heading_deg: 0}
+waypoints: [{x_um: 600, y_um: 0, radius_um: 50, heading_deg: 0, heading_tol_deg: 60}]
+max_duration_s: 10
+plant: {sway_omega_rad_per_s: 0.05, sway_amplitude: 0.01, noise_magnitude: 0,
+        mismatch_fraction: 0, start_error_um: 0, start_error_deg: 0}
+)",
+                                                 "slow sway");
+  const model::PlantCell cell = model::DrawPlantCell(s, 1, 0);
+  ASSERT_TRUE(cell.sway);
+  PerfectKnowledgeResult r;
+  ASSERT_NO_THROW(r = PlanWithPerfectKnowledge(s, cell));
+  EXPECT_TRUE(r.succeeded()) << r.message;
+}
+
 TEST(PerfectKnowledge, AResponseLagIsRefused) {
   const model::Scenario s = Channel(0, 0, "plant: {response_lag_ms: 300}\n");
   const PerfectKnowledgeResult r = PlanWithPerfectKnowledge(s, model::DrawPlantCell(s, 1, 0));

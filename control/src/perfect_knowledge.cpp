@@ -10,6 +10,7 @@ namespace {
 // After the plan's end, how long the plant runs on for its judge (as RunClosedLoop gives a
 // controller that has declared its work done) [s].
 constexpr double kFinishGrace = 0.5;
+constexpr double kLongestRun = 9.9e4;  // within the plant's 1e5 s [s]
 }  // namespace
 
 model::Scenario PerfectKnowledgeScenario(const model::Scenario& scenario,
@@ -47,12 +48,15 @@ PerfectKnowledgeResult PlanWithPerfectKnowledge(
   // the oracle swims on along the mean axis: the field along the body axis, no torque (a held
   // last field would turn the cell, and the plant judges a heading window on the direction of
   // travel over the sway period around the arrival, half of it after the plan's end).
-  model::Plant plant(scenario, result.duration + kFinishGrace + 10.0);
+  const double period = cell.sway ? cell.sway_parameters.Period() : 0.0;
+  const double half_period = std::isfinite(period) ? 0.5 * period : 0.0;  // the judge's delay
+  // (the plant sizes its paths by the time it may run, ≤ 1e5 s)
+  const double run_for = std::min(result.duration + kFinishGrace + half_period, kLongestRun);
+  model::Plant plant(scenario, run_for + 1.0);
   plant.Reset(cell, scenario.start_field);
   const double on =
       std::max(solved.schedule.FieldAt(result.duration).norm(), scenario.field.min_magnitude);
-  while (plant.status() == model::Plant::Status::kRunning &&
-         plant.time() < result.duration + kFinishGrace + plant.judge_delay()) {
+  while (plant.status() == model::Plant::Status::kRunning && plant.time() < run_for) {
     const double b = plant.body_angle();
     plant.Step(plant.time() <= result.duration
                    ? solved.schedule.FieldAt(plant.time())
