@@ -48,6 +48,7 @@
 #include <thread>
 #include <vector>
 
+#include "closed_loop_support.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
 #include "galvaplan/control/controllers.hpp"
@@ -62,16 +63,13 @@
 namespace {
 
 using namespace galvaplan;
+using bench::Example;
+using bench::Quantile;
 using model::Scenario;
 
 constexpr int kCells = 200;
 const char* const kExamples[] = {"straight", "turn90",         "uturn", "zigzag5",
                                  "obstacle", "narrow_chamber", "wall"};
-
-Scenario Example(const std::string& name) {
-  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
-                                 ".yaml");
-}
 
 // The nominal plan of each example (collocation, the default), made once.
 const model::FieldSchedule& NominalPlan(const std::string& name) {
@@ -204,13 +202,6 @@ void BM_Envelope(benchmark::State& state, const std::string& example,
   state.counters["chamber"] = s.chamber;
   state.counters["timeout"] = s.timeout;
   state.counters["missed"] = s.missed_waypoint;
-}
-
-// The q-quantile of v (the nearest rank below), 0 for none.
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 // One random chain with its two plans, made once for every controller.

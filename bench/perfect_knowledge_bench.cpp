@@ -28,12 +28,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <random>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
+#include "closed_loop_support.hpp"
 #include "galvaplan/control/closed_loop.hpp"
 #include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/perfect_knowledge.hpp"
@@ -45,23 +47,14 @@
 namespace {
 
 using namespace galvaplan;
+using bench::Example;
+using bench::Quantile;
 using model::Scenario;
 
 constexpr int kCells = 200;
 constexpr std::uint64_t kSeed = 1;  // control_bench's cells
 const char* const kExamples[] = {"straight", "turn90",         "uturn", "zigzag5",
                                  "obstacle", "narrow_chamber", "wall"};
-
-Scenario Example(const std::string& name) {
-  return model::ReadScenarioFile(std::string(GALVAPLAN_SOURCE_DIR) + "/examples/scenarios/" + name +
-                                 ".yaml");
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
 
 // The oracle on every cell, two threads taking cells in turn (each cell's result depends only
 // on its index).
@@ -80,12 +73,21 @@ std::vector<control::PerfectKnowledgeResult> Oracle(const Scenario& s) {
   return out;
 }
 
+// Oracle(Example(example)), made once for every benchmark that asks.
+const std::vector<control::PerfectKnowledgeResult>& OracleOf(const std::string& example) {
+  static std::map<std::string, std::vector<control::PerfectKnowledgeResult>> results;
+  auto it = results.find(example);
+  if (it == results.end()) it = results.emplace(example, Oracle(Example(example))).first;
+  return it->second;
+}
+
 void BM_PerfectKnowledge(benchmark::State& state, const std::string& example) {
   const Scenario s = Example(example);
   const double nominal = optimal_control::CollocationSolver().Solve(s).summary.duration;
-  std::vector<control::PerfectKnowledgeResult> results;
+  const std::vector<control::PerfectKnowledgeResult>* oracle = nullptr;
   for (auto _ : state)
-    results = Oracle(s);
+    oracle = &OracleOf(example);
+  const std::vector<control::PerfectKnowledgeResult>& results = *oracle;
   long succeeded = 0, planned = 0, disagree = 0;
   std::vector<double> ratios;
   for (const auto& r : results) {
@@ -165,7 +167,7 @@ void BM_PerfectKnowledgeEscape(benchmark::State& state, const std::string& examp
   const Scenario s = Example(example);
   int no_plan = 0, escapes = 0;
   for (auto _ : state) {
-    const std::vector<control::PerfectKnowledgeResult> results = Oracle(s);
+    const std::vector<control::PerfectKnowledgeResult>& results = OracleOf(example);
     for (int i = 0; i < kCells; ++i) {
       if (results[static_cast<std::size_t>(i)].planning ==
           optimal_control::CollocationSolver::Summary::Termination::kSuccess)
@@ -185,10 +187,9 @@ void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
                                     // control_bench
   const Scenario s = Example(example);
   const planners::PlanResult plan = planners::Plan(control::TrackingScenario(s));
-  std::vector<control::PerfectKnowledgeResult> oracle;
+  const std::vector<control::PerfectKnowledgeResult>& oracle = OracleOf(example);
   std::vector<control::CellRecord> controlled;
   for (auto _ : state) {
-    oracle = Oracle(s);
     control::ClosedLoopOptions o;
     o.cells = kControlled;
     o.seed = kSeed;
