@@ -8,6 +8,7 @@
 #include <numbers>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/state_estimator.hpp"
 #include "galvaplan/control/tracking.hpp"
+#include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/field.hpp"
 #include "galvaplan/model/integrators.hpp"
 #include "galvaplan/model/plant.hpp"
@@ -451,6 +453,46 @@ TEST(TrackingController, UpdateNeitherAllocatesNorThrows) {
   EXPECT_EQ(testing::AllocationCount(), before);
 }
 
+// The controller's own judge passes a waypoint only with the estimate's error in hand. A cell
+// of the nominal model swims straight along +X at y = d under a constant field along its axis
+// (the plan, from a start at (0, d)), seen noise-free every 10 ms, 10 ms late, past a 40 µm disc
+// at (600 µm, 0); the controller is told the camera's σ is 4 µm. With 3 σ the judge's disc is
+// 40 − 12 = 28 µm: d = 34 µm (inside the true disc, outside the judged one) is not passed and
+// d = 20 µm is; without the margin d = 34 µm is passed. The frames follow the model the
+// estimator predicts with, so its estimate is the track and only the margin decides.
+TEST(TrackingController, ItsJudgePassesAWaypointOnlyWithTheEstimatesErrorInHand) {
+  const FieldVector field(500, 0);
+  const model::FieldSchedule plan = model::FieldSchedule::Constant(field);
+  const auto passed = [&](double offset, double sigmas) {
+    const Scenario s =
+        model::ParseScenario("start: {x_um: 0, y_um: " + std::to_string(offset * 1e6) +
+                                 ", heading_deg: 0}\n"
+                                 "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5}\n"
+                                 "waypoints: [{x_um: 600, y_um: 0, radius_um: 40}]\n",
+                             "judge");
+    const double speed = model::OverdampedDynamics(s.cell).Rates(0.0, field)[0];
+    ControlContext context;
+    context.scenario = &s;
+    context.position_noise = 4e-6;
+    TrackingController::Options o;
+    o.judge_margin_sigmas = sigmas;
+    TrackingController tc(plan, o);
+    tc.Reset(context);
+    for (int k = 0; k <= 1500; ++k) {
+      Measurement m;
+      m.time = 1e-3 * k;
+      m.valid = k >= 10;
+      m.frame_time = std::floor((m.time - 0.01) / 0.01 + 1e-9) * 0.01;
+      m.position = Eigen::Vector2d(speed * m.frame_time, offset);
+      tc.Update(m);
+    }
+    return tc.next_waypoint() == 1;
+  };
+  EXPECT_FALSE(passed(34e-6, 3.0)) << "34 um: outside the judged 28 um disc";
+  EXPECT_TRUE(passed(20e-6, 3.0)) << "20 um: inside it";
+  EXPECT_TRUE(passed(34e-6, 0.0)) << "without the margin the true 40 um disc";
+}
+
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   TrackingController::Options o;
   o.max_approach_angle = 2.0;
@@ -459,6 +501,14 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("max_approach_angle"), std::string::npos) << e.what();
+  }
+  o = {};
+  o.judge_margin_sigmas = std::numeric_limits<double>::quiet_NaN();
+  try {
+    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("judge_margin_sigmas"), std::string::npos) << e.what();
   }
 }
 

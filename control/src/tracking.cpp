@@ -194,6 +194,10 @@ void TrackingController::Options::Validate() const {
   if (!(std::isfinite(sway_confidence) && sway_confidence >= 0.0 && sway_confidence <= 1.0)) {
     fail("sway_confidence must be in [0, 1]");
   }
+  if (!(std::isfinite(judge_margin_sigmas) && judge_margin_sigmas >= 0.0 &&
+        judge_margin_sigmas <= 100.0)) {
+    fail("judge_margin_sigmas must be in [0, 100]");
+  }
   estimator.Validate();
 }
 
@@ -239,7 +243,13 @@ void TrackingController::Reset(const ControlContext& context) {
   first_ = true;
   index_ = 0;
   tracking_error_ = 0.0;
-  judge_.emplace(s.waypoints);
+  // The own judge's discs: the estimate's error taken off each radius (at most half of it), so
+  // that a centre the plant's judge, on the true centre, could see outside is not passed.
+  const double margin = options_.judge_margin_sigmas * context.position_noise;
+  judged_waypoints_ = s.waypoints;
+  for (model::Waypoint& w : judged_waypoints_)
+    w.radius = std::max(w.radius - margin, 0.5 * w.radius);
+  judge_.emplace(judged_waypoints_);
   finished_ = false;
 }
 

@@ -51,7 +51,9 @@
 // whole (the plant's free start is the field's switching on). Otherwise, and with a start field,
 // the plan's field is played open loop until the first frame. Finished() turns true when the
 // progress index has reached the plan's end and the estimated centre has passed every
-// waypoint in order (the controller's own judge, on the estimate), or the extension runs out.
+// waypoint in order (the controller's own judge, on the estimate, each disc shrunk by
+// judge_margin_sigmas times the camera's position σ: the plant judges the true centre), or the
+// extension runs out.
 #pragma once
 
 #include <array>
@@ -166,6 +168,12 @@ class TrackingController final : public Controller {
     /// With a free start, keep the field off until the first frame (see above); false: play
     /// the plan's field open loop until then.
     bool field_off_until_first_frame = false;
+    /// The controller's own judge (Finished, next_waypoint) sees a waypoint reached only when
+    /// the estimated centre is this many camera position sigmas (ControlContext::position_noise)
+    /// inside its disc (the radius shrunk by at most half): the plant judges the true centre,
+    /// and a pass the estimate puts just inside the rim may be just outside it. A waypoint the
+    /// own judge has not seen is planned for again.
+    double judge_margin_sigmas = 3.0;
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
     std::optional<model::CellParameters> plan_cell;
@@ -218,6 +226,7 @@ class TrackingController final : public Controller {
   bool free_start_ = true, first_ = true;
   std::size_t index_ = 0;
   double tracking_error_ = 0.0;
+  std::vector<model::Waypoint> judged_waypoints_;  // the judge's discs (judge_margin_sigmas)
   std::optional<model::WaypointSequence> judge_;
   bool finished_ = false;
 };
