@@ -217,6 +217,9 @@ INSTANTIATE_TEST_SUITE_P(
                                "--controller receding-horizon "
                                "--replan-period-ms 0",
                                "--replan-period-ms must be in"},
+                      BadTrack{"NegativeJudgeMargin",
+                               "--controller tracking --judge-margin-sigmas -1",
+                               "--judge-margin-sigmas must be in"},
                       BadTrack{"MissingSchedule",
                                "--controller open-loop --schedule /nonexistent.csv",
                                "/nonexistent.csv"}),

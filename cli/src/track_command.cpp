@@ -46,6 +46,7 @@ struct TrackFlags {
   int threads = 0;
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
+  double judge_margin_sigmas = 3.0;
   bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
@@ -162,6 +163,10 @@ int RunTrack(const TrackFlags& o) {
         o.replan_period_ms <= 60000.0)) {
     throw UsageError("--replan-period-ms must be in [1, 60000]");
   }
+  if (!(std::isfinite(o.judge_margin_sigmas) && o.judge_margin_sigmas >= 0.0 &&
+        o.judge_margin_sigmas <= 100.0)) {
+    throw UsageError("--judge-margin-sigmas must be in [0, 100]");
+  }
   Scenario scenario = LoadScenario(o.scenario);
   ApplyPlantFlags(o, scenario);
   StagedDirectory out(o.out);  // checked before any work
@@ -222,9 +227,9 @@ int RunTrack(const TrackFlags& o) {
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
 
-  const control::ControllerFactory factory =
-      control::MakeControllerFactory(o.controller, scenario, schedule ? &*schedule : nullptr,
-                                     reserve, o.replan_period_ms * 1e-3, !o.no_sway_planning);
+  const control::ControllerFactory factory = control::MakeControllerFactory(
+      o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3,
+      !o.no_sway_planning, o.judge_margin_sigmas);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
@@ -346,6 +351,10 @@ Command AddTrackCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--replan-period-ms", o->replan_period_ms,
                   "receding-horizon: time between re-plans [ms]")
+      ->capture_default_str();
+  app->add_option("--judge-margin-sigmas", o->judge_margin_sigmas,
+                  "tracking, receding-horizon: the controller's own judge passes a waypoint only "
+                  "this many camera position sigmas inside its disc")
       ->capture_default_str();
   app->add_flag("--no-sway-planning", o->no_sway_planning,
                 "receding-horizon: re-plan on the nominal model, without the estimated sway");

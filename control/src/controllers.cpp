@@ -15,7 +15,7 @@ bool IsControllerName(const std::string& name) {
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve, double replan_period,
-                                        bool plan_with_sway) {
+                                        bool plan_with_sway, double judge_margin_sigmas) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -31,6 +31,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   if (name == "tracking") {
     TrackingController::Options o;
     o.plan_cell = TrackingScenario(scenario, reserve).cell;
+    o.judge_margin_sigmas = judge_margin_sigmas;
     o.Validate();
     return [schedule, o] { return std::make_unique<TrackingController>(*schedule, o); };
   }
@@ -38,6 +39,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   o.replan_period = replan_period;
   o.plan_with_sway = plan_with_sway;
   o.reserve = reserve;
+  o.tracking.judge_margin_sigmas = judge_margin_sigmas;
   o.Validate();
   return [&scenario, schedule, o] {
     return std::make_unique<RecedingHorizonController>(scenario, *schedule, o);
