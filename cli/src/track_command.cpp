@@ -46,7 +46,7 @@ struct TrackFlags {
   int threads = 0;
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
-  double judge_margin_sigmas = 3.0;
+  double judge_margin_sigmas = 0.0;
   bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default

@@ -24,6 +24,6 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve = {},
                                         double replan_period = 0.1, bool plan_with_sway = true,
-                                        double judge_margin_sigmas = 3.0);
+                                        double judge_margin_sigmas = 0.0);
 
 }  // namespace galvaplan::control

@@ -51,9 +51,9 @@
 // whole (the plant's free start is the field's switching on). Otherwise, and with a start field,
 // the plan's field is played open loop until the first frame. Finished() turns true when the
 // progress index has reached the plan's end and the estimated centre has passed every
-// waypoint in order (the controller's own judge, on the estimate, each disc shrunk by
-// judge_margin_sigmas times the camera's position σ: the plant judges the true centre), or the
-// extension runs out.
+// waypoint in order (the controller's own judge, on the estimate; judge_margin_sigmas can shrink
+// its discs by a multiple of the camera's position σ, since the plant judges the true centre),
+// or the extension runs out.
 #pragma once
 
 #include <array>
@@ -172,8 +172,9 @@ class TrackingController final : public Controller {
     /// the estimated centre is this many camera position sigmas (ControlContext::position_noise)
     /// inside its disc (the radius shrunk by at most half): the plant judges the true centre,
     /// and a pass the estimate puts just inside the rim may be just outside it. A waypoint the
-    /// own judge has not seen is planned for again.
-    double judge_margin_sigmas = 3.0;
+    /// own judge has not seen is planned for again. Default 0 (the disc itself): 3 σ changed
+    /// the re-planner's outcomes only on the zigzag, within the noise (docs/control.md).
+    double judge_margin_sigmas = 0.0;
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
     std::optional<model::CellParameters> plan_cell;
