@@ -493,6 +493,59 @@ TEST(TrackingController, ItsJudgePassesAWaypointOnlyWithTheEstimatesErrorInHand)
   EXPECT_TRUE(passed(34e-6, 0.0)) << "without the margin the true 40 um disc";
 }
 
+// The blind start's rule: a wall nearer the start than the cell swims at E_max while the rate
+// limit turns the field round (2 E_max / max_rate = 2 · 5 / 25 = 0.4 s here) keeps the field off
+// until the first frame. The threshold is checked on both sides of v · 0.4 s, for a chamber wall
+// and for an obstacle's rim, and the rule is off without a rate limit.
+TEST(TrackingController, KeepsTheFieldOffUntilTheFirstFrameOnlyNearAWall) {
+  const auto scenario = [](double wall_um, double obstacle_um, const std::string& rate) {
+    return model::ParseScenario(
+        "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
+        "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5, max_rate_V_per_cm_per_s: " +
+            rate +
+            "}\n"
+            "chamber: {x_min_um: -3000, x_max_um: 3000, y_min_um: " +
+            std::to_string(-wall_um) +
+            ", y_max_um: 3000}\n"
+            "obstacles: [{x_um: 0, y_um: " +
+            std::to_string(obstacle_um + 100.0) +
+            ", radius_um: 100}]\n"
+            "waypoints: [{x_um: 1000, y_um: 0}]\n",
+        "blind");
+  };
+  const Scenario far = scenario(2000, 2000, "25");
+  const double reach_um =
+      1e6 * model::OverdampedDynamics(far.cell).Rates(0.0, FieldVector(500, 0)).head<2>().norm() *
+      0.4;
+  ASSERT_GT(reach_um, 100.0);
+  ASSERT_LT(reach_um, 1500.0);
+  EXPECT_FALSE(StartNearerThanTurnRound(far));
+  EXPECT_TRUE(StartNearerThanTurnRound(scenario(0.98 * reach_um, 2000, "25")));
+  EXPECT_FALSE(StartNearerThanTurnRound(scenario(1.02 * reach_um, 2000, "25")));
+  EXPECT_TRUE(StartNearerThanTurnRound(scenario(2000, 0.98 * reach_um, "25")));
+  EXPECT_FALSE(StartNearerThanTurnRound(scenario(2000, 1.02 * reach_um, "25")));
+  EXPECT_FALSE(StartNearerThanTurnRound(scenario(0.5 * reach_um, 2000, "unlimited")));
+  // The examples: only the 300 µm channel starts within reach of a wall.
+  EXPECT_TRUE(StartNearerThanTurnRound(Example("narrow_chamber")));
+  for (const char* name : {"straight", "turn90", "obstacle", "wall"})
+    EXPECT_FALSE(StartNearerThanTurnRound(Example(name))) << name;
+  // In the channel the tracker's default keeps the field off until the first frame (10 ms).
+  const Scenario channel = Example("narrow_chamber");
+  TrackingController::Options o;
+  o.plan_cell = TrackingScenario(channel).cell;
+  TrackingController tc(TrackingPlan(channel), o);
+  tc.Reset(ContextFor(channel));
+  model::Plant plant(channel, 1.0);
+  plant.Reset(model::DrawPlantCell(channel, 1, 0));
+  int off_ticks = 0;
+  for (int k = 0; k < 30; ++k) {
+    const FieldVector e = tc.Update(PlantMeasurement(plant));
+    off_ticks += e.isZero() ? 1 : 0;
+    plant.Step(e);
+  }
+  EXPECT_EQ(off_ticks, 10);
+}
+
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   TrackingController::Options o;
   o.max_approach_angle = 2.0;

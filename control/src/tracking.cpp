@@ -77,6 +77,24 @@ model::Scenario TrackingScenario(const model::Scenario& scenario, const Tracking
   return s;
 }
 
+bool StartNearerThanTurnRound(const model::Scenario& s) {
+  if (!s.field.max_rate || !(*s.field.max_rate > 0.0)) return false;
+  const double turn_round = 2.0 * s.field.max_magnitude / *s.field.max_rate;
+  const double speed = model::OverdampedDynamics(s.cell)
+                           .Rates(0.0, model::FieldVector(s.field.max_magnitude, 0.0))
+                           .head<2>()
+                           .norm();
+  const Eigen::Vector2d p(s.start.x, s.start.y);
+  double nearest = std::numeric_limits<double>::infinity();
+  if (s.chamber) {
+    const model::Chamber& c = *s.chamber;
+    nearest = std::min({p.x() - c.x_min, c.x_max - p.x(), p.y() - c.y_min, c.y_max - p.y()});
+  }
+  for (const model::Obstacle& o : s.obstacles)
+    nearest = std::min(nearest, (p - o.centre).norm() - o.radius);
+  return nearest < speed * turn_round;
+}
+
 void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
                           const model::FieldSchedule& schedule, double step, double extension,
                           const Weights& weights, const model::SwayPath* sway) {
@@ -239,6 +257,8 @@ void TrackingController::Reset(const ControlContext& context) {
   max_step_ = s.field.max_rate ? *s.field.max_rate * tick_ * (1.0 - 1e-9)
                                : std::numeric_limits<double>::infinity();
   free_start_ = !context.initial_field.has_value();
+  field_off_ = options_.field_off_until_first_frame ||
+               (options_.field_off_near_walls && StartNearerThanTurnRound(s));
   field_ = context.initial_field.value_or(FieldVector::Zero());
   first_ = true;
   index_ = 0;
@@ -290,7 +310,7 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
   if (!est.valid) {
     // Before the first frame: the field off when the start is free (it is switched on at the
     // first frame, whole, toward the axis the camera saw), else the plan's field, open loop.
-    if (free_start_ && options_.field_off_until_first_frame) {
+    if (free_start_ && field_off_) {
       field_ = FieldVector::Zero();
       estimator_.Applied(field_);
       return field_;

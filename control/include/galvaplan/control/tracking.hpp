@@ -44,7 +44,9 @@
 // linearization about the plan does not hold. Inverting the torque (exact, Eq. 5) keeps the
 // body axis on the plan and leaves the LQR the small path-frame errors it linearizes well.
 //
-// Before the first frame, with a free start, the field is off (field_off_until_first_frame): the
+// Before the first frame, with a free start, the field is off when a wall or an obstacle is
+// within the cell's reach of the start in the time the rate limit takes to turn the field round
+// (field_off_near_walls, StartNearerThanTurnRound), or always (field_off_until_first_frame): the
 // swaying axis starts up to 63° off the plan's heading, and a plan's first field aimed for the
 // plan's heading can be on the wrong side of it, where the rate limit takes ~0.3 s to swing it
 // across; the first command after the first frame, aimed at the axis the camera saw, is applied
@@ -102,6 +104,11 @@ model::Scenario TrackingScenario(const model::Scenario& scenario,
 /// (waypoint_fraction 0.75, every other member halved), then none. A planner that fails at one
 /// tries the next; `galvaplan track` and the benchmarks do.
 std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full);
+
+/// True when a wall of the chamber or an obstacle is nearer the scenario's start than the
+/// nominal cell swims at E_max in 2 E_max / max_rate, the time the rate limit takes to turn the
+/// field round (false without a rate limit).
+bool StartNearerThanTurnRound(const model::Scenario& scenario);
 
 /// A plan as the tracker follows it: samples of the nominal path, with their LQR gains.
 class ReferencePath {
@@ -168,6 +175,12 @@ class TrackingController final : public Controller {
     /// With a free start, keep the field off until the first frame (see above); false: play
     /// the plan's field open loop until then.
     bool field_off_until_first_frame = false;
+    /// With a free start, keep the field off until the first frame anyway when a wall or an
+    /// obstacle is nearer the scenario's start than the cell swims at E_max in the time the rate
+    /// limit takes to turn the field round, 2 E_max / max_rate (StartNearerThanTurnRound): a
+    /// blind first field on the wrong side of the axis cannot be swung across before the cell
+    /// is there.
+    bool field_off_near_walls = true;
     /// The controller's own judge (Finished, next_waypoint) sees a waypoint reached only when
     /// the estimated centre is this many camera position sigmas (ControlContext::position_noise)
     /// inside its disc (the radius shrunk by at most half): the plant judges the true centre,
@@ -225,6 +238,7 @@ class TrackingController final : public Controller {
   double tick_ = 1e-3;
   FieldVector field_ = FieldVector::Zero();
   bool free_start_ = true, first_ = true;
+  bool field_off_ = false;  // the field off until the first frame (the options, the start)
   std::size_t index_ = 0;
   double tracking_error_ = 0.0;
   std::vector<model::Waypoint> judged_waypoints_;  // the judge's discs (judge_margin_sigmas)
