@@ -546,6 +546,47 @@ TEST(TrackingController, KeepsTheFieldOffUntilTheFirstFrameOnlyNearAWall) {
   EXPECT_EQ(off_ticks, 10);
 }
 
+// A cell that starts 400 µm to the side of a straight plan passes its waypoint by: the tracker
+// closes the cross-track error at most at its approach angle. With the return to a missed
+// waypoint it turns back into the disc; without it the waypoint is never reached (the ideal
+// plant: no sway, noise, mismatch or start error, a perfect camera). It is off by default.
+TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
+  const Scenario s = model::ParseScenario(
+      "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
+      "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5, max_rate_V_per_cm_per_s: 25}\n"
+      "chamber: {x_min_um: -3000, x_max_um: 5000, y_min_um: -3000, y_max_um: 3000}\n"
+      "waypoints: [{x_um: 500, y_um: 0, radius_um: 40}]\n"
+      "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, start_error_um: 0,\n"
+      "        start_error_deg: 0, position_noise_um: 0, angle_noise_deg: 0}\n",
+      "return");
+  const FieldVector field(500, 0);
+  const model::FieldSchedule plan(
+      std::vector<model::FieldSchedule::Row>{{0.0, field}, {1.5, field}});
+  const auto run = [&](bool return_to_missed, bool* returned) {
+    TrackingController::Options o;
+    o.return_to_missed = return_to_missed;
+    TrackingController tc(plan, o);
+    tc.Reset(ContextFor(s));
+    model::PlantCell cell = model::DrawPlantCell(s, 1, 0);
+    cell.start = {0.0, 400e-6, 0.0};
+    model::Plant plant(s, 12.0);
+    plant.Reset(cell);
+    *returned = false;
+    for (int k = 0; k < 10000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+      const FieldVector e = tc.Update(PlantMeasurement(plant));
+      *returned = *returned || tc.returning();
+      plant.Step(e);
+    }
+    return plant.status();
+  };
+  EXPECT_FALSE(TrackingController::Options{}.return_to_missed);
+  bool returned = false;
+  EXPECT_EQ(run(true, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_TRUE(returned);
+  EXPECT_NE(run(false, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_FALSE(returned);
+}
+
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   TrackingController::Options o;
   o.max_approach_angle = 2.0;
@@ -562,6 +603,14 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("judge_margin_sigmas"), std::string::npos) << e.what();
+  }
+  o = {};
+  o.miss_time = 0.0;
+  try {
+    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("miss_time"), std::string::npos) << e.what();
   }
 }
 

@@ -115,6 +115,7 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   samples_.clear();
   samples_.reserve(n + n_ext);
   std::fill(arrivals_.begin(), arrivals_.end(), std::numeric_limits<double>::quiet_NaN());
+  std::fill(arrival_samples_.begin(), arrival_samples_.end(), kNoSample);
   // The nominal path by the model's own integrator (adaptive Dormand–Prince on the overdamped
   // model, integrators.hpp), sampled every `step` up to the plan's end.
   std::size_t hint = 0;
@@ -177,10 +178,12 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
 
 void ReferencePath::FindArrivals(const std::vector<model::Waypoint>& route, std::size_t first) {
   arrivals_.assign(route.size(), std::numeric_limits<double>::quiet_NaN());
+  arrival_samples_.assign(route.size(), kNoSample);
   std::size_t next = first;
   for (std::size_t i = 0; i < plan_samples_ && next < route.size(); ++i) {
     const model::Waypoint& w = route[next];
     if ((Eigen::Vector2d(samples_[i].x, samples_[i].y) - w.position).norm() <= w.radius) {
+      arrival_samples_[next] = i;
       arrivals_[next++] = samples_[i].time;
     }
   }
@@ -188,6 +191,10 @@ void ReferencePath::FindArrivals(const std::vector<model::Waypoint>& route, std:
 
 double ReferencePath::arrival(std::size_t index) const {
   return index < arrivals_.size() ? arrivals_[index] : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::size_t ReferencePath::arrival_sample(std::size_t index) const {
+  return index < arrival_samples_.size() ? arrival_samples_[index] : kNoSample;
 }
 
 void TrackingController::Options::Validate() const {
@@ -215,6 +222,10 @@ void TrackingController::Options::Validate() const {
   if (!(std::isfinite(judge_margin_sigmas) && judge_margin_sigmas >= 0.0 &&
         judge_margin_sigmas <= 100.0)) {
     fail("judge_margin_sigmas must be in [0, 100]");
+  }
+  if (!PositiveFinite(miss_time) || !PositiveFinite(return_turn_rate) ||
+      !PositiveFinite(return_gain)) {
+    fail("miss_time, return_turn_rate and return_gain must be > 0");
   }
   estimator.Validate();
 }
@@ -253,7 +264,18 @@ void TrackingController::Reset(const ControlContext& context) {
     peak_angle_ = best;
     peak_torque_unit_ = best_torque / (1.0 + s.cell.beta * m);
   }
+  {
+    // The return's turning radius: the nominal cell's speed / its turn rate at E_max, turning at
+    // return_turn_rate without sway (the relative angle from τ⁻¹).
+    const double m = s.field.max_magnitude;
+    const double alpha =
+        RelativeAngleForTorque(s.cell.RotationalDrag() * options_.return_turn_rate, m);
+    const auto rates = model::OverdampedDynamics(s.cell).Rates(
+        0.0, m * FieldVector(std::cos(alpha), -std::sin(alpha)));
+    return_radius_ = rates.head<2>().norm() / std::max(std::abs(rates[2]), 1e-9);
+  }
   tick_ = context.tick_period;
+  miss_samples_ = static_cast<std::size_t>(std::ceil(options_.miss_time / options_.reference_step));
   max_step_ = s.field.max_rate ? *s.field.max_rate * tick_ * (1.0 - 1e-9)
                                : std::numeric_limits<double>::infinity();
   free_start_ = !context.initial_field.has_value();
@@ -263,6 +285,7 @@ void TrackingController::Reset(const ControlContext& context) {
   first_ = true;
   index_ = 0;
   tracking_error_ = 0.0;
+  returning_ = false;
   // The own judge's discs: the estimate's error taken off each radius (at most half of it), so
   // that a centre the plant's judge, on the true centre, could see outside is not passed.
   const double margin = options_.judge_margin_sigmas * context.position_noise;
@@ -276,10 +299,35 @@ void TrackingController::Reset(const ControlContext& context) {
 void TrackingController::SwapReference(std::unique_ptr<ReferencePath>& reference) noexcept {
   reference_.swap(reference);
   index_ = std::numeric_limits<std::size_t>::max();  // search the new one from its start
+  returning_ = false;
 }
 
 std::size_t TrackingController::next_waypoint() const {
   return judge_ ? judge_->next() : 0;
+}
+
+double TrackingController::ReturnRate(const StateEstimate& est,
+                                      const model::Waypoint& w) const noexcept {
+  Eigen::Vector2d aim = w.position;
+  if (w.heading) {
+    // Approached along the window: from a turning diameter behind it, until the bearing is
+    // inside the window.
+    const Eigen::Vector2d u(std::cos(*w.heading), std::sin(*w.heading));
+    const Eigen::Vector2d to = w.position - est.position;
+    const double bearing = std::atan2(to.y(), to.x());
+    if (std::abs(model::WrapAngle(bearing - *w.heading)) > w.heading_tolerance) {
+      aim = w.position - 2.0 * return_radius_ * u;
+    }
+  }
+  const Eigen::Vector2d to = aim - est.position;
+  const double error = model::WrapAngle(std::atan2(to.y(), to.x()) - est.body_angle);
+  // A disc (radius r, half the waypoint's) that lies inside the turning circle (radius R, its
+  // centre R to the side of the cell) cannot be reached by turning toward it: straight on until
+  // the disc reaches outside it, |c − aim| ≥ R − r, i.e. d² − 2 d R |sin e| + 2 R r − r² ≥ 0.
+  const double d = to.norm(), R = return_radius_, r = 0.5 * w.radius;
+  if (d * d - 2.0 * d * R * std::abs(std::sin(error)) + 2.0 * R * r - r * r < 0.0) return 0.0;
+  return std::clamp(options_.return_gain * error, -options_.return_turn_rate,
+                    options_.return_turn_rate);
 }
 
 double TrackingController::RelativeAngleForTorque(double torque, double magnitude) const noexcept {
@@ -325,12 +373,20 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
         ref.size() - 1, from + static_cast<std::size_t>(std::ceil(window / reference_->step())));
     std::size_t best = from;
     double best_d = std::numeric_limits<double>::infinity();
-    for (std::size_t j = from; j <= to; ++j) {
+    for (std::size_t j = from; j <= (returning_ ? from : to); ++j) {
       const double d = (est.position - Eigen::Vector2d(ref[j].x, ref[j].y)).squaredNorm();
       if (d < best_d) best_d = d, best = j;
     }
     index_ = best;
     tracking_error_ = std::sqrt(best_d);
+    const std::size_t next = judge_->next();
+    if (options_.return_to_missed && !returning_ && next < s.waypoints.size()) {
+      const std::size_t a = reference_->arrival_sample(next);
+      // The disc itself missed (not only its heading window, which the plant judges on the
+      // direction of travel, later): the estimated centre never inside it.
+      returning_ = a != ReferencePath::kNoSample && index_ > a + miss_samples_ &&
+                   judge_->results()[next].miss > 0.0;
+    }
     const ReferencePath::Sample& r = ref[index_];
     const Eigen::Vector2d normal(-std::sin(r.heading), std::cos(r.heading));
     const double ey = (est.position - Eigen::Vector2d(r.x, r.y)).dot(normal);
@@ -344,7 +400,8 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
                        std::atan((std::numbers::pi / 2.0) * slope * ey / chi_max);
     const double u = std::clamp(-r.gain_phi * model::WrapAngle(ephi - chi), -options_.max_turn_rate,
                                 options_.max_turn_rate);
-    const double rate = r.turn_rate + u;
+    double rate = r.turn_rate + u;
+    if (returning_) rate = ReturnRate(est, s.waypoints[next]);
     const bool cancel = options_.cancel_sway && est.phase_confidence >= options_.sway_confidence;
     // The sway the cilia need not supply: the estimated one, else the plan's (0 without one).
     const double sway_rate = cancel ? est.sway_rate : r.sway_rate;
@@ -354,13 +411,15 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     // with a tenth in hand.
     const double needed =
         (std::abs(torque) / (0.9 * peak_torque_unit_) - 1.0) / std::max(s.cell.beta, 1e-12);
-    const double magnitude =
-        std::clamp(std::max(r.magnitude, needed), s.field.min_magnitude, s.field.max_magnitude);
+    const double magnitude = returning_ ? s.field.max_magnitude
+                                        : std::clamp(std::max(r.magnitude, needed),
+                                                     s.field.min_magnitude, s.field.max_magnitude);
     const double alpha = RelativeAngleForTorque(torque, magnitude);
     const double psi = est.body_angle - alpha;
     target = magnitude * FieldVector(std::cos(psi), std::sin(psi));
 
     judge_->Add(m.time, model::Pose{est.position.x(), est.position.y(), est.body_angle});
+    if (returning_ && judge_->next() != next) returning_ = false;
     if (index_ + 1 >= ref.size() ||
         (index_ + 1 >= reference_->plan_samples() && judge_->Complete())) {
       finished_ = true;

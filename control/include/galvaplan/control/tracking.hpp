@@ -56,6 +56,19 @@
 // waypoint in order (the controller's own judge, on the estimate; judge_margin_sigmas can shrink
 // its discs by a multiple of the camera's position σ, since the plant judges the true centre),
 // or the extension runs out.
+//
+// The return to a missed waypoint (return_to_missed). When the progress index is miss_time past
+// the sample where the plan reaches the next waypoint w and the estimated centre has never been
+// inside w's disc (its heading window alone missed does not count: the plant judges that later,
+// on the direction of travel), the progress is held and the body axis is steered back: at E_max,
+// ḃ* = clamp(k (β − b), ± ω_r) toward the bearing β of the aim point, which is w, or, for a
+// heading window (h, tol) while the bearing is outside it, the point 2R behind w along h. R is
+// the nominal cell's turning radius at E_max turning at ω_r (return_turn_rate, its relative
+// angle from τ⁻¹). A disc (radius r = half w's) that lies inside the turning circle — the circle
+// of radius R tangent to the axis on the side of the aim, |c − aim| < R − r, i.e.
+// d² − 2 d R |sin e| + 2 R r − r² < 0 for the distance d and bearing error e — cannot be reached
+// by turning toward it, and the axis is held straight until it can. It ends when the judge
+// passes w or a new reference is swapped in.
 #pragma once
 
 #include <array>
@@ -144,6 +157,9 @@ class ReferencePath {
   /// Plan time at which waypoint `index` of the route is reached; NaN when it is not reached,
   /// not searched for, or FindArrivals was not called.
   [[nodiscard]] double arrival(std::size_t index) const;
+  /// The sample at that time; kNoSample when there is none.
+  [[nodiscard]] std::size_t arrival_sample(std::size_t index) const;
+  static constexpr std::size_t kNoSample = static_cast<std::size_t>(-1);
 
   [[nodiscard]] const std::vector<Sample>& samples() const { return samples_; }
   [[nodiscard]] std::size_t plan_samples() const {
@@ -155,6 +171,7 @@ class ReferencePath {
  private:
   std::vector<Sample> samples_;
   std::vector<double> arrivals_;
+  std::vector<std::size_t> arrival_samples_;
   std::size_t plan_samples_ = 0;
   double step_ = 0.0, duration_ = 0.0;
 };
@@ -188,6 +205,16 @@ class TrackingController final : public Controller {
     /// own judge has not seen is planned for again. Default 0 (the disc itself): 3 σ changed
     /// the re-planner's outcomes only on the zigzag, within the noise (docs/control.md).
     double judge_margin_sigmas = 0.0;
+    /// Return to a missed waypoint (see above): once the progress is `miss_time` past the plan's
+    /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
+    /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
+    /// Off by default: on the first 50 reference cells it saves two zigzag cells and loses two
+    /// straight ones and a U-turn one to the re-planner's own, tighter recoveries
+    /// (docs/control.md).
+    bool return_to_missed = false;
+    double miss_time = 0.2;         ///< [s]
+    double return_turn_rate = 3.0;  ///< the return's largest ḃ* [rad/s]
+    double return_gain = 5.0;       ///< ḃ* = gain · (bearing − b) [1/s], within ± that
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
     std::optional<model::CellParameters> plan_cell;
@@ -215,6 +242,8 @@ class TrackingController final : public Controller {
   /// The last field commanded [V/m].
   [[nodiscard]] const FieldVector& field() const { return field_; }
   [[nodiscard]] std::size_t progress() const { return index_; }
+  /// Steering back to a missed waypoint (return_to_missed).
+  [[nodiscard]] bool returning() const { return returning_; }
   /// The estimated centre's distance from the reference sample it has progressed to, at the last
   /// Update [m] (0 before the first frame).
   [[nodiscard]] double tracking_error() const { return tracking_error_; }
@@ -223,6 +252,11 @@ class TrackingController final : public Controller {
   /// τ⁻¹: the relative angle α = b − ψ at which the nominal cell's torque is `torque` at field
   /// magnitude `magnitude` (the peak's angle beyond the peak). Public for the tests.
   [[nodiscard]] double RelativeAngleForTorque(double torque, double magnitude) const noexcept;
+
+ private:
+  // ḃ* toward the missed waypoint `w` (or its approach point).
+  [[nodiscard]] double ReturnRate(const StateEstimate& est,
+                                  const model::Waypoint& w) const noexcept;
 
  private:
   model::FieldSchedule plan_;
@@ -241,6 +275,9 @@ class TrackingController final : public Controller {
   bool field_off_ = false;  // the field off until the first frame (the options, the start)
   std::size_t index_ = 0;
   double tracking_error_ = 0.0;
+  bool returning_ = false;        // steering back to a missed waypoint
+  std::size_t miss_samples_ = 0;  // miss_time in reference samples
+  double return_radius_ = 0.0;    // the return's turning radius: fastest speed / its turn rate
   std::vector<model::Waypoint> judged_waypoints_;  // the judge's discs (judge_margin_sigmas)
   std::optional<model::WaypointSequence> judge_;
   bool finished_ = false;
