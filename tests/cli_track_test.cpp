@@ -103,9 +103,11 @@ TEST_F(CliTrack, PlantFlagsOverrideTheScenario) {
 }
 
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
-  for (const char* controller : {"tracking", "receding-horizon"}) {
+  for (const std::string controller : {"tracking", "receding-horizon"}) {
+    // The tracker with its return to a missed waypoint (the flag is taken).
+    const std::string extra = controller == "tracking" ? "--return-to-missed " : "";
     const CliResult r = RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller " +
-                               controller + " --cells 2 --no-plot --trajectory-every 0 " +
+                               controller + " --cells 2 --no-plot --trajectory-every 0 " + extra +
                                "--replan-period-ms 200 --out " + Path(controller));
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(r.output.find("plan to track"), std::string::npos) << r.output;

@@ -16,6 +16,7 @@
 #include "allocation_counter.hpp"
 #include "galvaplan/control/baselines.hpp"
 #include "galvaplan/control/closed_loop.hpp"
+#include "galvaplan/control/controllers.hpp"
 #include "galvaplan/control/receding_horizon.hpp"
 #include "galvaplan/control/state_estimator.hpp"
 #include "galvaplan/control/tracking.hpp"
@@ -585,6 +586,16 @@ TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
   EXPECT_TRUE(returned);
   EXPECT_NE(run(false, &returned), model::Plant::Status::kSucceeded);
   EXPECT_FALSE(returned);
+  // The factory by name passes it to the tracker, alone or in the re-planner.
+  const model::FieldSchedule& p = plan;
+  for (const bool on : {false, true}) {
+    auto tracking = MakeControllerFactory("tracking", s, &p, {}, 0.1, true, 0.0, on)();
+    EXPECT_EQ(dynamic_cast<TrackingController&>(*tracking).options().return_to_missed, on);
+    auto receding = MakeControllerFactory("receding-horizon", s, &p, {}, 0.1, true, 0.0, on)();
+    EXPECT_EQ(
+        dynamic_cast<RecedingHorizonController&>(*receding).tracker().options().return_to_missed,
+        on);
+  }
 }
 
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {

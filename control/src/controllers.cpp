@@ -15,7 +15,8 @@ bool IsControllerName(const std::string& name) {
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve, double replan_period,
-                                        bool plan_with_sway, double judge_margin_sigmas) {
+                                        bool plan_with_sway, double judge_margin_sigmas,
+                                        bool return_to_missed) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -32,6 +33,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
     TrackingController::Options o;
     o.plan_cell = TrackingScenario(scenario, reserve).cell;
     o.judge_margin_sigmas = judge_margin_sigmas;
+    o.return_to_missed = return_to_missed;
     o.Validate();
     return [schedule, o] { return std::make_unique<TrackingController>(*schedule, o); };
   }
@@ -40,6 +42,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   o.plan_with_sway = plan_with_sway;
   o.reserve = reserve;
   o.tracking.judge_margin_sigmas = judge_margin_sigmas;
+  o.tracking.return_to_missed = return_to_missed;
   o.Validate();
   return [&scenario, schedule, o] {
     return std::make_unique<RecedingHorizonController>(scenario, *schedule, o);

@@ -208,11 +208,12 @@ class TrackingController final : public Controller {
     /// Return to a missed waypoint (see above): once the progress is `miss_time` past the plan's
     /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
     /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
-    /// Off by default: on the first 50 reference cells it saves two zigzag cells and loses two
-    /// straight ones and a U-turn one to the re-planner's own, tighter recoveries
-    /// (docs/control.md).
+    /// Off by default: in the re-planner, on the first 50 reference cells of each example, it
+    /// saves 3 of the 350 and loses 1 (docs/control.md).
     bool return_to_missed = false;
-    double miss_time = 0.2;         ///< [s]
+    /// [s] Long enough for a re-planner's next plans (every 0.1 s) to come first: at 0.2 s the
+    /// return's wide turn cost two straight cells the re-plans would have saved.
+    double miss_time = 0.5;
     double return_turn_rate = 3.0;  ///< the return's largest ḃ* [rad/s]
     double return_gain = 5.0;       ///< ḃ* = gain · (bearing − b) [1/s], within ± that
     StateEstimator::Options estimator;
