@@ -208,8 +208,9 @@ class TrackingController final : public Controller {
     /// Return to a missed waypoint (see above): once the progress is `miss_time` past the plan's
     /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
     /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
-    /// Off by default: in the re-planner, on the first 50 reference cells of each example, it
-    /// saves 3 of the 350 and loses 1 (docs/control.md).
+    /// Off by default until the whole benchmark is measured with it: in the re-planner it takes
+    /// the zigzag's 200 reference cells from 76.0 % to 90.5 % (a slower tail), and on the first
+    /// 50 cells of the other examples it changed one outcome each way (docs/control.md).
     bool return_to_missed = false;
     /// [s] Long enough for a re-planner's next plans (every 0.1 s) to come first: at 0.2 s the
     /// return's wide turn cost two straight cells the re-plans would have saved.
