@@ -209,8 +209,8 @@ class TrackingController final : public Controller {
     /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
     /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
     /// Off by default until the whole benchmark is measured with it: in the re-planner it takes
-    /// the zigzag's 200 reference cells from 76.0 % to 90.5 % (a slower tail), and on the first
-    /// 50 cells of the other examples it changed one outcome each way (docs/control.md).
+    /// the zigzag's 200 reference cells from 76.0 % to 90.5 % (a slower tail) and changes at most
+    /// two cells' outcome on each other example (docs/control.md).
     bool return_to_missed = false;
     /// [s] Long enough for a re-planner's next plans (every 0.1 s) to come first: at 0.2 s the
     /// return's wide turn cost two straight cells the re-plans would have saved.
