@@ -599,30 +599,23 @@ TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
 }
 
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
+  const auto expect_named = [](const TrackingController::Options& o, const std::string& name) {
+    try {
+      TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
+      ADD_FAILURE() << "no exception for " << name;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  };
   TrackingController::Options o;
   o.max_approach_angle = 2.0;
-  try {
-    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("max_approach_angle"), std::string::npos) << e.what();
-  }
+  expect_named(o, "max_approach_angle");
   o = {};
   o.judge_margin_sigmas = std::numeric_limits<double>::quiet_NaN();
-  try {
-    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("judge_margin_sigmas"), std::string::npos) << e.what();
-  }
+  expect_named(o, "judge_margin_sigmas");
   o = {};
   o.miss_time = 0.0;
-  try {
-    TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)), o);
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("miss_time"), std::string::npos) << e.what();
-  }
+  expect_named(o, "miss_time");
 }
 
 ControllerFactory Receding(const Scenario& s, const model::FieldSchedule& plan,
