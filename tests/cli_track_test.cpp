@@ -104,8 +104,8 @@ TEST_F(CliTrack, PlantFlagsOverrideTheScenario) {
 
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
   for (const std::string controller : {"tracking", "receding-horizon"}) {
-    // The tracker with its return to a missed waypoint (the flag is taken).
-    const std::string extra = controller == "tracking" ? "--return-to-missed " : "";
+    // The tracker without its return to a missed waypoint (the flag is taken).
+    const std::string extra = controller == "tracking" ? "--no-return-to-missed " : "";
     const CliResult r = RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller " +
                                controller + " --cells 2 --no-plot --trajectory-every 0 " + extra +
                                "--replan-period-ms 200 --out " + Path(controller));

@@ -550,7 +550,7 @@ TEST(TrackingController, KeepsTheFieldOffUntilTheFirstFrameOnlyNearAWall) {
 // A cell that starts 400 µm to the side of a straight plan passes its waypoint by: the tracker
 // closes the cross-track error at most at its approach angle. With the return to a missed
 // waypoint it turns back into the disc; without it the waypoint is never reached (the ideal
-// plant: no sway, noise, mismatch or start error, a perfect camera). It is off by default.
+// plant: no sway, noise, mismatch or start error, a perfect camera). It is on by default.
 TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
   const Scenario s = model::ParseScenario(
       "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
@@ -580,7 +580,7 @@ TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
     }
     return plant.status();
   };
-  EXPECT_FALSE(TrackingController::Options{}.return_to_missed);
+  EXPECT_TRUE(TrackingController::Options{}.return_to_missed);
   bool returned = false;
   EXPECT_EQ(run(true, &returned), model::Plant::Status::kSucceeded);
   EXPECT_TRUE(returned);

@@ -47,7 +47,7 @@ struct TrackFlags {
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
   double judge_margin_sigmas = 0.0;
-  bool return_to_missed = false;
+  bool no_return_to_missed = false;
   bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
@@ -230,7 +230,7 @@ int RunTrack(const TrackFlags& o) {
 
   const control::ControllerFactory factory = control::MakeControllerFactory(
       o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3,
-      !o.no_sway_planning, o.judge_margin_sigmas, o.return_to_missed);
+      !o.no_sway_planning, o.judge_margin_sigmas, !o.no_return_to_missed);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
@@ -357,9 +357,9 @@ Command AddTrackCommand(CLI::App& parent) {
                   "tracking, receding-horizon: the controller's own judge passes a waypoint only "
                   "this many camera position sigmas inside its disc")
       ->capture_default_str();
-  app->add_flag("--return-to-missed", o->return_to_missed,
-                "tracking, receding-horizon: steer a cell back to a waypoint whose disc it passed "
-                "by");
+  app->add_flag("--no-return-to-missed", o->no_return_to_missed,
+                "tracking, receding-horizon: do not steer a cell back to a waypoint whose disc it "
+                "passed by");
   app->add_flag("--no-sway-planning", o->no_sway_planning,
                 "receding-horizon: re-plan on the nominal model, without the estimated sway");
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");

@@ -26,6 +26,6 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
                                         const TrackingReserve& reserve = {},
                                         double replan_period = 0.1, bool plan_with_sway = true,
                                         double judge_margin_sigmas = 0.0,
-                                        bool return_to_missed = false);
+                                        bool return_to_missed = true);
 
 }  // namespace galvaplan::control
