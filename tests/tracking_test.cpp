@@ -573,11 +573,16 @@ TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
     model::Plant plant(s, 12.0);
     plant.Reset(cell);
     *returned = false;
+    long allocations = 0;  // in Update, the returning ticks included
     for (int k = 0; k < 10000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-      const FieldVector e = tc.Update(PlantMeasurement(plant));
+      const Measurement m = PlantMeasurement(plant);
+      const long before = testing::AllocationCount();
+      const FieldVector e = tc.Update(m);
+      allocations += testing::AllocationCount() - before;
       *returned = *returned || tc.returning();
       plant.Step(e);
     }
+    EXPECT_EQ(allocations, 0);
     return plant.status();
   };
   EXPECT_TRUE(TrackingController::Options{}.return_to_missed);
