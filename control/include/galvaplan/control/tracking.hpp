@@ -209,8 +209,9 @@ class TrackingController final : public Controller {
     /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
     /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
     /// In the re-planner it takes the zigzag's 200 reference cells from 76.0 % to 90.5 % (a
-    /// slower tail) and changes at most two cells' outcome on each other example
-    /// (docs/control.md).
+    /// slower tail) and changes at most two cells' outcome on each other example; the tracker
+    /// alone it takes from 34.5–71 % to 100 % on straight, turn90 and the U-turn, with the
+    /// median cell looping back (docs/control.md).
     bool return_to_missed = true;
     /// [s] Long enough for a re-planner's next plans (every 0.1 s) to come first: at 0.2 s the
     /// return's wide turn cost two straight cells the re-plans would have saved.
