@@ -547,60 +547,92 @@ TEST(TrackingController, KeepsTheFieldOffUntilTheFirstFrameOnlyNearAWall) {
   EXPECT_EQ(off_ticks, 10);
 }
 
-// A cell that starts 400 µm to the side of a straight plan passes its waypoint by: the tracker
-// closes the cross-track error at most at its approach angle. With the return to a missed
-// waypoint it turns back into the disc; without it the waypoint is never reached (the ideal
-// plant: no sway, noise, mismatch or start error, a perfect camera). It is on by default.
-TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
-  const Scenario s = model::ParseScenario(
-      "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
-      "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5, max_rate_V_per_cm_per_s: 25}\n"
-      "chamber: {x_min_um: -3000, x_max_um: 5000, y_min_um: -3000, y_max_um: 3000}\n"
-      "waypoints: [{x_um: 500, y_um: 0, radius_um: 40}]\n"
-      "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, start_error_um: 0,\n"
-      "        start_error_deg: 0, position_noise_um: 0, angle_noise_deg: 0}\n",
-      "return");
-  const FieldVector field(500, 0);
-  const model::FieldSchedule plan(
-      std::vector<model::FieldSchedule::Row>{{0.0, field}, {1.5, field}});
-  const auto run = [&](bool return_to_missed, bool* returned) {
+// The ideal plant (no sway, noise, mismatch or start error, a perfect camera) with these
+// waypoints in an 8 × 6 mm chamber, and a plan straight along x at 5 V/cm for `duration`.
+struct StraightPlanOnTheIdealPlant {
+  Scenario scenario;
+  model::FieldSchedule plan;
+  StraightPlanOnTheIdealPlant(const std::string& waypoints, double duration)
+      : scenario(model::ParseScenario(
+            "start: {x_um: 0, y_um: 0, heading_deg: 0}\n"
+            "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5, max_rate_V_per_cm_per_s: 25}\n"
+            "chamber: {x_min_um: -3000, x_max_um: 5000, y_min_um: -3000, y_max_um: 3000}\n"
+            "waypoints: " +
+                waypoints +
+                "\n"
+                "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, start_error_um: 0,\n"
+                "        start_error_deg: 0, position_noise_um: 0, angle_noise_deg: 0}\n",
+            "straight plan")),
+        plan(std::vector<model::FieldSchedule::Row>{{0.0, FieldVector(500, 0)},
+                                                    {duration, FieldVector(500, 0)}}) {}
+
+  // The tracker on the plant from `start` (the scenario's when empty) until the run is decided:
+  // the plant's status; `returned` gets whether the tracker was returning while its judge's
+  // next waypoint was `returning_to`; allocations in Update (the returning ticks included) are
+  // expected to be 0.
+  model::Plant::Status Run(bool return_to_missed, std::optional<model::Pose> start,
+                           std::size_t returning_to, bool* returned) const {
     TrackingController::Options o;
     o.return_to_missed = return_to_missed;
     TrackingController tc(plan, o);
-    tc.Reset(ContextFor(s));
-    model::PlantCell cell = model::DrawPlantCell(s, 1, 0);
-    cell.start = {0.0, 400e-6, 0.0};
-    model::Plant plant(s, 12.0);
+    tc.Reset(ContextFor(scenario));
+    model::PlantCell cell = model::DrawPlantCell(scenario, 1, 0);
+    if (start) cell.start = *start;
+    model::Plant plant(scenario, 12.0);
     plant.Reset(cell);
     *returned = false;
-    long allocations = 0;  // in Update, the returning ticks included
-    for (int k = 0; k < 10000 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    long allocations = 0;
+    for (int k = 0; k < 12000 && plant.status() == model::Plant::Status::kRunning; ++k) {
       const Measurement m = PlantMeasurement(plant);
       const long before = testing::AllocationCount();
       const FieldVector e = tc.Update(m);
       allocations += testing::AllocationCount() - before;
-      *returned = *returned || tc.returning();
+      *returned = *returned || (tc.returning() && tc.next_waypoint() == returning_to);
       plant.Step(e);
     }
     EXPECT_EQ(allocations, 0);
     return plant.status();
-  };
+  }
+};
+
+// A cell that starts 400 µm to the side of a straight plan passes its waypoint by: the tracker
+// closes the cross-track error at most at its approach angle. With the return to a missed
+// waypoint it turns back into the disc; without it the waypoint is never reached. It is on by
+// default.
+TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
+  const StraightPlanOnTheIdealPlant p("[{x_um: 500, y_um: 0, radius_um: 40}]", 1.5);
+  const model::Pose beside{0.0, 400e-6, 0.0};
   EXPECT_TRUE(TrackingController::Options{}.return_to_missed);
   bool returned = false;
-  EXPECT_EQ(run(true, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_EQ(p.Run(true, beside, 0, &returned), model::Plant::Status::kSucceeded);
   EXPECT_TRUE(returned);
-  EXPECT_NE(run(false, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_NE(p.Run(false, beside, 0, &returned), model::Plant::Status::kSucceeded);
   EXPECT_FALSE(returned);
   // The factory by name passes it to the tracker, alone or in the re-planner.
-  const model::FieldSchedule& p = plan;
+  const model::FieldSchedule& plan = p.plan;
   for (const bool on : {false, true}) {
-    auto tracking = MakeControllerFactory("tracking", s, &p, {}, 0.1, true, 0.0, on)();
+    auto tracking = MakeControllerFactory("tracking", p.scenario, &plan, {}, 0.1, true, 0.0, on)();
     EXPECT_EQ(dynamic_cast<TrackingController&>(*tracking).options().return_to_missed, on);
-    auto receding = MakeControllerFactory("receding-horizon", s, &p, {}, 0.1, true, 0.0, on)();
+    auto receding =
+        MakeControllerFactory("receding-horizon", p.scenario, &plan, {}, 0.1, true, 0.0, on)();
     EXPECT_EQ(
         dynamic_cast<RecedingHorizonController&>(*receding).tracker().options().return_to_missed,
         on);
   }
+}
+
+// A plan that does not reach the next waypoint (a re-plan's window that ended before it, the
+// re-plans after it failing) is not followed off along its extension: miss_time past its end
+// the tracker steers to the waypoint, and the plant judges it reached. The plan runs straight
+// through the first waypoint; the second is 700 µm to the side.
+TEST(TrackingController, SteersToTheNextWaypointWhenThePlanRunsOutBeforeIt) {
+  const StraightPlanOnTheIdealPlant p(
+      "[{x_um: 500, y_um: 0, radius_um: 40}, {x_um: 900, y_um: 700, radius_um: 40}]", 1.0);
+  bool returned = false;
+  EXPECT_EQ(p.Run(true, std::nullopt, 1, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_TRUE(returned);
+  EXPECT_NE(p.Run(false, std::nullopt, 1, &returned), model::Plant::Status::kSucceeded);
+  EXPECT_FALSE(returned);
 }
 
 TEST(TrackingController, RejectsInvalidOptionsNamingThem) {

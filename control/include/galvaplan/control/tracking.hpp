@@ -68,7 +68,11 @@
 // of radius R tangent to the axis on the side of the aim, |c − aim| < R − r, i.e.
 // d² − 2 d R |sin e| + 2 R r − r² < 0 for the distance d and bearing error e — cannot be reached
 // by turning toward it, and the axis is held straight until it can. It ends when the judge
-// passes w or a new reference is swapped in.
+// passes w or a new reference is swapped in. A plan that does not reach w at all — a re-plan
+// whose window of waypoints ended before w, followed while the re-plans after it fail — counts
+// as missed once the progress is miss_time into its extension: the axis is steered to w the
+// same way instead of along the extension, which leads off straight (into a wall, on the
+// zigzag).
 #pragma once
 
 #include <array>
@@ -206,7 +210,8 @@ class TrackingController final : public Controller {
     /// the re-planner's outcomes only on the zigzag, within the noise (docs/control.md).
     double judge_margin_sigmas = 0.0;
     /// Return to a missed waypoint (see above): once the progress is `miss_time` past the plan's
-    /// arrival at the next waypoint and the estimated centre has not been inside its disc, the
+    /// arrival at the next waypoint and the estimated centre has not been inside its disc (or
+    /// `miss_time` past the plan's end, when the plan does not reach that waypoint), the
     /// axis is steered back to it at E_max until it is passed or a new reference is swapped in.
     /// In the re-planner it takes the zigzag's 200 reference cells from 76.0 % to 90.5 % (a
     /// slower tail) and changes at most two cells' outcome on each other example; the tracker
