@@ -387,7 +387,7 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
       // Or a plan that does not reach it (a re-plan's window ended before it), run out.
       returning_ = a != ReferencePath::kNoSample
                        ? index_ > a + miss_samples_ && judge_->results()[next].miss > 0.0
-                       : index_ + 1 > reference_->plan_samples() + miss_samples_;
+                       : index_ >= reference_->plan_samples() + miss_samples_;
     }
     const ReferencePath::Sample& r = ref[index_];
     const Eigen::Vector2d normal(-std::sin(r.heading), std::cos(r.heading));
