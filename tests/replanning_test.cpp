@@ -124,6 +124,46 @@ TEST(ReplanningProblem, AStartWithTheSwayIsPlannedOnTheSwayingModel) {
   EXPECT_EQ(problem.structures(), 2);
 }
 
+// The cell is a parameter, not part of the structure: a re-plan for a slower cell re-uses the
+// structure, is verified on that cell, and is as much longer as the cell is slower. The
+// reference is a time rescaling: f0n × 0.8 makes the propulsion and the torque 0.8 times as
+// large (Eqs. 5, 6), so ẋ = 0.8 f(x, E) and the optimum is the same path swum 1/0.8 times as
+// long — without the rate limit, which is in real time and would not rescale.
+TEST(ReplanningProblem, ACellInTheStartReParameterisesTheProblem) {
+  model::Scenario s = Example("straight");
+  s.field.max_rate.reset();
+  ReplanningProblem problem(s);
+  StartState start;
+  start.pose = s.start;
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 1000;  // without the rate limit the field swings freely: more than 100
+  const auto nominal = problem.Solve(start, s.waypoints, budget);
+  ASSERT_TRUE(nominal.summary.IsSuccess()) << nominal.summary.message;
+  model::CellParameters slower = s.cell;
+  slower.f0n *= 0.8;
+  start.cell = slower;
+  const auto replanned = problem.Solve(start, s.waypoints, budget);
+  ASSERT_TRUE(replanned.summary.IsSuccess()) << replanned.summary.message;
+  EXPECT_FALSE(replanned.summary.built);
+  EXPECT_EQ(problem.structures(), 1);
+  model::Scenario world = s;
+  world.cell = slower;
+  EXPECT_TRUE(model::VerifySchedule(world, replanned.schedule).passed);
+  // The nominal plan is too short for the slower cell: it stops short of the waypoint.
+  EXPECT_FALSE(model::VerifySchedule(world, nominal.schedule).passed);
+  // Both solves stop at the re-plan's tolerance (1e-5) on the same mesh: well within 0.5 %.
+  constexpr double kScalingTolerance = 5e-3;
+  EXPECT_NEAR(replanned.schedule.Duration() / nominal.schedule.Duration(), 1.0 / 0.8,
+              kScalingTolerance);
+  // An invalid cell is a status naming it, not an exception.
+  model::CellParameters broken = s.cell;
+  broken.half_width = 2.0 * broken.half_length;
+  start.cell = broken;
+  const auto refused = problem.Solve(start, s.waypoints);
+  EXPECT_EQ(refused.summary.termination, Termination::kInvalidProblem);
+  EXPECT_NE(refused.summary.message.find("cell."), std::string::npos) << refused.summary.message;
+}
+
 TEST(ReplanningProblem, TheWarmStartTakesFewerIterationsThanTheDefaultGuess) {
   const Planned& p = Zigzag();
   const auto [start, ahead] = p.At(1.1);

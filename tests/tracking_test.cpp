@@ -42,6 +42,7 @@ using model::FieldVector;
 using model::Scenario;
 
 constexpr double kPi = std::numbers::pi;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Measurement kProbe{};  // for noexcept checks
 
 Scenario Example(const std::string& name, const std::string& plant = "") {
@@ -136,6 +137,32 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
   }
   // The phase locks on the wrong mode now and then: at least 18 of 20 seeds.
   EXPECT_GE(good, 18);
+}
+
+// The estimator's two scales as a cell: at every heading and field the cell EstimatedCell gives
+// swims k_v times as fast and turns k_τ times as fast as the nominal one (the estimator's model,
+// Eqs. 8–9 scaled); scales past [0.5, 2] or not finite are clamped or ignored.
+TEST(EstimatedCell, SwimsAndTurnsByTheEstimatorsScales) {
+  const model::CellParameters nominal = model::CellParameters::TableOne();
+  const model::OverdampedDynamics base(nominal);
+  // The rates are products of the same closed forms: only rounding separates them.
+  constexpr double kRoundoff = 1e-12;
+  for (const auto& [kv, kt] : {std::pair{0.9, 1.1}, std::pair{1.15, 0.85}, std::pair{1.0, 1.0}}) {
+    const model::OverdampedDynamics scaled(EstimatedCell(nominal, kv, kt));
+    for (double heading : {0.0, 0.7, 2.0, -2.9}) {
+      for (const FieldVector& field : {FieldVector(500.0, 0.0), FieldVector(-120.0, 260.0)}) {
+        const auto a = base.Rates(heading, field), b = scaled.Rates(heading, field);
+        EXPECT_NEAR(b.head<2>().norm(), kv * a.head<2>().norm(), kRoundoff * a.head<2>().norm());
+        EXPECT_NEAR(b[2], kt * a[2], kRoundoff * std::abs(a[2]) + 1e-15);
+      }
+    }
+  }
+  const model::CellParameters wild = EstimatedCell(nominal, 5.0, 0.1);
+  EXPECT_DOUBLE_EQ(wild.f0n, 2.0 * nominal.f0n);
+  EXPECT_DOUBLE_EQ(wild.delta, nominal.delta * 2.0 / 0.5);
+  const model::CellParameters lost = EstimatedCell(nominal, kNaN, kNaN);
+  EXPECT_EQ(lost.f0n, nominal.f0n);
+  EXPECT_EQ(lost.delta, nominal.delta);
 }
 
 // Stepping the bank between frames moves work off the frame's tick; the estimate must be the

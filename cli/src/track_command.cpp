@@ -48,6 +48,7 @@ struct TrackFlags {
   double replan_period_ms = 100.0;
   double judge_margin_sigmas = 0.0;
   bool no_return_to_missed = false;
+  bool no_estimated_cell = false;
   bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
@@ -230,7 +231,7 @@ int RunTrack(const TrackFlags& o) {
 
   const control::ControllerFactory factory = control::MakeControllerFactory(
       o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3,
-      !o.no_sway_planning, o.judge_margin_sigmas, !o.no_return_to_missed);
+      !o.no_sway_planning, o.judge_margin_sigmas, !o.no_return_to_missed, !o.no_estimated_cell);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
@@ -362,6 +363,9 @@ Command AddTrackCommand(CLI::App& parent) {
                 "passed by");
   app->add_flag("--no-sway-planning", o->no_sway_planning,
                 "receding-horizon: re-plan on the nominal model, without the estimated sway");
+  app->add_flag("--no-estimated-cell", o->no_estimated_cell,
+                "receding-horizon: re-plan for the nominal cell, without the estimated speed and "
+                "torque scales");
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
   app->add_option("--reserve-clearance-um", o->reserve_clearance_um,
                   "tracking, receding-horizon: the plan's extra clearance from obstacles and walls "

@@ -16,7 +16,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve, double replan_period,
                                         bool plan_with_sway, double judge_margin_sigmas,
-                                        bool return_to_missed) {
+                                        bool return_to_missed, bool plan_with_estimated_cell) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -40,6 +40,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   RecedingHorizonController::Options o;
   o.replan_period = replan_period;
   o.plan_with_sway = plan_with_sway;
+  o.plan_with_estimated_cell = plan_with_estimated_cell;
   o.reserve = reserve;
   o.tracking.judge_margin_sigmas = judge_margin_sigmas;
   o.tracking.return_to_missed = return_to_missed;

@@ -122,6 +122,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     start.field = request_.field;
     start.time = request_.time;
     if (request_.swaying) start.sway = request_.sway;
+    start.cell = request_.cell;
     optimal_control::ReplanningProblem::Budget budget;
     budget.max_iterations = options_.max_iterations;
     if (threaded) {
@@ -138,7 +139,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     sway.noise_magnitude = 0.0;  // no allocation: the noise-free spiral
     const model::SwayPath path =
         request_.swaying ? model::SwayPath(sway, 0.0, 0) : model::SwayPath();
-    spare_->Build(planning_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
+    spare_->Build(request_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
                   options_.tracking.extension, options_.tracking.weights,
                   request_.swaying ? &path : nullptr);
     spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
@@ -208,6 +209,11 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
       request_.pose = {est.position.x(), est.position.y(), est.body_angle};
     }
     request_.field = field;
+    // The cell as estimated now (its speed and torque scales), so the plan is the path this cell
+    // swims, not the nominal one's.
+    request_.cell = options_.plan_with_estimated_cell
+                        ? EstimatedCell(planning_.cell, est.speed_scale, est.torque_scale)
+                        : planning_.cell;
     request_.next_waypoint = tracker_.next_waypoint();
     const std::size_t last =
         std::min(scenario_.waypoints.size(),

@@ -10,6 +10,17 @@
 #include "galvaplan/model/field.hpp"
 
 namespace galvaplan::control {
+
+model::CellParameters EstimatedCell(const model::CellParameters& nominal, double speed_scale,
+                                    double torque_scale) noexcept {
+  const auto clamp = [](double k) { return std::isfinite(k) ? std::clamp(k, 0.5, 2.0) : 1.0; };
+  const double kv = clamp(speed_scale), kt = clamp(torque_scale);
+  model::CellParameters cell = nominal;
+  cell.f0n *= kv;
+  cell.delta *= kv / kt;
+  return cell;
+}
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;

@@ -158,6 +158,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
   s.start.heading = std::remainder(start.pose.heading, 2.0 * std::numbers::pi);
   s.start_field = start.field;
   s.planned_sway = start.sway;
+  if (start.cell) s.cell = *start.cell;
   s.waypoints = waypoints;
   if (impl_->base.max_duration) s.max_duration = *impl_->base.max_duration - start.time;
   if (!std::isfinite(start.time)) {

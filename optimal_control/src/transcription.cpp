@@ -84,10 +84,7 @@ Transcription::Transcription(const model::Scenario& scenario,
     node_position_.back() = 1.0;
   }
   if (scenario.field.max_rate) rate_limit_ = *scenario.field.max_rate / kVoltsPerMetrePerUnit;
-  // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
-  // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
-  turning_radius_ = model::TightestLeftTurn(scenario.cell, scenario.field.max_magnitude).radius;
-  sagitta_coefficient_ = kMetresPerUnit / (8.0 * turning_radius_);
+  TakeCell(scenario.cell);
   const int intervals = this->intervals();
   for (int i = 0; i < intervals; ++i) {
     for (int r = 0; r < 3; ++r)
@@ -160,11 +157,6 @@ bool Transcription::SameStructure(const model::Scenario& s) const {
       return false;
     }
   }
-  const auto same_cell = [](const model::CellParameters& a, const model::CellParameters& b) {
-    return a.half_length == b.half_length && a.half_width == b.half_width &&
-           a.boundary_offset == b.boundary_offset && a.viscosity == b.viscosity &&
-           a.density == b.density && a.beta == b.beta && a.f0n == b.f0n && a.delta == b.delta;
-  };
   const auto same_chamber = [](const std::optional<model::Chamber>& a,
                                const std::optional<model::Chamber>& b) {
     return a.has_value() == b.has_value() && (!a || (a->x_min == b->x_min && a->x_max == b->x_max &&
@@ -178,7 +170,7 @@ bool Transcription::SameStructure(const model::Scenario& s) const {
   return s.start_field.has_value() == scenario_.start_field.has_value() &&
          s.planned_sway.has_value() == scenario_.planned_sway.has_value() &&
          s.max_duration.has_value() == scenario_.max_duration.has_value() && same_obstacles &&
-         same_chamber(s.chamber, scenario_.chamber) && same_cell(s.cell, scenario_.cell) &&
+         same_chamber(s.chamber, scenario_.chamber) &&
          s.field.max_magnitude == scenario_.field.max_magnitude &&
          s.field.min_magnitude == scenario_.field.min_magnitude &&
          s.field.max_rate == scenario_.field.max_rate && s.objective == scenario_.objective;
@@ -194,7 +186,17 @@ void Transcription::SetRoute(const model::Scenario& s) {
   scenario_.max_duration = s.max_duration;
   scenario_.planned_sway = s.planned_sway;
   TakeSway(s);
+  TakeCell(s.cell);
   RouteBounds();
+}
+
+void Transcription::TakeCell(const model::CellParameters& cell) {
+  scenario_.cell = cell;
+  dynamics_ = model::OverdampedDynamics(cell, options_.kink_smoothing);
+  // The path's curvature is at most 1 / R_min (the tightest turn; the same at every |E|), so
+  // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
+  turning_radius_ = model::TightestLeftTurn(cell, scenario_.field.max_magnitude).radius;
+  sagitta_coefficient_ = kMetresPerUnit / (8.0 * turning_radius_);
 }
 
 void Transcription::TakeSway(const model::Scenario& s) {

@@ -121,11 +121,12 @@ class Transcription {
 
   /// True when `scenario` has this transcription's structure: as many waypoints, with headings
   /// where it has them, a start field and a max_duration_s when it has them, the same obstacles
-  /// (count), chamber, cell, field bounds and objective. SetRoute then re-parameterises it.
+  /// (count), chamber, field bounds and objective. SetRoute then re-parameterises it.
   bool SameStructure(const model::Scenario& scenario) const;
-  /// Takes `scenario`'s start (pose and field), waypoints and max_duration_s (structure as
-  /// SameStructure; throws std::invalid_argument otherwise): the row bounds are recomputed,
-  /// the sparsity is kept.
+  /// Takes `scenario`'s start (pose and field), waypoints, max_duration_s, planned sway and cell
+  /// (its dynamics and the tightest turn of the sagitta bound); the row bounds are recomputed,
+  /// the sparsity is kept. Throws std::invalid_argument when the structure differs
+  /// (SameStructure).
   void SetRoute(const model::Scenario& scenario);
   const model::Scenario& scenario() const { return scenario_; }
 
@@ -179,6 +180,7 @@ class Transcription {
   model::Scenario scenario_;
   CollocationSolver::Options options_;
   model::OverdampedDynamics dynamics_;
+  void TakeCell(const model::CellParameters& cell);
   int legs_;
   std::vector<std::vector<double>> leg_fractions_;
   std::vector<double> fraction_;       // per interval, of its leg

@@ -16,16 +16,17 @@ bool IsControllerName(const std::string& name);
 
 /// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and
 /// receding-horizon follow (made on TrackingScenario(scenario, reserve) for those two); point
-/// ignores it. `plan_with_sway`: receding-horizon's option of that name; `judge_margin_sigmas`
-/// and `return_to_missed`: the tracker's (TrackingController::Options), for tracking and
-/// receding-horizon. `scenario` and
-/// `schedule` must outlive the controllers made. Throws
-/// std::invalid_argument for an unknown name, a missing schedule or invalid options.
+/// ignores it. `plan_with_sway` and `plan_with_estimated_cell`: receding-horizon's options of
+/// those names; `judge_margin_sigmas` and `return_to_missed`: the tracker's
+/// (TrackingController::Options), for tracking and receding-horizon. `scenario` and `schedule`
+/// must outlive the controllers made. Throws std::invalid_argument for an unknown name, a
+/// missing schedule or invalid options.
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
                                         const TrackingReserve& reserve = {},
                                         double replan_period = 0.1, bool plan_with_sway = true,
                                         double judge_margin_sigmas = 0.0,
-                                        bool return_to_missed = true);
+                                        bool return_to_missed = true,
+                                        bool plan_with_estimated_cell = true);
 
 }  // namespace galvaplan::control

@@ -12,7 +12,11 @@
 // tracking.sway_confidence (plan_with_sway; the first such request at once), the heading is the
 // estimated mean axis φ and the plan is made on the swaying model with the estimated phase moved
 // to the request's time (StartState::sway): it turns with the sway instead of against it, and
-// its ReferencePath is the swaying model's. A request falls due when the previous one is done; it
+// its ReferencePath is the swaying model's. Each plan is made, verified and tracked for the cell
+// as estimated (plan_with_estimated_cell): the planning cell with the estimator's speed and
+// torque scales k_v, k_τ applied (f0n ← k_v f0n, δ ← δ k_v / k_τ: EstimatedCell,
+// state_estimator.hpp), so a slower or stiffer cell gets the path it can swim, not the nominal
+// cell's. A request falls due when the previous one is done; it
 // waits, tick by tick, while the field is outside the plans' magnitude bounds (the tracker swings
 // the field round through small magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can
 // start there). A converged, verified plan becomes a ReferencePath (tracking.hpp) and is handed
@@ -74,6 +78,9 @@ class RecedingHorizonController final : public Controller {
     /// estimator's phase confidence has reached tracking.sway_confidence): each re-plan is made
     /// on the swaying model from the mean axis, with the estimated phase, and tracked as such.
     bool plan_with_sway = true;
+    /// Plan each re-plan for the cell as estimated (default true): the planning cell with the
+    /// estimator's speed and torque scales applied (EstimatedCell), and track it on that cell.
+    bool plan_with_estimated_cell = true;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve;
@@ -119,6 +126,7 @@ class RecedingHorizonController final : public Controller {
     double followed_remaining = 0.0;  // on the followed plan, to that waypoint [s]
     bool swaying = false;             // planned on the swaying model, with `sway`
     model::SwayParameters sway;       // its phase at the request's time
+    model::CellParameters cell;       // the cell planned for
   };
   void Solve(bool threaded) noexcept;  // the request → spare_ (or a failure)
   void StopWorker();

@@ -62,6 +62,14 @@ struct StateEstimate {
   FieldVector acting_field = FieldVector::Zero();  ///< E_c [V/m]
 };
 
+/// The cell the estimator's scales describe: `nominal` (the cell its model was built on, or any
+/// cell planned in its place) with its propulsion and torque scaled by k_v and k_τ — F and τ are
+/// both ∝ f0n (Eqs. 5, 6) and D' ∝ δ, so f0n ← k_v f0n and δ ← δ k_v / k_τ give a cell that
+/// swims k_v times as fast and turns k_τ times as fast at every field. Each scale is clamped to
+/// [0.5, 2] (a filter far from those has diverged, not found the cell). Allocation-free.
+model::CellParameters EstimatedCell(const model::CellParameters& nominal, double speed_scale,
+                                    double torque_scale) noexcept;
+
 class StateEstimator {
  public:
   static constexpr int kStateSize = 6;

@@ -2,13 +2,15 @@
 // pattern), for controllers that re-plan the rest of a route from the state a cell is in.
 //
 // A ReplanningProblem keeps, per problem structure (the number of waypoints ahead, which of
-// them have heading windows, whether the start carries a field and a sway), the transcription — its
-// sparsity recorded once, its automatic-differentiation workspaces — and an initialized Ipopt
-// application; each Solve only re-parameterises them: the start state (position, heading, and
-// the field applied at that moment, fixed at the first node so the schedule joins the one it
-// continues within the rate limit), the waypoints still to reach, and the time already spent
-// against max_duration_s. The KKT ordering (the approximate-minimum-degree permutation of
-// galvaplan's LDLᵀ) is computed once per structure and reused.
+// them have heading windows, whether the start carries a field and a sway), the transcription —
+// its sparsity recorded once, its automatic-differentiation workspaces — and an initialized
+// Ipopt application; each Solve only re-parameterises them: the start state (position, heading,
+// and the field applied at that moment, fixed at the first node so the schedule joins the one
+// it continues within the rate limit), the waypoints still to reach, the time already spent
+// against max_duration_s, the sway's phase and, optionally, the cell's parameters (the
+// dynamics and the tightest turn of the transcription's sagitta bound). The KKT ordering (the
+// approximate-minimum-degree permutation of galvaplan's LDLᵀ) is computed once per structure
+// and reused.
 //
 // Warm start. The previous solution, shifted in time to the new start (its schedule from
 // start.time − previous.time on), re-simulated from the new state: it seeds the legs whose
@@ -51,11 +53,15 @@ struct StartState {
   std::optional<model::FieldVector> field;
   /// The moment on the caller's clock [s]: the returned schedule's t = 0 is this time; it also
   /// counts against the scenario's max_duration_s and shifts the previous solution.
-  double time = 0.0;  /// The cell's spiral sway with its phase θ at this moment (sway.hpp; t = 0 of
-                      /// the plan): the
+  double time = 0.0;
+  /// The cell's spiral sway with its phase θ at this moment (sway.hpp; t = 0 of the plan): the
   /// plan is made, warm-started and verified on the swaying model (model::Scenario::
   /// planned_sway). Empty: on the scenario's own model (its planned_sway, if any, is dropped).
   std::optional<model::SwayParameters> sway;
+  /// The cell to plan for, e.g. the scenario's with a controller's estimate of the cell's speed
+  /// and torque applied (EstimatedCell in control/). It is a parameter of the problem, not of
+  /// its structure: a new cell re-parameterises the transcription. Empty: the scenario's cell.
+  std::optional<model::CellParameters> cell;
 };
 
 class ReplanningProblem {
