@@ -21,7 +21,10 @@
 // (over chains, of each chain's median completion over its nominal plan), plan_failed (chains
 // with no nominal or no tracked plan: left out for every controller), relaxed (chains whose
 // tracked plan needed a smaller reserve, control::RelaxedReserves, as galvaplan track does).
-// Each chain's result goes to stderr as it completes.
+// Each chain's result goes to stderr as it completes. The receding-horizon controller here
+// re-plans for the nominal cell (plan_with_estimated_cell off, --no-estimated-cell): the
+// configuration docs/control.md's chains table was measured with; the default's chains are
+// still to be measured.
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
@@ -264,7 +267,10 @@ void BM_RandomChains(benchmark::State& state, const std::string& controller) {
       // max_duration_s, the zigzag's 40 s, would spend most of the run on such cells).
       o.timeout = 10.0 * c.nominal.Duration();
       const control::ClosedLoopSummary s = control::RunClosedLoop(
-          c.scenario, control::MakeControllerFactory(controller, c.scenario, plan, c.reserve), o);
+          c.scenario,
+          control::MakeControllerFactory(controller, c.scenario, plan, c.reserve, 0.1, true, 0.0,
+                                         true, /*plan_with_estimated_cell=*/false),
+          o);
       cells += s.cells;
       succeeded += s.succeeded;
       worst = std::min(worst, s.success_fraction);
