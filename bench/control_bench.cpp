@@ -15,18 +15,15 @@
 // reference condition with one perturbation pushed (camera30, latency50, mismatch20, lag300,
 // sway1.5): success, median, and the failures by kind.
 // BM_RandomChains/<controller>: the reference condition on 40 seeded random three-waypoint chains
-// (random_chains.hpp), 200 cells each (receding-horizon: 10 each), a deadline of 10× the chain's
-// nominal plan, pooled: success, ci_low,
-// ci_high (Wilson 95 % over all cells), worst_chain (the lowest chain's success), median_ratio
-// (over chains, of each chain's median completion over its nominal plan), plan_failed (chains
-// with no nominal or no tracked plan: left out for every controller), relaxed (chains whose
-// tracked plan needed a smaller reserve, control::RelaxedReserves, as galvaplan track does).
-// Each chain's result goes to stderr as it completes. The receding-horizon controller here
-// re-plans for the nominal cell (plan_with_estimated_cell off, --no-estimated-cell): the
-// configuration docs/control.md's chains table was measured with; the default's chains are
-// still to be measured.
-// BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
-// tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
+// (random_chains.hpp; receding-horizon-nominal-cell: the re-planner for the nominal cell,
+// plan_with_estimated_cell off), 200 cells each (receding-horizon: 10 each), a deadline of 10× the
+// chain's nominal plan, pooled: success, ci_low, ci_high (Wilson 95 % over all cells), worst_chain
+// (the lowest chain's success), median_ratio (over chains, of each chain's median completion over
+// its nominal plan), plan_failed (chains with no nominal or no tracked plan: left out for every
+// controller), relaxed (chains whose tracked plan needed a smaller reserve,
+// control::RelaxedReserves, as galvaplan track does). Each chain's result goes to stderr as it
+// completes. BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed
+// tick by tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
 // same core (its share: after_solve_share); rest_p99_us over the others.
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
@@ -244,7 +241,10 @@ const std::vector<Chain>& Chains() {
   return chains;
 }
 
-void BM_RandomChains(benchmark::State& state, const std::string& controller) {
+void BM_RandomChains(benchmark::State& state, const std::string& label) {
+  // "receding-horizon-nominal-cell": the re-planner planning for the nominal cell.
+  const bool nominal_cell = label == "receding-horizon-nominal-cell";
+  const std::string controller = nominal_cell ? "receding-horizon" : label;
   const bool tracked = controller == "tracking" || controller == "receding-horizon";
   control::ClosedLoopOptions o;
   o.cells = controller == "receding-horizon" ? 10 : kCells;
@@ -269,13 +269,13 @@ void BM_RandomChains(benchmark::State& state, const std::string& controller) {
       const control::ClosedLoopSummary s = control::RunClosedLoop(
           c.scenario,
           control::MakeControllerFactory(controller, c.scenario, plan, c.reserve, 0.1, true, 0.0,
-                                         true, /*plan_with_estimated_cell=*/false),
+                                         true, /*plan_with_estimated_cell=*/!nominal_cell),
           o);
       cells += s.cells;
       succeeded += s.succeeded;
       worst = std::min(worst, s.success_fraction);
       if (s.succeeded > 0) ratios.push_back(s.completion_median / c.nominal.Duration());
-      std::fprintf(stderr, "%s chain %d: %s; median / nominal %.2f\n", controller.c_str(), c.seed,
+      std::fprintf(stderr, "%s chain %d: %s; median / nominal %.2f\n", label.c_str(), c.seed,
                    s.BriefReport().c_str(), s.completion_median / c.nominal.Duration());
     }
   }
@@ -440,7 +440,8 @@ void Register() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
-  for (const char* controller : {"open-loop", "point", "tracking", "receding-horizon"}) {
+  for (const char* controller :
+       {"open-loop", "point", "tracking", "receding-horizon", "receding-horizon-nominal-cell"}) {
     benchmark::RegisterBenchmark(
         ("BM_RandomChains/" + std::string(controller)).c_str(),
         [controller](benchmark::State& s) { BM_RandomChains(s, controller); })
