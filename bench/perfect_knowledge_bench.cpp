@@ -14,9 +14,7 @@
 // over the first second — the check that "no plan" is the cell's doom, not the solver's:
 // no_plan (cells), escapes (of them, a schedule found that keeps ≥ 1 µm from the walls).
 // BM_AgainstOracle/<example>: the receding-horizon controller (as in control_bench's
-// BM_Reference, its plan made on TrackingScenario, but re-planning for the nominal cell:
-// plan_with_estimated_cell off, the configuration docs/control.md's comparison was measured
-// with) on the first 100 of those cells, measured
+// BM_Reference, its plan made on TrackingScenario) on the first 100 of those cells, measured
 // against the oracle cell by cell: savable (cells the oracle takes through), success_savable,
 // ci_low, ci_high (the controller's success among them, Wilson 95 %), saved_unplanned (cells the
 // controller takes through that the oracle found no plan for: the oracle's solver, not the cell,
@@ -196,10 +194,7 @@ void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
     o.cells = kControlled;
     o.seed = kSeed;
     o.on_cell = [&](const control::CellRecord& r) { controlled.push_back(r); };
-    control::RunClosedLoop(s,
-                           control::MakeControllerFactory("receding-horizon", s, &plan.schedule, {},
-                                                          0.1, true, 0.0, true,
-                                                          /*plan_with_estimated_cell=*/false),
+    control::RunClosedLoop(s, control::MakeControllerFactory("receding-horizon", s, &plan.schedule),
                            o);
   }
   long savable = 0, saved = 0, saved_unplanned = 0;
