@@ -22,8 +22,9 @@
 // its nominal plan), plan_failed (chains with no nominal or no tracked plan: left out for every
 // controller), relaxed (chains whose tracked plan needed a smaller reserve,
 // control::RelaxedReserves, as galvaplan track does). Each chain's result goes to stderr as it
-// completes. BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed
-// tick by tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
+// completes.
+// BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
+// tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
 // same core (its share: after_solve_share); rest_p99_us over the others.
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
