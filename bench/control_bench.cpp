@@ -5,10 +5,10 @@
 // median_s (completion, successful cells), nominal_s (the collocation plan's duration),
 // clipped (electrode ticks clipped per cell).
 // The tracking controller (tracking) and the receding-horizon one (receding-horizon, which
-// re-plans every 100 ms: ~45 min for the seven examples) follow the plan made on
-// TrackingScenario; tracked_s is its
-// duration, ratio = median_s / nominal_s. BM_NoSway/<example>/tracking: the reference condition
-// with the sway switched off, 200 cells.
+// re-plans every 100 ms) follow the plan made on TrackingScenario with the controller's default
+// reserve (control::DefaultReserve: a turn reserve of 0.25 for the tracker, 0.1 for the
+// re-planner); tracked_s is its duration, ratio = median_s / nominal_s.
+// BM_NoSway/<example>/tracking: the reference condition with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
 // mismatch, start error or camera; everything else off), 200 cells: success.
 // BM_Envelope/<example>/<perturbation>: the receding-horizon controller (50 cells) under the
@@ -19,8 +19,9 @@
 // plan_with_estimated_cell off), 200 cells each (receding-horizon: 10 each), a deadline of 10× the
 // chain's nominal plan, pooled: success, ci_low, ci_high (Wilson 95 % over all cells), worst_chain
 // (the lowest chain's success), median_ratio (over chains, of each chain's median completion over
-// its nominal plan), plan_failed (chains with no nominal or no tracked plan: left out for every
-// controller), relaxed (chains whose tracked plan needed a smaller reserve,
+// its nominal plan), plan_failed (chains with no nominal plan, or no plan to follow on either
+// controller's reserve: left out for every controller), relaxed (chains whose plan to follow —
+// on the controller's default reserve, control::DefaultReserve — needed a smaller one,
 // control::RelaxedReserves, as galvaplan track does). Each chain's result goes to stderr as it
 // completes.
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
@@ -83,13 +84,17 @@ const model::FieldSchedule& NominalPlan(const std::string& name) {
   return it->second;
 }
 
-// The plan a tracker follows: made on TrackingScenario (the default reserve), once.
-const model::FieldSchedule& TrackedPlan(const std::string& name) {
+// The plan a controller follows: made on TrackingScenario with the controller's default reserve
+// (control::DefaultReserve: the re-planner keeps back less turning authority), once.
+const model::FieldSchedule& TrackedPlan(const std::string& name, const std::string& controller) {
   static std::map<std::string, model::FieldSchedule> plans;
-  auto it = plans.find(name);
+  const bool replanning = controller == "receding-horizon";
+  const std::string key = name + (replanning ? "/replanning" : "/tracking");
+  auto it = plans.find(key);
   if (it == plans.end()) {
-    const planners::PlanResult r = planners::Plan(control::TrackingScenario(Example(name)));
-    it = plans.emplace(name, r.schedule).first;
+    const planners::PlanResult r = planners::Plan(
+        control::TrackingScenario(Example(name), control::DefaultReserve(controller)));
+    it = plans.emplace(key, r.schedule).first;
   }
   return it->second;
 }
@@ -104,7 +109,7 @@ const Scenario& StoredExample(const std::string& name) {
 control::ControllerFactory Factory(const std::string& controller, const std::string& example) {
   const bool tracked = controller == "tracking" || controller == "receding-horizon";
   const model::FieldSchedule* plan = controller == "point" ? nullptr
-                                     : tracked             ? &TrackedPlan(example)
+                                     : tracked             ? &TrackedPlan(example, controller)
                                                            : &NominalPlan(example);
   return control::MakeControllerFactory(controller, StoredExample(example), plan);
 }
@@ -132,7 +137,7 @@ void BM_Reference(benchmark::State& state, const std::string& example,
     s = control::RunClosedLoop(scenario, Factory(controller, example), o);
   Report(state, s, nominal);
   if (controller == "tracking" || controller == "receding-horizon") {
-    state.counters["tracked_s"] = TrackedPlan(example).Duration();
+    state.counters["tracked_s"] = TrackedPlan(example, controller).Duration();
   }
 }
 
@@ -205,14 +210,39 @@ void BM_Envelope(benchmark::State& state, const std::string& example,
   state.counters["missed"] = s.missed_waypoint;
 }
 
-// One random chain with its two plans, made once for every controller.
+// A plan to follow, made as galvaplan track makes it: on the controller's default reserve, else
+// half of it, else none (RelaxedReserves).
+struct FollowedPlan {
+  model::FieldSchedule schedule;
+  control::TrackingReserve reserve;  // the first of RelaxedReserves to plan
+  bool planned = false;
+  bool relaxed = false;  // the default reserve found no plan
+};
+
+FollowedPlan PlanToFollow(const Scenario& s, const std::string& controller) {
+  FollowedPlan f;
+  for (const control::TrackingReserve& r :
+       control::RelaxedReserves(control::DefaultReserve(controller))) {
+    const planners::PlanResult p = planners::Plan(control::TrackingScenario(s, r));
+    if (p.summary.IsSuccess()) {
+      f.schedule = p.schedule;
+      f.reserve = r;
+      f.planned = true;
+      break;
+    }
+    f.relaxed = true;
+  }
+  return f;
+}
+
+// One random chain with its plans, made once for every controller.
 struct Chain {
   int seed = 0;
   Scenario scenario;
-  model::FieldSchedule nominal, tracked;
-  control::TrackingReserve reserve;  // the tracked plan's: the first of RelaxedReserves to plan
-  bool planned = false;
-  bool relaxed = false;  // the default reserve found no plan
+  model::FieldSchedule nominal;
+  FollowedPlan tracked;     // the tracker's (TrackingReserve{})
+  FollowedPlan replanning;  // the re-planner's first plan (ReplanningReserve())
+  bool planned = false;     // a nominal plan and both plans to follow
 };
 
 const std::vector<Chain>& Chains() {
@@ -224,17 +254,9 @@ const std::vector<Chain>& Chains() {
       c.scenario = s;
       const planners::PlanResult nominal = planners::Plan(s);
       c.nominal = nominal.schedule;
-      // As galvaplan track does: the default reserve, else half of it, else none.
-      for (const control::TrackingReserve& r : control::RelaxedReserves({})) {
-        const planners::PlanResult tracked = planners::Plan(control::TrackingScenario(s, r));
-        if (tracked.summary.IsSuccess()) {
-          c.tracked = tracked.schedule;
-          c.reserve = r;
-          c.planned = nominal.summary.IsSuccess();
-          break;
-        }
-        c.relaxed = true;
-      }
+      c.tracked = PlanToFollow(s, "tracking");
+      c.replanning = PlanToFollow(s, "receding-horizon");
+      c.planned = nominal.summary.IsSuccess() && c.tracked.planned && c.replanning.planned;
       out.push_back(std::move(c));
     }
     return out;
@@ -260,17 +282,18 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
         ++plan_failed;
         continue;
       }
-      relaxed += c.relaxed ? 1 : 0;
+      const FollowedPlan& followed = controller == "receding-horizon" ? c.replanning : c.tracked;
+      relaxed += tracked && followed.relaxed ? 1 : 0;
       const model::FieldSchedule* plan = controller == "point" ? nullptr
-                                         : tracked             ? &c.tracked
+                                         : tracked             ? &followed.schedule
                                                                : &c.nominal;
       // A cell still swimming at 10× the nominal plan has failed by any measure (the chains'
       // max_duration_s, the zigzag's 40 s, would spend most of the run on such cells).
       o.timeout = 10.0 * c.nominal.Duration();
       const control::ClosedLoopSummary s = control::RunClosedLoop(
           c.scenario,
-          control::MakeControllerFactory(controller, c.scenario, plan, c.reserve, 0.1, true, 0.0,
-                                         true, /*plan_with_estimated_cell=*/!nominal_cell),
+          control::MakeControllerFactory(controller, c.scenario, plan, followed.reserve, 0.1, true,
+                                         0.0, true, /*plan_with_estimated_cell=*/!nominal_cell),
           o);
       cells += s.cells;
       succeeded += s.succeeded;
@@ -304,7 +327,7 @@ max_duration_s: 10
 // on the same core just before) apart from the rest.
 void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& example) {
   const Scenario& s = StoredExample(example);
-  control::RecedingHorizonController rhc(s, TrackedPlan(example), {});
+  control::RecedingHorizonController rhc(s, TrackedPlan(example, "receding-horizon"), {});
   std::vector<double> after_solve, rest;
   for (auto _ : state) {
     after_solve.clear();
@@ -353,7 +376,7 @@ void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& exam
     us.clear();
     installed = requested = 0;
     for (int cell = 0; cell < 5; ++cell) {
-      control::RecedingHorizonController rhc(s, TrackedPlan(example), o);
+      control::RecedingHorizonController rhc(s, TrackedPlan(example, "receding-horizon"), o);
       rhc.Reset(control::PlantContext(s));
       model::Plant plant(s, 8.0);
       plant.Reset(model::DrawPlantCell(s, 1, static_cast<std::uint64_t>(cell)), s.start_field);

@@ -186,7 +186,8 @@ void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
   constexpr int kControlled = 100;  // the re-planner re-plans every 100 ms: 100 cells, as in
                                     // control_bench
   const Scenario s = Example(example);
-  const planners::PlanResult plan = planners::Plan(control::TrackingScenario(s));
+  const planners::PlanResult plan =
+      planners::Plan(control::TrackingScenario(s, control::DefaultReserve("receding-horizon")));
   const std::vector<control::PerfectKnowledgeResult>& oracle = OracleOf(example);
   std::vector<control::CellRecord> controlled;
   for (auto _ : state) {

@@ -43,7 +43,10 @@ int main(int argc, char** argv) {
   try {
     const model::Scenario scenario = model::ReadScenarioFile(path);
     // Plan once, with room for the controller to correct a real cell.
-    const model::Scenario to_track = control::TrackingScenario(scenario);
+    // (The re-planner keeps back less of the turning authority than the tracker: it re-plans
+    // for the cell as estimated.)
+    const model::Scenario to_track = control::TrackingScenario(
+        scenario, receding ? control::ReplanningReserve() : control::TrackingReserve{});
     const planners::PlanResult plan = planners::Plan(to_track);
     if (!plan.summary.IsSuccess()) {
       std::printf("no plan: %s\n", plan.summary.message.c_str());

@@ -110,7 +110,11 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
                                controller + " --cells 2 --no-plot --trajectory-every 0 " + extra +
                                "--replan-period-ms 200 --out " + Path(controller));
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_NE(r.output.find("plan to track"), std::string::npos) << r.output;
+    // Each on its own default reserve: the re-planner keeps back less of the turning authority
+    // (it re-plans for the cell as estimated).
+    const std::string turn = controller == "tracking" ? "0.25" : "0.1";
+    EXPECT_NE(r.output.find("plan to track (turn reserve " + turn + ","), std::string::npos)
+        << r.output;
     const auto summary = nlohmann::json::parse(Read(Path(controller) + "/summary.json"));
     EXPECT_EQ(summary["controller"], controller);
     // The tracked plan keeps a reserve, so it is longer than the nominal one.

@@ -68,6 +68,14 @@ model::FieldSchedule TrackingPlan(const Scenario& s) {
   return plan.schedule;
 }
 
+// The plan the re-planner starts from: on its own reserve (ReplanningReserve).
+model::FieldSchedule ReplanningPlan(const Scenario& s) {
+  const planners::PlanResult plan =
+      planners::Plan(TrackingScenario(s, ReplanningReserve()), planners::PlanOptions{});
+  EXPECT_TRUE(plan.summary.IsSuccess()) << plan.summary.message;
+  return plan.schedule;
+}
+
 ControllerFactory Tracking(const Scenario& s, const model::FieldSchedule& plan) {
   TrackingController::Options o;
   o.plan_cell = TrackingScenario(s).cell;
@@ -692,7 +700,7 @@ ControllerFactory Receding(const Scenario& s, const model::FieldSchedule& plan,
 // threads.
 TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
   const Scenario s = Example("turn90");
-  const model::FieldSchedule plan = TrackingPlan(s);
+  const model::FieldSchedule plan = ReplanningPlan(s);
   RecedingHorizonController::Options o;
   RecedingHorizonController rhc(s, plan, o);
   rhc.Reset(ContextFor(s));
@@ -741,7 +749,7 @@ TEST(RecedingHorizonController, SplicesWithinTheRateLimitAndIsDeterministic) {
 TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheReferenceCondition) {
   for (const char* name : {"straight", "turn90", "wall"}) {
     const Scenario s = Example(name);
-    const model::FieldSchedule plan = TrackingPlan(s);
+    const model::FieldSchedule plan = ReplanningPlan(s);
     ClosedLoopOptions run;
     run.cells = 20;
     run.seed = 7;
@@ -751,7 +759,7 @@ TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheRefere
   }
   // One cell by hand: the plan it follows at the end was made with the sway.
   const Scenario s = Example("straight");
-  RecedingHorizonController rhc(s, TrackingPlan(s), {});
+  RecedingHorizonController rhc(s, ReplanningPlan(s), {});
   rhc.Reset(ContextFor(s));
   model::Plant plant(s, 5.0);
   plant.Reset(model::DrawPlantCell(s, 7, 0), s.start_field);
@@ -766,22 +774,60 @@ TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheRefere
   EXPECT_GT(largest_sway, 0.5);
 }
 
+// Cell `index` 0 of seed `seed` under `rhc` for up to `ticks` ticks (or until it is judged);
+// the controller's counters.
+RecedingHorizonController::Counters RunTicks(const Scenario& s, RecedingHorizonController& rhc,
+                                             int seed, int ticks) {
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, ticks * 1e-3 + 1.0);
+  plant.Reset(model::DrawPlantCell(s, seed, 0), s.start_field);
+  for (int k = 0; k < ticks && plant.status() == model::Plant::Status::kRunning; ++k) {
+    const FieldVector e = rhc.Update(PlantMeasurement(plant));
+    rhc.BackgroundWork();
+    plant.Step(e);
+  }
+  return rhc.counters();
+}
+
+// Every failed re-plan that stopped at the iteration cap is counted as such, and every solve
+// that found no warm start (neither the previous solution nor the first plan reaches the
+// window's first waypoint when re-simulated from the request) as cold. A first "plan" that
+// swims the other way never reaches it, and a budget of one iteration converges nothing, so
+// there is never a previous solution: every solve is cold and stops at the cap.
+TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationCap) {
+  const Scenario s = Example("straight");
+  const FieldVector away(-3e2, 0.0);  // 3 V/cm toward −X: the cell turns round and swims off
+  const model::FieldSchedule plan({{0.0, away}, {1.0, away}});
+  RecedingHorizonController::Options o;
+  o.max_iterations = 1;
+  auto run = [&s](RecedingHorizonController& rhc) { return RunTicks(s, rhc, 3, 800); };
+  RecedingHorizonController rhc(s, plan, o);
+  const auto c = run(rhc);
+  ASSERT_GT(c.requested, 2);
+  EXPECT_EQ(c.installed, 0);
+  EXPECT_EQ(c.failed, c.requested);  // each request solved in the BackgroundWork after it
+  EXPECT_EQ(c.iteration_limit, c.failed);
+  EXPECT_EQ(c.cold_started, c.failed);
+
+  // The same cell from the real first plan with the default budget: solves converge and are
+  // installed; the failures at the cap are among the failures, and every request is accounted
+  // for once (or still pending).
+  RecedingHorizonController good(s, ReplanningPlan(s), RecedingHorizonController::Options{});
+  const auto g = run(good);
+  EXPECT_GT(g.installed, 0);
+  EXPECT_LE(g.iteration_limit, g.failed);
+  EXPECT_LE(g.cold_started, g.requested);
+  EXPECT_LE(g.requested - (g.installed + g.failed + g.stale + g.worse), 1);
+}
+
 // A result that arrives later than max_age after its request is refused, and counted.
 TEST(RecedingHorizonController, RefusesAStaleReplan) {
   const Scenario s = Example("turn90");
   RecedingHorizonController::Options o;
   o.latency = 0.5;
   o.max_age = 0.3;
-  RecedingHorizonController rhc(s, TrackingPlan(s), o);
-  rhc.Reset(ContextFor(s));
-  model::Plant plant(s, 8.0);
-  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
-  for (int k = 0; k < 3000 && plant.status() == model::Plant::Status::kRunning; ++k) {
-    const FieldVector e = rhc.Update(PlantMeasurement(plant));
-    rhc.BackgroundWork();
-    plant.Step(e);
-  }
-  const auto c = rhc.counters();
+  RecedingHorizonController rhc(s, ReplanningPlan(s), o);
+  const auto c = RunTicks(s, rhc, 2, 3000);
   EXPECT_EQ(c.installed, 0);
   EXPECT_GT(c.stale, 0);
 }
@@ -813,7 +859,7 @@ std::pair<double, double> RunCell(const Scenario& s, RecedingHorizonController& 
 TEST(RecedingHorizonController, AsksForAPlanOnlyFromAFieldWithinThePlansBounds) {
   const Scenario s = Example("zigzag5");
   RecedingHorizonController::Options o;
-  RecedingHorizonController rhc(s, TrackingPlan(s), o);
+  RecedingHorizonController rhc(s, ReplanningPlan(s), o);
   const Scenario planned = TrackingScenario(s, o.reserve);
   long deferred = 0, requested = 0;
   for (int index = 0; index < 3; ++index) {
@@ -831,7 +877,7 @@ TEST(RecedingHorizonController, AsksForAPlanOnlyFromAFieldWithinThePlansBounds) 
 // being followed is refused and counted; with max_delay = inf nothing is.
 TEST(RecedingHorizonController, RefusesAReplanThatArrivesLaterThanThePlanItWouldReplace) {
   const Scenario s = Example("turn90");
-  const model::FieldSchedule plan = TrackingPlan(s);
+  const model::FieldSchedule plan = ReplanningPlan(s);
   RecedingHorizonController::Options strict;
   strict.max_delay = 0.0;
   RecedingHorizonController::Options never = strict;
@@ -854,7 +900,7 @@ TEST(RecedingHorizonController, RefusesAReplanThatArrivesLaterThanThePlanItWould
 
 TEST(RecedingHorizonController, UpdateNeitherAllocatesNorThrows) {
   const Scenario s = Example("turn90");
-  RecedingHorizonController rhc(s, TrackingPlan(s), RecedingHorizonController::Options{});
+  RecedingHorizonController rhc(s, ReplanningPlan(s), RecedingHorizonController::Options{});
   rhc.Reset(ContextFor(s));
   model::Plant plant(s, 8.0);
   plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
@@ -877,7 +923,7 @@ TEST(RecedingHorizonController, ThreadedModeInstallsPlansWithoutBlockingUpdate) 
   o.threaded = true;
   o.deadline = 0.5;  // generous: the test machine is shared
   o.max_age = 1.0;
-  RecedingHorizonController rhc(s, TrackingPlan(s), o);
+  RecedingHorizonController rhc(s, ReplanningPlan(s), o);
   rhc.Reset(ContextFor(s));
   model::Plant plant(s, 8.0);
   plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);

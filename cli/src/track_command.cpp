@@ -196,9 +196,9 @@ int RunTrack(const TrackFlags& o) {
   }
   // The plan a tracker follows keeps a reserve (tracking.hpp); when the planner cannot find one
   // with the default reserve, half of it, then none.
-  control::TrackingReserve reserve;
+  control::TrackingReserve reserve = control::DefaultReserve(o.controller);
   if (tracked && !schedule) {
-    control::TrackingReserve full;
+    control::TrackingReserve full = control::DefaultReserve(o.controller);
     if (o.reserve_clearance_um >= 0.0) full.clearance = o.reserve_clearance_um * 1e-6;
     if (o.reserve_turn >= 0.0) full.turn_reserve = o.reserve_turn;
     if (o.reserve_waypoint >= 0.0) full.waypoint_fraction = o.reserve_waypoint;
@@ -372,7 +372,7 @@ Command AddTrackCommand(CLI::App& parent) {
                   "[um] (default 25)");
   app->add_option("--reserve-turn", o->reserve_turn,
                   "tracking, receding-horizon: share of the turning authority the plan keeps "
-                  "back (default 0.25)");
+                  "back (default 0.25; receding-horizon 0.1)");
   app->add_option("--reserve-waypoint", o->reserve_waypoint,
                   "tracking, receding-horizon: the plan reaches waypoints within this fraction "
                   "of their radius (default 0.5)");

@@ -12,11 +12,16 @@ bool IsControllerName(const std::string& name) {
   return name == "open-loop" || name == "point" || name == "tracking" || name == "receding-horizon";
 }
 
+TrackingReserve DefaultReserve(const std::string& controller) {
+  return controller == "receding-horizon" ? ReplanningReserve() : TrackingReserve{};
+}
+
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
-                                        const TrackingReserve& reserve, double replan_period,
-                                        bool plan_with_sway, double judge_margin_sigmas,
-                                        bool return_to_missed, bool plan_with_estimated_cell) {
+                                        const std::optional<TrackingReserve>& given_reserve,
+                                        double replan_period, bool plan_with_sway,
+                                        double judge_margin_sigmas, bool return_to_missed,
+                                        bool plan_with_estimated_cell) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -26,6 +31,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
     return [] { return std::make_unique<PointAtWaypointController>(); };
   }
   if (schedule == nullptr) throw std::invalid_argument("controller " + name + ": no plan given");
+  const TrackingReserve reserve = given_reserve.value_or(DefaultReserve(name));
   if (name == "open-loop") {
     return [schedule] { return std::make_unique<OpenLoopController>(*schedule); };
   }

@@ -21,6 +21,17 @@ TrackingController::Options WithPlanCell(TrackingController::Options o,
 }
 }  // namespace
 
+TrackingReserve ReplanningReserve() {
+  TrackingReserve r;
+  // Measured when chosen (the receding-horizon controller, seed 1, the reference condition;
+  // 50 cells of straight, turn90, the U-turn and the zigzag, 100 of the obstacle and the wall):
+  // 0.25 → 0.1 took the medians from 1.83 / 1.92 / 1.72 / 1.17 / 1.38× the nominal plan to
+  // 1.68 / 1.58 / 1.50 / 1.10 / 1.18× (turn90, U-turn, zigzag, obstacle, wall) with as many
+  // cells through (± 1); 0.05 and 0 lost cells on straight and at the obstacle (89–90 of 100).
+  r.turn_reserve = 0.1;
+  return r;
+}
+
 void RecedingHorizonController::Options::Validate() const {
   auto fail = [](const std::string& what) {
     throw std::invalid_argument("receding-horizon controller: " + what);
@@ -83,6 +94,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   state_.store(kIdle);
   next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
+  cold_started_ = iteration_limit_ = 0;
   deferred_ = 0;
   replanned_ = false;
   swaying_asked_ = false;
@@ -104,8 +116,8 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
 }
 
 RecedingHorizonController::Counters RecedingHorizonController::counters() const {
-  return {requested_.load(), installed_.load(), failed_.load(),
-          stale_.load(),     worse_.load(),     deferred_.load()};
+  return {requested_.load(), installed_.load(), failed_.load(),       stale_.load(),
+          worse_.load(),     deferred_.load(),  cold_started_.load(), iteration_limit_.load()};
 }
 
 void RecedingHorizonController::Solve(bool threaded) noexcept {
@@ -130,8 +142,13 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
       budget.cancel = &stop_;
     }
     const auto result = problem_->Solve(start, ahead_, budget);
+    if (!result.summary.warm_started) ++cold_started_;
     if (!result.summary.IsSuccess()) {
       ++failed_;
+      if (result.summary.termination ==
+          optimal_control::ReplanningProblem::Summary::Termination::kIterationLimit) {
+        ++iteration_limit_;
+      }
       state_.store(kIdle, std::memory_order_release);
       return;
     }

@@ -203,7 +203,8 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   if (schedule_a) schedule = ToSchedule(*schedule_a);
   py::gil_scoped_release release;
   const bool tracked = controller == "tracking" || controller == "receding-horizon";
-  const model::Scenario planning = tracked ? control::TrackingScenario(scenario) : scenario;
+  const model::Scenario planning =
+      tracked ? control::TrackingScenario(scenario, control::DefaultReserve(controller)) : scenario;
   if (!schedule && controller != "point") {
     const planners::PlanResult plan = planners::Plan(planning);
     if (!plan.summary.IsSuccess()) {
@@ -212,9 +213,8 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
     }
     schedule = plan.schedule;
   }
-  const control::ControllerFactory factory =
-      control::MakeControllerFactory(controller, scenario, schedule ? &*schedule : nullptr,
-                                     control::TrackingReserve{}, replan_period_ms * 1e-3);
+  const control::ControllerFactory factory = control::MakeControllerFactory(
+      controller, scenario, schedule ? &*schedule : nullptr, std::nullopt, replan_period_ms * 1e-3);
   const control::ClosedLoopSummary s = control::RunClosedLoop(scenario, factory, options);
   py::gil_scoped_acquire acquire;
   py::dict out;

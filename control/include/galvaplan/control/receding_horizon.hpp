@@ -59,6 +59,14 @@
 
 namespace galvaplan::control {
 
+/// The reserve the receding-horizon controller plans with by default (its first plan and every
+/// re-plan): TrackingReserve's, with a turn reserve of 0.1 instead of 0.25. The re-plans are
+/// made for the cell as estimated (its torque scale k_τ), so the turning authority held back
+/// has to cover the sway and the estimate's error, not the cell's own mismatch; at 0.25 the
+/// re-planner's turns are a third slower than the cell can turn, which is most of its medians on
+/// turn90 and the U-turn (docs/control.md, "The turn reserve").
+TrackingReserve ReplanningReserve();
+
 class RecedingHorizonController final : public Controller {
  public:
   struct Options {
@@ -83,7 +91,7 @@ class RecedingHorizonController final : public Controller {
     bool plan_with_estimated_cell = true;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
-    TrackingReserve reserve;
+    TrackingReserve reserve = ReplanningReserve();
     optimal_control::ReplanningProblem::Options replanning;
     /// Throws std::invalid_argument naming the option when invalid.
     void Validate() const;
@@ -96,6 +104,10 @@ class RecedingHorizonController final : public Controller {
     long stale = 0;      ///< refused on arrival: too old, or its waypoint passed meanwhile
     long worse = 0;      ///< refused on arrival: later than the plan followed (max_delay)
     long deferred = 0;  ///< ticks a due request waited for the field to be within the plans' bounds
+    /// Solves that started from the default guess: neither the previous solution nor the first
+    /// plan, shifted to the request and re-simulated from it, reached the window's first waypoint.
+    long cold_started = 0;
+    long iteration_limit = 0;  ///< of `failed`: stopped at max_iterations
   };
 
   /// Keeps a reference to `scenario` (which must outlive the controller) and a copy of the first
@@ -144,7 +156,7 @@ class RecedingHorizonController final : public Controller {
   double ready_at_ = 0.0;
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
-  std::atomic<long> deferred_{0};
+  std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0};
   bool replanned_ = false;                     // the tracker follows a re-plan (not the first plan)
   std::optional<model::SwayParameters> sway_;  // the context's (its phase unknown)
   bool swaying_asked_ = false;                 // the last request was for a plan with the sway
