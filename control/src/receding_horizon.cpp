@@ -27,7 +27,9 @@ TrackingReserve ReplanningReserve() {
   // 50 cells of straight, turn90, the U-turn and the zigzag, 100 of the obstacle and the wall):
   // 0.25 → 0.1 took the medians from 1.83 / 1.92 / 1.72 / 1.17 / 1.38× the nominal plan to
   // 1.68 / 1.58 / 1.50 / 1.10 / 1.18× (turn90, U-turn, zigzag, obstacle, wall) with as many
-  // cells through (± 1); 0.05 and 0 lost cells on straight and at the obstacle (89–90 of 100).
+  // cells through (± 1; the channel 22 of 50 against 24); 0.05 and 0 lost cells on straight and
+  // at the obstacle (89–90 of 100). The tracker keeps 0.25: at 0.1 it lost 16 of 200 obstacle
+  // cells (docs/control.md, "The turn reserve").
   r.turn_reserve = 0.1;
   return r;
 }

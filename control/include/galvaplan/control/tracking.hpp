@@ -98,7 +98,8 @@ struct TrackingReserve {
   double clearance = 25e-6;
   /// Share of the cell's turning authority the plan may not use (its rotational drag is
   /// planned × 1 / (1 − turn_reserve)): the sway and a weaker cell need it. Swimming speed is
-  /// unchanged.
+  /// unchanged. (The receding-horizon controller, which re-plans for the cell as estimated,
+  /// keeps 0.1 by default: ReplanningReserve, receding_horizon.hpp.)
   double turn_reserve = 0.25;
   /// Share of the field's rate limit the plan may not use.
   double rate_reserve = 0.3;
