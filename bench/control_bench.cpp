@@ -15,26 +15,30 @@
 // reference condition with one perturbation pushed (camera30, latency50, mismatch20, lag300,
 // sway1.5): success, median, and the failures by kind.
 // BM_RandomChains/<controller>: the reference condition on 40 seeded random three-waypoint chains
-// (random_chains.hpp; receding-horizon-nominal-cell: the re-planner for the nominal cell,
-// plan_with_estimated_cell off), 200 cells each (receding-horizon: 10 each), a deadline of 10× the
-// chain's nominal plan, pooled: success, ci_low, ci_high (Wilson 95 % over all cells), worst_chain
-// (the lowest chain's success), median_ratio (over chains, of each chain's median completion over
-// its nominal plan), plan_failed (chains with no nominal plan, or no plan to follow on either
-// controller's reserve: left out for every controller), relaxed (chains whose plan to follow —
-// on the controller's default reserve, control::DefaultReserve — needed a smaller one,
-// control::RelaxedReserves, as galvaplan track does). Each chain's result goes to stderr as it
-// completes.
+// (random_chains.hpp; receding-horizon-nominal-cell: the re-planner for the nominal cell on the
+// tracker's reserve, plan_with_estimated_cell off and a turn reserve of 0.25), 200 cells each
+// (receding-horizon: 10 each), a deadline of 10× the chain's nominal plan, pooled: success,
+// ci_low, ci_high (Wilson 95 % over all cells), worst_chain (the lowest chain's success),
+// median_ratio (over chains, of each chain's median completion over its nominal plan),
+// plan_failed (chains with no nominal plan, or no plan to follow on either controller's reserve:
+// left out for every controller), relaxed (chains whose plan to follow — on the controller's
+// default reserve, control::DefaultReserve — needed a smaller one, control::RelaxedReserves, as
+// galvaplan track does). Each chain's result goes to stderr as it completes.
+//
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
 // same core (its share: after_solve_share); rest_p99_us over the others.
+//
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
 // millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
 // max_us, and the share of re-plans installed (installed_share).
+//
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
 // the schedule integrator's Monte Carlo (model/monte_carlo.hpp) on the same cells at the same
 // 1 ms step, in the same run.
+//
 // Run: build/bench/control_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -265,7 +269,8 @@ const std::vector<Chain>& Chains() {
 }
 
 void BM_RandomChains(benchmark::State& state, const std::string& label) {
-  // "receding-horizon-nominal-cell": the re-planner planning for the nominal cell.
+  // "receding-horizon-nominal-cell": the re-planner planning for the nominal cell, on the
+  // tracker's reserve.
   const bool nominal_cell = label == "receding-horizon-nominal-cell";
   const std::string controller = nominal_cell ? "receding-horizon" : label;
   const bool tracked = controller == "tracking" || controller == "receding-horizon";
@@ -282,7 +287,10 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
         ++plan_failed;
         continue;
       }
-      const FollowedPlan& followed = controller == "receding-horizon" ? c.replanning : c.tracked;
+      // The re-planner for the nominal cell keeps the tracker's reserve too: the configuration
+      // before either of its last two defaults.
+      const FollowedPlan& followed =
+          controller == "receding-horizon" && !nominal_cell ? c.replanning : c.tracked;
       relaxed += tracked && followed.relaxed ? 1 : 0;
       const model::FieldSchedule* plan = controller == "point" ? nullptr
                                          : tracked             ? &followed.schedule
