@@ -63,7 +63,7 @@ namespace galvaplan::control {
 /// re-plan): TrackingReserve's, with a turn reserve of 0.1 instead of 0.25. The re-plans are
 /// made for the cell as estimated (its torque scale k_τ), so the turning authority held back
 /// has to cover the sway and the estimate's error, not the cell's own mismatch; at 0.25 the
-/// re-planner's turns are a third slower than the cell can turn, which is most of its medians on
+/// re-planner's turns take a third longer than the cell needs, most of its medians' excess on
 /// turn90 and the U-turn (docs/control.md, "The turn reserve").
 TrackingReserve ReplanningReserve();
 
