@@ -62,18 +62,16 @@ ControlContext ContextFor(const Scenario& s) {
 }
 
 // The plan a tracker follows: planned on TrackingScenario (which the tests check is plannable).
-model::FieldSchedule TrackingPlan(const Scenario& s) {
-  const planners::PlanResult plan = planners::Plan(TrackingScenario(s), planners::PlanOptions{});
+model::FieldSchedule TrackingPlan(const Scenario& s, const TrackingReserve& reserve = {}) {
+  const planners::PlanResult plan =
+      planners::Plan(TrackingScenario(s, reserve), planners::PlanOptions{});
   EXPECT_TRUE(plan.summary.IsSuccess()) << plan.summary.message;
   return plan.schedule;
 }
 
 // The plan the re-planner starts from: on its own reserve (ReplanningReserve).
 model::FieldSchedule ReplanningPlan(const Scenario& s) {
-  const planners::PlanResult plan =
-      planners::Plan(TrackingScenario(s, ReplanningReserve()), planners::PlanOptions{});
-  EXPECT_TRUE(plan.summary.IsSuccess()) << plan.summary.message;
-  return plan.schedule;
+  return TrackingPlan(s, ReplanningReserve());
 }
 
 ControllerFactory Tracking(const Scenario& s, const model::FieldSchedule& plan) {
@@ -774,8 +772,8 @@ TEST(RecedingHorizonController, ReachesTheWaypointsOfThreeExamplesUnderTheRefere
   EXPECT_GT(largest_sway, 0.5);
 }
 
-// Cell `index` 0 of seed `seed` under `rhc` for up to `ticks` ticks (or until it is judged);
-// the controller's counters.
+// Cell 0 of seed `seed` under `rhc` for up to `ticks` ticks (or until it is judged); the
+// controller's counters.
 RecedingHorizonController::Counters RunTicks(const Scenario& s, RecedingHorizonController& rhc,
                                              int seed, int ticks) {
   rhc.Reset(ContextFor(s));
@@ -800,9 +798,8 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   const model::FieldSchedule plan({{0.0, away}, {1.0, away}});
   RecedingHorizonController::Options o;
   o.max_iterations = 1;
-  auto run = [&s](RecedingHorizonController& rhc) { return RunTicks(s, rhc, 3, 800); };
   RecedingHorizonController rhc(s, plan, o);
-  const auto c = run(rhc);
+  const auto c = RunTicks(s, rhc, 3, 800);
   ASSERT_GT(c.requested, 2);
   EXPECT_EQ(c.installed, 0);
   EXPECT_EQ(c.failed, c.requested);  // each request solved in the BackgroundWork after it
@@ -813,7 +810,7 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   // installed; the failures at the cap are among the failures, and every request is accounted
   // for once (or still pending).
   RecedingHorizonController good(s, ReplanningPlan(s), RecedingHorizonController::Options{});
-  const auto g = run(good);
+  const auto g = RunTicks(s, good, 3, 800);
   EXPECT_GT(g.installed, 0);
   EXPECT_LE(g.iteration_limit, g.failed);
   EXPECT_LE(g.cold_started, g.requested);
