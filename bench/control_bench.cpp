@@ -287,10 +287,13 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
         ++plan_failed;
         continue;
       }
-      // The re-planner for the nominal cell keeps the tracker's reserve too: the configuration
-      // before either of its last two defaults.
+      // The re-planner for the nominal cell keeps the tracker's reserve too (and so neither its
+      // own reserve nor its torque margin, which are for the cell as estimated).
       const FollowedPlan& followed =
           controller == "receding-horizon" && !nominal_cell ? c.replanning : c.tracked;
+      control::ControllerSettings settings;
+      settings.reserve = followed.reserve;
+      settings.plan_with_estimated_cell = !nominal_cell;
       relaxed += tracked && followed.relaxed ? 1 : 0;
       const model::FieldSchedule* plan = controller == "point" ? nullptr
                                          : tracked             ? &followed.schedule
@@ -299,10 +302,7 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
       // max_duration_s, the zigzag's 40 s, would spend most of the run on such cells).
       o.timeout = 10.0 * c.nominal.Duration();
       const control::ClosedLoopSummary s = control::RunClosedLoop(
-          c.scenario,
-          control::MakeControllerFactory(controller, c.scenario, plan, followed.reserve, 0.1, true,
-                                         0.0, true, /*plan_with_estimated_cell=*/!nominal_cell),
-          o);
+          c.scenario, control::MakeControllerFactory(controller, c.scenario, plan, settings), o);
       cells += s.cells;
       succeeded += s.succeeded;
       worst = std::min(worst, s.success_fraction);

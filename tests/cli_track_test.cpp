@@ -206,29 +206,32 @@ TEST_P(CliBadTrack, ExitsTwoNamesTheProblemAndWritesNothing) {
 
 INSTANTIATE_TEST_SUITE_P(
     Flags, CliBadTrack,
-    ::testing::Values(BadTrack{"UnknownController", "--controller pid", "--controller must be"},
-                      BadTrack{"ZeroCells", "--cells 0", "--cells must be in"},
-                      BadTrack{"NegativeCamera", "--camera-hz -5", "plant.camera_hz (--camera-hz)"},
-                      BadTrack{"NaNNoise", "--position-noise-um nan", "plant.position_noise_um"},
-                      BadTrack{"CameraFasterThanElectrodes", "--camera-hz 2000",
-                               "cannot be faster than the electrodes"},
-                      BadTrack{"BadSway", "--sway spiral", "--sway must be paper or none"},
-                      BadTrack{"ScheduleForPoint",
-                               "--controller point --schedule " GALVAPLAN_SOURCE_DIR
-                               "/examples/schedules/straight.csv",
-                               "--schedule is for --controller open-loop, tracking or"},
-                      BadTrack{"BadReserve", "--controller tracking --reserve-turn 2",
-                               "--reserve-*: tracking reserve: turn_reserve"},
-                      BadTrack{"ZeroReplanPeriod",
-                               "--controller receding-horizon "
-                               "--replan-period-ms 0",
-                               "--replan-period-ms must be in"},
-                      BadTrack{"NegativeJudgeMargin",
-                               "--controller tracking --judge-margin-sigmas -1",
-                               "--judge-margin-sigmas must be in"},
-                      BadTrack{"MissingSchedule",
-                               "--controller open-loop --schedule /nonexistent.csv",
-                               "/nonexistent.csv"}),
+    ::testing::Values(
+        BadTrack{"UnknownController", "--controller pid", "--controller must be"},
+        BadTrack{"ZeroCells", "--cells 0", "--cells must be in"},
+        BadTrack{"NegativeCamera", "--camera-hz -5", "plant.camera_hz (--camera-hz)"},
+        BadTrack{"NaNNoise", "--position-noise-um nan", "plant.position_noise_um"},
+        BadTrack{"CameraFasterThanElectrodes", "--camera-hz 2000",
+                 "cannot be faster than the electrodes"},
+        BadTrack{"BadSway", "--sway spiral", "--sway must be paper or none"},
+        BadTrack{"ScheduleForPoint",
+                 "--controller point --schedule " GALVAPLAN_SOURCE_DIR
+                 "/examples/schedules/straight.csv",
+                 "--schedule is for --controller open-loop, tracking or"},
+        BadTrack{"BadReserve", "--controller tracking --reserve-turn 2",
+                 "--reserve-*: tracking reserve: turn_reserve"},
+        BadTrack{"ZeroReplanPeriod",
+                 "--controller receding-horizon "
+                 "--replan-period-ms 0",
+                 "--replan-period-ms must be in"},
+        BadTrack{"NegativeJudgeMargin", "--controller tracking --judge-margin-sigmas -1",
+                 "--judge-margin-sigmas must be in"},
+        BadTrack{"NegativeTorqueMargin", "--controller receding-horizon --torque-margin -1",
+                 "--torque-margin must be in"},
+        BadTrack{"NaNTorquePrior", "--controller tracking --torque-prior-sigma nan",
+                 "--torque-prior-sigma must be in"},
+        BadTrack{"MissingSchedule", "--controller open-loop --schedule /nonexistent.csv",
+                 "/nonexistent.csv"}),
     [](const ::testing::TestParamInfo<BadTrack>& p) { return std::string(p.param.name); });
 
 }  // namespace

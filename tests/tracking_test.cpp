@@ -145,6 +145,79 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
   EXPECT_GE(good, 18);
 }
 
+// The estimator's priors on k_v and k_τ are the spread of the cells the reference condition
+// draws (±10 % on β, f0n, 2L, 2R), measured here independently: each drawn cell's speed and
+// turn rate over the nominal cell's, under 3 V/cm at field angles of 10–60° off the axis (where
+// the plans keep the field). The turn ratio spreads twice as wide as the speed ratio, because
+// the torque and the rotational drag both depend on the shape.
+TEST(StateEstimator, ItsScalePriorsAreTheSpreadOfTheDrawnCells) {
+  const Scenario s = Example("obstacle");
+  ASSERT_EQ(s.plant.mismatch_fraction, 0.1);
+  const model::OverdampedDynamics nominal(s.cell);
+  constexpr int kCells = 2000;
+  // A prior within a quarter of the spread either way: the standard deviation's sampling error
+  // at 2000 cells is ~1.6 %, so this fails only for a prior that is not the spread.
+  constexpr double kPriorTolerance = 0.25;
+  const StateEstimator::Options o;
+  for (const double degrees : {10.0, 30.0, 60.0}) {
+    const double a = degrees * kPi / 180;
+    const FieldVector field = 300.0 * FieldVector(std::cos(a), std::sin(a));
+    const auto n = nominal.Rates(0.0, field);
+    double sv = 0, svv = 0, st = 0, stt = 0;
+    for (int i = 0; i < kCells; ++i) {
+      const model::OverdampedDynamics cell(model::DrawPlantCell(s, 1, i).cell);
+      const auto r = cell.Rates(0.0, field);
+      const double kv = r.head<2>().norm() / n.head<2>().norm(), kt = r[2] / n[2];
+      sv += kv, svv += kv * kv, st += kt, stt += kt * kt;
+    }
+    const double sd_v = std::sqrt((svv - sv * sv / kCells) / (kCells - 1));
+    const double sd_t = std::sqrt((stt - st * st / kCells) / (kCells - 1));
+    EXPECT_NEAR(o.speed_scale_sigma / sd_v, 1.0, kPriorTolerance) << degrees << "°: " << sd_v;
+    EXPECT_NEAR(o.torque_scale_sigma / sd_t, 1.0, kPriorTolerance) << degrees << "°: " << sd_t;
+  }
+}
+
+// The estimate's σ of k_τ starts at the prior and shrinks as the frames of a turning cell come
+// in, and it covers the error: 20 mismatched cells without sway chase a field that turns at
+// 2 rad/s (each settles at its own lag behind it, where the torque balances the drag), and at
+// 2 s each estimate of k_τ is within 3 σ of the cell's true turn ratio at its lag.
+TEST(StateEstimator, LearnsTheTorqueScaleAndKnowsItsError) {
+  const Scenario s = Example("straight", "plant: {sway: none}\n");
+  const model::OverdampedDynamics nominal(s.cell);
+  const StateEstimator::Options o;
+  constexpr int kCells = 20;
+  // The σ after 2 s: below a quarter of the prior (the turning frames pin k_τ to about a tenth
+  // of it; the random walk alone would widen it).
+  constexpr double kShrink = 0.25;
+  constexpr double kConsistency = 3.0;  // a Gaussian error beyond 3 σ: 0.3 % of cells
+  int covered = 0;
+  for (int i = 0; i < kCells; ++i) {
+    const model::PlantCell drawn = model::DrawPlantCell(s, 1, static_cast<std::uint64_t>(i));
+    const model::OverdampedDynamics truth(drawn.cell);
+    model::Plant plant(s, 3.0);
+    plant.Reset(drawn);
+    StateEstimator estimator;
+    estimator.Reset(ContextFor(s), o);
+    double first_sigma = kNaN;
+    FieldVector field = FieldVector::Zero();
+    for (int k = 0; k < 2000; ++k) {
+      const StateEstimate& e = estimator.Update(PlantMeasurement(plant));
+      if (e.valid && std::isnan(first_sigma)) first_sigma = e.torque_scale_sigma;
+      const double angle = s.start.heading + 1.0 + 2.0 * plant.time();
+      field = 400.0 * FieldVector(std::cos(angle), std::sin(angle));
+      estimator.Applied(field);
+      plant.Step(field);
+    }
+    const StateEstimate& e = estimator.estimate();
+    const double heading = plant.state()[model::FullDynamics::kHeading];
+    const double true_scale = truth.Rates(heading, field)[2] / nominal.Rates(heading, field)[2];
+    EXPECT_NEAR(first_sigma, o.torque_scale_sigma, 0.01 * o.torque_scale_sigma) << "cell " << i;
+    EXPECT_LT(e.torque_scale_sigma, kShrink * o.torque_scale_sigma) << "cell " << i;
+    covered += std::abs(e.torque_scale - true_scale) < kConsistency * e.torque_scale_sigma;
+  }
+  EXPECT_GE(covered, kCells - 1);
+}
+
 // The estimator's two scales as a cell: at every heading and field the cell EstimatedCell gives
 // swims k_v times as fast and turns k_τ times as fast as the nominal one (the estimator's model,
 // Eqs. 8–9 scaled); scales past [0.5, 2] or not finite are clamped or ignored.
@@ -644,10 +717,11 @@ TEST(TrackingController, ReturnsToAWaypointTheCellPassedBy) {
   // The factory by name passes it to the tracker, alone or in the re-planner.
   const model::FieldSchedule& plan = p.plan;
   for (const bool on : {false, true}) {
-    auto tracking = MakeControllerFactory("tracking", p.scenario, &plan, {}, 0.1, true, 0.0, on)();
+    ControllerSettings settings;
+    settings.return_to_missed = on;
+    auto tracking = MakeControllerFactory("tracking", p.scenario, &plan, settings)();
     EXPECT_EQ(dynamic_cast<TrackingController&>(*tracking).options().return_to_missed, on);
-    auto receding =
-        MakeControllerFactory("receding-horizon", p.scenario, &plan, {}, 0.1, true, 0.0, on)();
+    auto receding = MakeControllerFactory("receding-horizon", p.scenario, &plan, settings)();
     EXPECT_EQ(
         dynamic_cast<RecedingHorizonController&>(*receding).tracker().options().return_to_missed,
         on);
@@ -686,6 +760,44 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   o = {};
   o.miss_time = 0.0;
   expect_named(o, "miss_time");
+  o = {};
+  o.estimator.torque_scale_sigma = kNaN;
+  expect_named(o, "torque_scale_sigma");
+  o = {};
+  o.estimator.speed_scale_sigma = 1.5;
+  expect_named(o, "speed_scale_sigma");
+  RecedingHorizonController::Options r;
+  r.torque_margin = -1.0;
+  EXPECT_THROW(
+      {
+        try {
+          r.Validate();
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("torque_margin"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+}
+
+// A re-plan's cell turns as a cell m σ_τ weaker than the estimate would, and swims at k_v: the
+// estimate (k_v 1.1, k_τ 0.9, σ_τ 0.1) at margin 2 is the cell of k_τ 0.7; at 0 the estimate's.
+TEST(ReplanningCell, LowersTheTorqueScaleByTheMarginsStandardDeviations) {
+  const model::CellParameters nominal = model::CellParameters::TableOne();
+  StateEstimate e;
+  e.speed_scale = 1.1;
+  e.torque_scale = 0.9;
+  e.torque_scale_sigma = 0.1;
+  const model::OverdampedDynamics base(nominal);
+  const model::OverdampedDynamics cautious(ReplanningCell(nominal, e, 2.0));
+  const model::OverdampedDynamics estimated(ReplanningCell(nominal, e, 0.0));
+  constexpr double kRoundoff = 1e-12;  // products of the same closed forms
+  const FieldVector field(-120.0, 260.0);
+  const auto a = base.Rates(0.3, field), b = cautious.Rates(0.3, field),
+             c = estimated.Rates(0.3, field);
+  EXPECT_NEAR(b[2], 0.7 * a[2], kRoundoff * std::abs(a[2]));
+  EXPECT_NEAR(c[2], 0.9 * a[2], kRoundoff * std::abs(a[2]));
+  EXPECT_NEAR(b.head<2>().norm(), 1.1 * a.head<2>().norm(), kRoundoff * a.head<2>().norm());
 }
 
 ControllerFactory Receding(const Scenario& s, const model::FieldSchedule& plan,

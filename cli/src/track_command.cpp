@@ -47,6 +47,7 @@ struct TrackFlags {
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
   double judge_margin_sigmas = 0.0;
+  std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
   bool no_return_to_missed = false;
   bool no_estimated_cell = false;
   bool no_sway_planning = false;
@@ -169,6 +170,14 @@ int RunTrack(const TrackFlags& o) {
         o.judge_margin_sigmas <= 100.0)) {
     throw UsageError("--judge-margin-sigmas must be in [0, 100]");
   }
+  if (o.torque_margin &&
+      !(std::isfinite(*o.torque_margin) && *o.torque_margin >= 0.0 && *o.torque_margin <= 10.0)) {
+    throw UsageError("--torque-margin must be in [0, 10]");
+  }
+  if (o.torque_prior_sigma && !(std::isfinite(*o.torque_prior_sigma) &&
+                                *o.torque_prior_sigma >= 0.0 && *o.torque_prior_sigma < 1.0)) {
+    throw UsageError("--torque-prior-sigma must be in [0, 1)");
+  }
   Scenario scenario = LoadScenario(o.scenario);
   ApplyPlantFlags(o, scenario);
   StagedDirectory out(o.out);  // checked before any work
@@ -229,9 +238,17 @@ int RunTrack(const TrackFlags& o) {
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
 
+  control::ControllerSettings settings;
+  settings.reserve = reserve;
+  settings.replan_period = o.replan_period_ms * 1e-3;
+  settings.plan_with_sway = !o.no_sway_planning;
+  settings.plan_with_estimated_cell = !o.no_estimated_cell;
+  settings.torque_margin = o.torque_margin;
+  settings.judge_margin_sigmas = o.judge_margin_sigmas;
+  settings.return_to_missed = !o.no_return_to_missed;
+  settings.torque_scale_sigma = o.torque_prior_sigma;
   const control::ControllerFactory factory = control::MakeControllerFactory(
-      o.controller, scenario, schedule ? &*schedule : nullptr, reserve, o.replan_period_ms * 1e-3,
-      !o.no_sway_planning, o.judge_margin_sigmas, !o.no_return_to_missed, !o.no_estimated_cell);
+      o.controller, scenario, schedule ? &*schedule : nullptr, settings);
 
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
@@ -358,6 +375,12 @@ Command AddTrackCommand(CLI::App& parent) {
                   "tracking, receding-horizon: the controller's own judge passes a waypoint only "
                   "this many camera position sigmas inside its disc")
       ->capture_default_str();
+  app->add_option("--torque-margin", o->torque_margin,
+                  "receding-horizon: plan each re-plan for a cell this many standard deviations "
+                  "of the torque-scale estimate weaker than estimated (default 1.5)");
+  app->add_option("--torque-prior-sigma", o->torque_prior_sigma,
+                  "tracking, receding-horizon: the estimator's initial standard deviation of the "
+                  "cell's torque scale (default 0.22: the reference mismatch's spread)");
   app->add_flag("--no-return-to-missed", o->no_return_to_missed,
                 "tracking, receding-horizon: do not steer a cell back to a waypoint whose disc it "
                 "passed by");

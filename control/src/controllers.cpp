@@ -18,10 +18,7 @@ TrackingReserve DefaultReserve(const std::string& controller) {
 
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
-                                        const std::optional<TrackingReserve>& given_reserve,
-                                        double replan_period, bool plan_with_sway,
-                                        double judge_margin_sigmas, bool return_to_missed,
-                                        bool plan_with_estimated_cell) {
+                                        const ControllerSettings& settings) {
   if (!IsControllerName(name)) {
     throw std::invalid_argument(
         "controller must be open-loop, point, tracking or receding-horizon, got '" +
@@ -31,25 +28,29 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
     return [] { return std::make_unique<PointAtWaypointController>(); };
   }
   if (schedule == nullptr) throw std::invalid_argument("controller " + name + ": no plan given");
-  const TrackingReserve reserve = given_reserve.value_or(DefaultReserve(name));
+  const TrackingReserve reserve = settings.reserve.value_or(DefaultReserve(name));
   if (name == "open-loop") {
     return [schedule] { return std::make_unique<OpenLoopController>(*schedule); };
   }
+  TrackingController::Options tracking;
+  tracking.judge_margin_sigmas = settings.judge_margin_sigmas;
+  tracking.return_to_missed = settings.return_to_missed;
+  if (settings.torque_scale_sigma) {
+    tracking.estimator.torque_scale_sigma = *settings.torque_scale_sigma;
+  }
   if (name == "tracking") {
-    TrackingController::Options o;
-    o.plan_cell = TrackingScenario(scenario, reserve).cell;
-    o.judge_margin_sigmas = judge_margin_sigmas;
-    o.return_to_missed = return_to_missed;
-    o.Validate();
-    return [schedule, o] { return std::make_unique<TrackingController>(*schedule, o); };
+    tracking.plan_cell = TrackingScenario(scenario, reserve).cell;
+    tracking.Validate();
+    return
+        [schedule, tracking] { return std::make_unique<TrackingController>(*schedule, tracking); };
   }
   RecedingHorizonController::Options o;
-  o.replan_period = replan_period;
-  o.plan_with_sway = plan_with_sway;
-  o.plan_with_estimated_cell = plan_with_estimated_cell;
+  o.replan_period = settings.replan_period;
+  o.plan_with_sway = settings.plan_with_sway;
+  o.plan_with_estimated_cell = settings.plan_with_estimated_cell;
+  if (settings.torque_margin) o.torque_margin = *settings.torque_margin;
   o.reserve = reserve;
-  o.tracking.judge_margin_sigmas = judge_margin_sigmas;
-  o.tracking.return_to_missed = return_to_missed;
+  o.tracking = tracking;
   o.Validate();
   return [&scenario, schedule, o] {
     return std::make_unique<RecedingHorizonController>(scenario, *schedule, o);

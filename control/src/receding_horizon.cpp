@@ -34,6 +34,12 @@ TrackingReserve ReplanningReserve() {
   return r;
 }
 
+model::CellParameters ReplanningCell(const model::CellParameters& planning,
+                                     const StateEstimate& estimate, double torque_margin) noexcept {
+  return EstimatedCell(planning, estimate.speed_scale,
+                       estimate.torque_scale - torque_margin * estimate.torque_scale_sigma);
+}
+
 void RecedingHorizonController::Options::Validate() const {
   auto fail = [](const std::string& what) {
     throw std::invalid_argument("receding-horizon controller: " + what);
@@ -47,6 +53,9 @@ void RecedingHorizonController::Options::Validate() const {
   if (!PositiveFinite(max_age)) fail("max_age must be > 0 s");
   if (!(max_delay >= 0.0)) fail("max_delay must be >= 0 s (inf: never refuse)");
   if (!PositiveFinite(deadline)) fail("deadline must be > 0 s");
+  if (!(std::isfinite(torque_margin) && torque_margin >= 0.0 && torque_margin <= 10.0)) {
+    fail("torque_margin must be in [0, 10] standard deviations");
+  }
   tracking.Validate();
   reserve.Validate();
   if (const std::string e = replanning.ValidationError(); !e.empty()) fail(e);
@@ -231,7 +240,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     // The cell as estimated now (its speed and torque scales), so the plan is the path this cell
     // swims, not the nominal one's.
     request_.cell = options_.plan_with_estimated_cell
-                        ? EstimatedCell(planning_.cell, est.speed_scale, est.torque_scale)
+                        ? ReplanningCell(planning_.cell, est, options_.torque_margin)
                         : planning_.cell;
     request_.next_waypoint = tracker_.next_waypoint();
     const std::size_t last =

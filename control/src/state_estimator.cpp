@@ -44,8 +44,12 @@ void StateEstimator::Options::Validate() const {
   if (!PositiveFinite(angle_process)) fail("angle_process must be > 0");
   if (!PositiveFinite(phase_process)) fail("phase_process must be > 0");
   if (!PositiveFinite(scale_process)) fail("scale_process must be > 0");
-  if (!(std::isfinite(scale_sigma) && scale_sigma >= 0.0 && scale_sigma < 1.0)) {
-    fail("scale_sigma must be in [0, 1)");
+  if (!(std::isfinite(speed_scale_sigma) && speed_scale_sigma >= 0.0 && speed_scale_sigma < 1.0)) {
+    fail("speed_scale_sigma must be in [0, 1)");
+  }
+  if (!(std::isfinite(torque_scale_sigma) && torque_scale_sigma >= 0.0 &&
+        torque_scale_sigma < 1.0)) {
+    fail("torque_scale_sigma must be in [0, 1)");
   }
   if (!std::isfinite(start_heading_sigma)) fail("start_heading_sigma must be finite");
 }
@@ -199,8 +203,10 @@ void StateEstimator::StartBank(const Measurement& m) {
     f.covariance(kX, kX) = f.covariance(kY, kY) = sp * sp;
     f.covariance(kBody, kBody) = sa * sa;
     f.covariance(kPhase, kPhase) = sway_ ? (kPi / n) * (kPi / n) : 1e-12;
-    f.covariance(kSpeedScale, kSpeedScale) = f.covariance(kTorqueScale, kTorqueScale) =
-        std::max(options_.scale_sigma * options_.scale_sigma, 1e-12);
+    f.covariance(kSpeedScale, kSpeedScale) =
+        std::max(options_.speed_scale_sigma * options_.speed_scale_sigma, 1e-12);
+    f.covariance(kTorqueScale, kTorqueScale) =
+        std::max(options_.torque_scale_sigma * options_.torque_scale_sigma, 1e-12);
     f.log_likelihood = 0.0;
     if (prior && sway_) {
       const double u = omega_ * t + f.mean[kPhase];
@@ -250,6 +256,8 @@ void StateEstimator::Publish(long now_tick) {
   estimate_.sway_phase = s[kPhase];
   estimate_.speed_scale = s[kSpeedScale];
   estimate_.torque_scale = s[kTorqueScale];
+  estimate_.torque_scale_sigma =
+      std::sqrt(std::max(bank_[best_].covariance(kTorqueScale, kTorqueScale), 0.0));
   estimate_.acting_field = now_acting_;
   if (sway_) {
     const double u = omega_ * t + s[kPhase];

@@ -213,8 +213,10 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
     }
     schedule = plan.schedule;
   }
+  control::ControllerSettings settings;
+  settings.replan_period = replan_period_ms * 1e-3;
   const control::ControllerFactory factory = control::MakeControllerFactory(
-      controller, scenario, schedule ? &*schedule : nullptr, std::nullopt, replan_period_ms * 1e-3);
+      controller, scenario, schedule ? &*schedule : nullptr, settings);
   const control::ClosedLoopSummary s = control::RunClosedLoop(scenario, factory, options);
   py::gil_scoped_acquire acquire;
   py::dict out;

@@ -19,19 +19,28 @@ bool IsControllerName(const std::string& name);
 /// receding-horizon (it re-plans for the cell as estimated), TrackingReserve{} for the others.
 TrackingReserve DefaultReserve(const std::string& controller);
 
+/// What MakeControllerFactory passes on to the controller it makes; each field is the option of
+/// that name (empty optionals: the controller's own default). The tracker's options (the judge's
+/// margin, the return to a missed waypoint, the estimator's prior) apply to tracking and to the
+/// tracker inside receding-horizon; the rest to receding-horizon only.
+struct ControllerSettings {
+  /// The reserve the plan was made with (empty: DefaultReserve(name)).
+  std::optional<TrackingReserve> reserve;
+  double replan_period = 0.1;                ///< RecedingHorizonController::Options [s]
+  bool plan_with_sway = true;                ///< RecedingHorizonController::Options
+  bool plan_with_estimated_cell = true;      ///< RecedingHorizonController::Options
+  std::optional<double> torque_margin;       ///< RecedingHorizonController::Options [σ]
+  double judge_margin_sigmas = 0.0;          ///< TrackingController::Options
+  bool return_to_missed = true;              ///< TrackingController::Options
+  std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ
+};
+
 /// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and
-/// receding-horizon follow (made on TrackingScenario(scenario, reserve) for those two; empty
-/// `reserve`: DefaultReserve(name)); point ignores it. `plan_with_sway` and
-/// `plan_with_estimated_cell`: receding-horizon's options of those names; `judge_margin_sigmas` and
-/// `return_to_missed`: the tracker's (TrackingController::Options), for tracking and
-/// receding-horizon. `scenario` and `schedule` must outlive the controllers made. Throws
-/// std::invalid_argument for an unknown name, a missing schedule or invalid options.
+/// receding-horizon follow (made on TrackingScenario(scenario, reserve) for those two); point
+/// ignores it. `scenario` and `schedule` must outlive the controllers made. Throws
+/// std::invalid_argument for an unknown name, a missing schedule or invalid settings.
 ControllerFactory MakeControllerFactory(const std::string& name, const model::Scenario& scenario,
                                         const model::FieldSchedule* schedule,
-                                        const std::optional<TrackingReserve>& reserve = {},
-                                        double replan_period = 0.1, bool plan_with_sway = true,
-                                        double judge_margin_sigmas = 0.0,
-                                        bool return_to_missed = true,
-                                        bool plan_with_estimated_cell = true);
+                                        const ControllerSettings& settings = {});
 
 }  // namespace galvaplan::control

@@ -16,13 +16,17 @@
 // as estimated (plan_with_estimated_cell): the planning cell with the estimator's speed and
 // torque scales k_v, k_τ applied (f0n ← k_v f0n, δ ← δ k_v / k_τ: EstimatedCell,
 // state_estimator.hpp), so a slower or stiffer cell gets the path it can swim, not the nominal
-// cell's. A request falls due when the previous one is done; it
-// waits, tick by tick, while the field is outside the plans' magnitude bounds (the tracker swings
-// the field round through small magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can
-// start there). A converged, verified plan becomes a ReferencePath (tracking.hpp) and is handed
-// to the tracker by a pointer swap; the tracker's progress search then finds where the cell has
-// got to on it, and its field moves to the new plan's within the rate limit — every tick,
-// splices included, obeys the electrodes' limits by construction.
+// cell's — with the torque scale taken torque_margin of its standard deviations low,
+// k_τ − m σ_τ (ReplanningCell): while the estimate is young (σ_τ starts at the drawn cells'
+// spread, 0.22) a plan asks no more turning than a weak cell has, and as the frames pin k_τ
+// (σ_τ falls to ~0.02 within 2 s of turning) the plan comes to the cell's own. A request falls due
+// when the previous one is done; it waits, tick by tick, while the field is outside the plans'
+// magnitude bounds (the tracker swings the field round through small magnitudes, and no plan of
+// TrackingScenario's |E| ≥ 0.6 E_max can start there). A converged, verified plan becomes a
+// ReferencePath (tracking.hpp) and is handed to the tracker by a pointer swap; the tracker's
+// progress search then finds where the cell has got to on it, and its field moves to the new plan's
+// within the rate limit — every tick, splices included, obeys the electrodes' limits by
+// construction.
 //
 // Where the work runs.
 //  - Deterministic (the default; the closed-loop simulation): the solve runs in
@@ -67,6 +71,12 @@ namespace galvaplan::control {
 /// turn90 and the U-turn (docs/control.md, "The turn reserve").
 TrackingReserve ReplanningReserve();
 
+/// The cell a re-plan is made for: EstimatedCell(planning, k_v, k_τ − torque_margin σ_τ) of the
+/// estimate (its speed scale, and its torque scale lowered by that many of its standard
+/// deviations; EstimatedCell clamps the scales to [0.5, 2]).
+model::CellParameters ReplanningCell(const model::CellParameters& planning,
+                                     const StateEstimate& estimate, double torque_margin) noexcept;
+
 class RecedingHorizonController final : public Controller {
  public:
   struct Options {
@@ -89,6 +99,11 @@ class RecedingHorizonController final : public Controller {
     /// Plan each re-plan for the cell as estimated (default true): the planning cell with the
     /// estimator's speed and torque scales applied (EstimatedCell), and track it on that cell.
     bool plan_with_estimated_cell = true;
+    /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
+    /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still
+    /// uncertain (≥ 0; 0: the estimate itself). Default 1.5: through the obstacle 97.0 % of
+    /// 200 cells instead of 92.5 % at 0 and 96.0 % at 2 (docs/control.md, "The torque margin").
+    double torque_margin = 1.5;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve = ReplanningReserve();

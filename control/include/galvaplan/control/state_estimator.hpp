@@ -51,12 +51,13 @@ struct StateEstimate {
   bool valid = false;                                  ///< false before the first frame
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< centre [m]
   double body_angle = 0.0;                             ///< b [rad], continuous (not wrapped)
-  double mean_axis = 0.0;     ///< φ = b − φ̄: the sway's mean axis [rad]
-  double sway_phase = 0.0;    ///< θ [rad] in (−π, π]
-  double sway_angle = 0.0;    ///< φ̄(t) [rad]
-  double sway_rate = 0.0;     ///< φ̄'(t) [rad/s]: the turning the sway adds to b
-  double speed_scale = 1.0;   ///< k_v
-  double torque_scale = 1.0;  ///< k_τ
+  double mean_axis = 0.0;           ///< φ = b − φ̄: the sway's mean axis [rad]
+  double sway_phase = 0.0;          ///< θ [rad] in (−π, π]
+  double sway_angle = 0.0;          ///< φ̄(t) [rad]
+  double sway_rate = 0.0;           ///< φ̄'(t) [rad/s]: the turning the sway adds to b
+  double speed_scale = 1.0;         ///< k_v
+  double torque_scale = 1.0;        ///< k_τ
+  double torque_scale_sigma = 0.0;  ///< the best filter's standard deviation of k_τ
   double phase_confidence =
       0.0;  ///< posterior weight of the chosen phase hypothesis (1 without sway)
   FieldVector acting_field = FieldVector::Zero();  ///< E_c [V/m]
@@ -87,8 +88,15 @@ class StateEstimator {
     double angle_process = 2e-3;
     double phase_process = 2e-3;
     double scale_process = 1e-4;
-    /// Initial standard deviations of k_v and k_τ (default 0.1: the ±10 % mismatch).
-    double scale_sigma = 0.1;
+    /// Initial standard deviation of k_v. Default 0.1: the reference condition's ±10 % mismatch
+    /// of β, f0n, 2L and 2R gives the drawn cells' speed ratio a standard deviation of 0.08–0.10
+    /// wherever the field is less than 60° off the axis (more only near 90°, where F is small).
+    double speed_scale_sigma = 0.1;
+    /// Initial standard deviation of k_τ. Default 0.22: the same ±10 % mismatch gives the
+    /// drawn cells' turn ratio τ/D' (the torque and the rotational drag each depend on L and R)
+    /// a standard deviation of 0.21–0.23 at field angles of 10–60° and 90° (0.17 at 80°),
+    /// twice what a ±10 % on one factor would give; a weak turner is caught sooner.
+    double torque_scale_sigma = 0.22;
     /// Standard deviation of the start heading the scenario gives (the prior on φ at the first
     /// frame) [rad]; ≤ 0 switches the prior off. Default 0.1 (≈ ±10° uniform).
     double start_heading_sigma = 0.1;
