@@ -145,19 +145,24 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
   EXPECT_GE(good, 18);
 }
 
-// The estimator's priors on k_v and k_τ are the spread of the cells the reference condition
-// draws (±10 % on β, f0n, 2L, 2R), measured here independently: each drawn cell's speed and
-// turn rate over the nominal cell's, under 3 V/cm at field angles of 10–60° off the axis (where
-// the plans keep the field). The turn ratio spreads twice as wide as the speed ratio, because
-// the torque and the rotational drag both depend on the shape.
-TEST(StateEstimator, ItsScalePriorsAreTheSpreadOfTheDrawnCells) {
+// What the estimator's scale priors are chosen against (StateEstimator::Options): the cells the
+// reference condition draws (β, f0n, 2L, 2R each × U[0.9, 1.1]), each one's speed and turn rate
+// over the nominal cell's under 3 V/cm at field angles of 10–60° off the axis, where the plans
+// keep the field. The speed ratio spreads like the mismatch (σ ≈ 0.1: f0n alone gives
+// 0.1/√3 ≈ 0.058, the shape the rest), the turn ratio twice as wide, because the torque and the
+// rotational drag both depend on the shape: the default k_v prior (0.1) is the speed ratio's
+// spread, and the k_τ prior that the torque margin is measured with (0.22) the turn ratio's.
+TEST(StateEstimator, TheDrawnCellsTurnRatioSpreadsTwiceAsWideAsTheirSpeedRatio) {
   const Scenario s = Example("obstacle");
   ASSERT_EQ(s.plant.mismatch_fraction, 0.1);
   const model::OverdampedDynamics nominal(s.cell);
   constexpr int kCells = 2000;
-  // A prior within a quarter of the spread either way: the standard deviation's sampling error
-  // at 2000 cells is ~1.6 %, so this fails only for a prior that is not the spread.
-  constexpr double kPriorTolerance = 0.25;
+  // The standard deviation's sampling error at 2000 cells is ~1.6 %: 10 % bounds fail only for
+  // a spread that is not the one documented.
+  constexpr double kSpreadTolerance = 0.1;
+  // The speed ratio's spread grows from 0.084 at 10° to 0.100 at 60° (F falls off the axis).
+  constexpr double kSpeedSpreadTolerance = 0.2;
+  constexpr double kTorquePriorAtTheSpread = 0.22;
   const StateEstimator::Options o;
   for (const double degrees : {10.0, 30.0, 60.0}) {
     const double a = degrees * kPi / 180;
@@ -172,19 +177,22 @@ TEST(StateEstimator, ItsScalePriorsAreTheSpreadOfTheDrawnCells) {
     }
     const double sd_v = std::sqrt((svv - sv * sv / kCells) / (kCells - 1));
     const double sd_t = std::sqrt((stt - st * st / kCells) / (kCells - 1));
-    EXPECT_NEAR(o.speed_scale_sigma / sd_v, 1.0, kPriorTolerance) << degrees << "°: " << sd_v;
-    EXPECT_NEAR(o.torque_scale_sigma / sd_t, 1.0, kPriorTolerance) << degrees << "°: " << sd_t;
+    EXPECT_NEAR(sd_v / o.speed_scale_sigma, 1.0, kSpeedSpreadTolerance) << degrees << "°";
+    EXPECT_NEAR(sd_t / kTorquePriorAtTheSpread, 1.0, kSpreadTolerance) << degrees << "°";
+    EXPECT_GT(sd_t, 2.0 * sd_v) << degrees << "°";
   }
 }
 
-// The estimate's σ of k_τ starts at the prior and shrinks as the frames of a turning cell come
-// in, and it covers the error: 20 mismatched cells without sway chase a field that turns at
-// 2 rad/s (each settles at its own lag behind it, where the torque balances the drag), and at
-// 2 s each estimate of k_τ is within 3 σ of the cell's true turn ratio at its lag.
+// The estimate's σ of k_τ starts at the prior (here the drawn cells' spread, 0.22) and shrinks
+// as the frames of a turning cell come in, and it covers the error: 20 mismatched cells without
+// sway chase a field that turns at 2 rad/s (each settles at its own lag behind it, where the torque
+// balances the drag), and at 2 s each estimate of k_τ is within 3 σ of the cell's true turn ratio
+// at its lag.
 TEST(StateEstimator, LearnsTheTorqueScaleAndKnowsItsError) {
   const Scenario s = Example("straight", "plant: {sway: none}\n");
   const model::OverdampedDynamics nominal(s.cell);
-  const StateEstimator::Options o;
+  StateEstimator::Options o;
+  o.torque_scale_sigma = 0.22;  // the drawn cells' spread (the test above)
   constexpr int kCells = 20;
   // The σ after 2 s: below a quarter of the prior (the turning frames pin k_τ to about a tenth
   // of it; the random walk alone would widen it).

@@ -377,10 +377,10 @@ Command AddTrackCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--torque-margin", o->torque_margin,
                   "receding-horizon: plan each re-plan for a cell this many standard deviations "
-                  "of the torque-scale estimate weaker than estimated (default 1.5)");
+                  "of the torque-scale estimate weaker than estimated (default 0)");
   app->add_option("--torque-prior-sigma", o->torque_prior_sigma,
                   "tracking, receding-horizon: the estimator's initial standard deviation of the "
-                  "cell's torque scale (default 0.22: the reference mismatch's spread)");
+                  "cell's torque scale (default 0.1; the reference mismatch's cells spread 0.22)");
   app->add_flag("--no-return-to-missed", o->no_return_to_missed,
                 "tracking, receding-horizon: do not steer a cell back to a waypoint whose disc it "
                 "passed by");

@@ -17,16 +17,15 @@
 // torque scales k_v, k_τ applied (f0n ← k_v f0n, δ ← δ k_v / k_τ: EstimatedCell,
 // state_estimator.hpp), so a slower or stiffer cell gets the path it can swim, not the nominal
 // cell's — with the torque scale taken torque_margin of its standard deviations low,
-// k_τ − m σ_τ (ReplanningCell): while the estimate is young (σ_τ starts at the drawn cells'
-// spread, 0.22) a plan asks no more turning than a weak cell has, and as the frames pin k_τ
-// (σ_τ falls to ~0.02 within 2 s of turning) the plan comes to the cell's own. A request falls due
-// when the previous one is done; it waits, tick by tick, while the field is outside the plans'
-// magnitude bounds (the tracker swings the field round through small magnitudes, and no plan of
-// TrackingScenario's |E| ≥ 0.6 E_max can start there). A converged, verified plan becomes a
-// ReferencePath (tracking.hpp) and is handed to the tracker by a pointer swap; the tracker's
-// progress search then finds where the cell has got to on it, and its field moves to the new plan's
-// within the rate limit — every tick, splices included, obeys the electrodes' limits by
-// construction.
+// k_τ − m σ_τ (ReplanningCell), when asked: while the estimate is young a plan then asks no more
+// turning than a weaker cell has, and as the frames pin k_τ down the plan comes to the cell's
+// own. A request falls due when the previous one is done; it waits, tick by tick, while the
+// field is outside the plans' magnitude bounds (the tracker swings the field round through small
+// magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can start there). A converged,
+// verified plan becomes a ReferencePath (tracking.hpp) and is handed to the tracker by a pointer
+// swap; the tracker's progress search then finds where the cell has got to on it, and its field
+// moves to the new plan's within the rate limit — every tick, splices included, obeys the
+// electrodes' limits by construction.
 //
 // Where the work runs.
 //  - Deterministic (the default; the closed-loop simulation): the solve runs in
@@ -101,9 +100,11 @@ class RecedingHorizonController final : public Controller {
     bool plan_with_estimated_cell = true;
     /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
     /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still
-    /// uncertain (≥ 0; 0: the estimate itself). Default 1.5: through the obstacle 97.0 % of
-    /// 200 cells instead of 92.5 % at 0 and 96.0 % at 2 (docs/control.md, "The torque margin").
-    double torque_margin = 1.5;
+    /// uncertain (≥ 0). Default 0: the estimate itself. 1.5 with the estimator's
+    /// torque_scale_sigma at 0.22 takes more cells past the obstacle (97.0 % of 200 against
+    /// 92.5 %) and fewer along tight walls and the random chains, every median 3–12 % slower
+    /// (docs/control.md, "The torque margin").
+    double torque_margin = 0.0;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve = ReplanningReserve();

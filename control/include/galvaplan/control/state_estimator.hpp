@@ -92,11 +92,13 @@ class StateEstimator {
     /// of β, f0n, 2L and 2R gives the drawn cells' speed ratio a standard deviation of 0.08–0.10
     /// wherever the field is less than 60° off the axis (more only near 90°, where F is small).
     double speed_scale_sigma = 0.1;
-    /// Initial standard deviation of k_τ. Default 0.22: the same ±10 % mismatch gives the
-    /// drawn cells' turn ratio τ/D' (the torque and the rotational drag each depend on L and R)
-    /// a standard deviation of 0.21–0.23 at field angles of 10–60° and 90° (0.17 at 80°),
-    /// twice what a ±10 % on one factor would give; a weak turner is caught sooner.
-    double torque_scale_sigma = 0.22;
+    /// Initial standard deviation of k_τ. Default 0.1. The same mismatch gives the drawn cells'
+    /// turn ratio τ/D' (the torque and the rotational drag each depend on L and R) a standard
+    /// deviation of 0.21–0.23 at field angles of 10–60°; a prior of 0.22 alone takes no more
+    /// obstacle cells through with the re-planner and 0–3.5 points fewer with the tracker, but
+    /// it is what makes the re-planner's torque_margin bite (docs/control.md, "The torque
+    /// margin").
+    double torque_scale_sigma = 0.1;
     /// Standard deviation of the start heading the scenario gives (the prior on φ at the first
     /// frame) [rad]; ≤ 0 switches the prior off. Default 0.1 (≈ ±10° uniform).
     double start_heading_sigma = 0.1;
