@@ -776,16 +776,12 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   expect_named(o, "speed_scale_sigma");
   RecedingHorizonController::Options r;
   r.torque_margin = -1.0;
-  EXPECT_THROW(
-      {
-        try {
-          r.Validate();
-        } catch (const std::invalid_argument& e) {
-          EXPECT_NE(std::string(e.what()).find("torque_margin"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      std::invalid_argument);
+  try {
+    r.Validate();
+    ADD_FAILURE() << "no exception for torque_margin";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("torque_margin"), std::string::npos) << e.what();
+  }
 }
 
 // A re-plan's cell turns as a cell m σ_τ weaker than the estimate would, and swims at k_v: the
