@@ -104,8 +104,10 @@ TEST_F(CliTrack, PlantFlagsOverrideTheScenario) {
 
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
   for (const std::string controller : {"tracking", "receding-horizon"}) {
-    // The tracker without its return to a missed waypoint (the flag is taken).
-    const std::string extra = controller == "tracking" ? "--no-return-to-missed " : "";
+    // The tracker without its return to a missed waypoint, the re-planner without the other
+    // side of an obstacle (the flags are taken).
+    const std::string extra =
+        controller == "tracking" ? "--no-return-to-missed " : "--no-other-side ";
     const CliResult r = RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller " +
                                controller + " --cells 2 --no-plot --trajectory-every 0 " + extra +
                                "--replan-period-ms 200 --out " + Path(controller));

@@ -248,6 +248,51 @@ TEST(CollocationSolver, GuessGoesRoundTheFreeSideOfAnObstacle) {
   }
 }
 
+// The straight legs round the obstacle example's disc: by default on the left (the segment runs
+// through the centre, which gives no side), on either side when asked; FirstLegSide reads the
+// side back off each guess, and finds no choice where one side is walled off (the wall example)
+// or nothing is in the way (turn90).
+TEST(CollocationSolver, GuessGoesRoundAnObstacleOnTheSideAskedFor) {
+  const model::Scenario s = Example("obstacle.yaml");
+  const Options o;
+  const detail::Transcription t(s, o, 20);
+  const Eigen::Vector2d from(s.start.x, s.start.y), to = s.waypoints[0].position;
+  const auto plain = detail::LegPolyline(s, from, to, o.obstacle_margin);
+  const auto left = detail::LegPolyline(s, from, to, o.obstacle_margin, 1);
+  const auto right = detail::LegPolyline(s, from, to, o.obstacle_margin, -1);
+  ASSERT_EQ(plain.size(), 3u);
+  ASSERT_EQ(right.size(), 3u);
+  EXPECT_GT(plain[1].y(), s.obstacles[0].radius);
+  EXPECT_EQ(left, plain);
+  EXPECT_LT(right[1].y(), -s.obstacles[0].radius);
+  EXPECT_EQ(detail::FirstLegSide(t, s, detail::StraightLegsGuess(t, s, o.obstacle_margin),
+                                 o.obstacle_margin),
+            1);
+  for (const int side : {1, -1}) {
+    const Eigen::VectorXd z =
+        detail::StraightLegsGuess(t, s, o.obstacle_margin, false, nullptr, side);
+    EXPECT_EQ(detail::FirstLegSide(t, s, z, o.obstacle_margin), side);
+    double y_at_obstacle = 0.0, nearest = 1e9;
+    for (int j = 0; j < t.nodes(); ++j) {
+      const double dx =
+          std::abs(z[detail::Transcription::Index(j, 0)] * detail::kMetresPerUnit - 1000e-6);
+      if (dx < nearest) {
+        nearest = dx;
+        y_at_obstacle = z[detail::Transcription::Index(j, 1)] * detail::kMetresPerUnit;
+      }
+    }
+    EXPECT_GT(side * y_at_obstacle, s.obstacles[0].radius) << side;
+  }
+  for (const char* name : {"wall.yaml", "turn90.yaml"}) {
+    const model::Scenario w = Example(name);
+    const detail::Transcription tw(w, o, 20);
+    EXPECT_EQ(detail::FirstLegSide(tw, w, detail::StraightLegsGuess(tw, w, o.obstacle_margin),
+                                   o.obstacle_margin),
+              0)
+        << name;
+  }
+}
+
 // The wall example's grid way, pulled taut, against the shortest way from the geometry: the two
 // tangents from start and goal to the top disc grown by the clearance, and the arc between them.
 TEST(GuessPath, GoesThroughTheWallsGapNearlyAsShortAsTheTangents) {

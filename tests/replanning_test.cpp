@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <string>
 
 #include "galvaplan/model/integrators.hpp"
@@ -225,6 +227,58 @@ TEST(ReplanningProblem, TheSameInputsGiveTheSameSchedule) {
   for (std::size_t i = 0; i < ra.schedule.rows().size(); ++i) {
     EXPECT_EQ(ra.schedule.rows()[i].time, rb.schedule.rows()[i].time);
     EXPECT_EQ(ra.schedule.rows()[i].field, rb.schedule.rows()[i].field);
+  }
+}
+
+// y [m] where the verified path crosses x = 1 mm (the obstacle example's disc centre).
+double YAtTheObstacle(const model::VerificationReport& v) {
+  double y = 0.0, nearest = std::numeric_limits<double>::infinity();
+  for (const auto& state : v.trajectory.states) {
+    if (std::abs(state[0] - 1e-3) < nearest) {
+      nearest = std::abs(state[0] - 1e-3);
+      y = state[1];
+    }
+  }
+  return y;
+}
+
+// The obstacle example from its start with the cell heading 40° right of the goal: the segment
+// to the goal runs through the disc's centre, so the default guess goes round the left and the
+// solve keeps that side. With try_other_side the second solve, round the right where the cell
+// already heads, is shorter and is the one returned, verified; a start from which nothing is in
+// the way (past the disc) is solved once, to the same schedule as without the option.
+TEST(ReplanningProblem, TriesTheOtherSideOfAnObstacleAndReturnsTheShorterPlan) {
+  const model::Scenario s = Example("obstacle");
+  StartState start;
+  start.pose = s.start;
+  start.pose.heading = -40.0 * std::numbers::pi / 180.0;
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 300;  // cold solves, from the default guess
+  ReplanningProblem::Options both_sides;
+  both_sides.try_other_side = true;
+  ReplanningProblem plain(s), both(s, both_sides);
+  const auto one = plain.Solve(start, s.waypoints, budget);
+  const auto two = both.Solve(start, s.waypoints, budget);
+  ASSERT_TRUE(one.summary.IsSuccess()) << one.summary.message;
+  ASSERT_TRUE(two.summary.IsSuccess()) << two.summary.message;
+  EXPECT_FALSE(one.summary.other_side_tried);
+  EXPECT_TRUE(two.summary.other_side_tried);
+  EXPECT_TRUE(two.summary.other_side);
+  EXPECT_GT(YAtTheObstacle(one.verification), s.obstacles[0].radius);
+  EXPECT_LT(YAtTheObstacle(two.verification), -s.obstacles[0].radius);
+  EXPECT_LT(two.schedule.Duration(), one.schedule.Duration());
+  EXPECT_GT(two.summary.iterations, one.summary.iterations);  // both solves counted
+
+  StartState past = start;
+  past.pose = {1400e-6, 100e-6, 0.0};
+  ReplanningProblem plain_past(s), both_past(s, both_sides);
+  const auto a = plain_past.Solve(past, s.waypoints, budget);
+  const auto b = both_past.Solve(past, s.waypoints, budget);
+  ASSERT_TRUE(b.summary.IsSuccess()) << b.summary.message;
+  EXPECT_FALSE(b.summary.other_side_tried);
+  ASSERT_EQ(a.schedule.rows().size(), b.schedule.rows().size());
+  for (std::size_t i = 0; i < a.schedule.rows().size(); ++i) {
+    EXPECT_EQ(a.schedule.rows()[i].field, b.schedule.rows()[i].field);
   }
 }
 

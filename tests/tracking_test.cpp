@@ -933,6 +933,28 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   EXPECT_LE(g.requested - (g.installed + g.failed + g.stale + g.worse), 1);
 }
 
+// Re-plans whose first leg passes the obstacle example's disc are solved round both sides
+// (ReplanningOptions), and on some of these cells a plan round the other side than its guess is
+// installed; with try_other_side off, none is.
+TEST(RecedingHorizonController, InstallsPlansRoundTheOtherSideOfAnObstacle) {
+  const Scenario s = Example("obstacle");
+  const model::FieldSchedule plan = ReplanningPlan(s);
+  ASSERT_TRUE(RecedingHorizonController::Options{}.replanning.try_other_side);
+  RecedingHorizonController::Options off;
+  off.replanning.try_other_side = false;
+  long other = 0, installed = 0;
+  for (const int seed : {1, 2, 3, 4}) {
+    RecedingHorizonController both(s, plan, {});
+    const auto c = RunTicks(s, both, seed, 1500);
+    other += c.other_side;
+    installed += c.installed;
+    RecedingHorizonController one(s, plan, off);
+    EXPECT_EQ(RunTicks(s, one, seed, 1500).other_side, 0) << seed;
+  }
+  EXPECT_GT(other, 0);
+  EXPECT_LE(other, installed);
+}
+
 // A result that arrives later than max_age after its request is refused, and counted.
 TEST(RecedingHorizonController, RefusesAStaleReplan) {
   const Scenario s = Example("turn90");

@@ -50,6 +50,7 @@ struct TrackFlags {
   std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
   bool no_return_to_missed = false;
   bool no_estimated_cell = false;
+  bool no_other_side = false;
   bool no_sway_planning = false;
   bool track_files = false;
   double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
@@ -243,6 +244,7 @@ int RunTrack(const TrackFlags& o) {
   settings.replan_period = o.replan_period_ms * 1e-3;
   settings.plan_with_sway = !o.no_sway_planning;
   settings.plan_with_estimated_cell = !o.no_estimated_cell;
+  settings.try_other_side = !o.no_other_side;
   settings.torque_margin = o.torque_margin;
   settings.judge_margin_sigmas = o.judge_margin_sigmas;
   settings.return_to_missed = !o.no_return_to_missed;
@@ -389,6 +391,10 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_flag("--no-estimated-cell", o->no_estimated_cell,
                 "receding-horizon: re-plan for the nominal cell, without the estimated speed and "
                 "torque scales");
+  app->add_flag("--no-other-side", o->no_other_side,
+                "receding-horizon: re-plan only round the side of an obstacle the guess takes "
+                "(by default a re-plan whose first leg passes an obstacle is also solved round "
+                "its other side, and the faster plan kept)");
   app->add_flag("--no-plot", o->no_plot, "do not draw plot.png");
   app->add_option("--reserve-clearance-um", o->reserve_clearance_um,
                   "tracking, receding-horizon: the plan's extra clearance from obstacles and walls "

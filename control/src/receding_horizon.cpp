@@ -21,6 +21,12 @@ TrackingController::Options WithPlanCell(TrackingController::Options o,
 }
 }  // namespace
 
+optimal_control::ReplanningProblem::Options ReplanningOptions() {
+  optimal_control::ReplanningProblem::Options o;
+  o.try_other_side = true;
+  return o;
+}
+
 TrackingReserve ReplanningReserve() {
   TrackingReserve r;
   // Measured when chosen (the receding-horizon controller, seed 1, the reference condition;
@@ -105,7 +111,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   state_.store(kIdle);
   next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
-  cold_started_ = iteration_limit_ = 0;
+  cold_started_ = iteration_limit_ = other_side_ = 0;
   deferred_ = 0;
   replanned_ = false;
   swaying_asked_ = false;
@@ -127,8 +133,9 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
 }
 
 RecedingHorizonController::Counters RecedingHorizonController::counters() const {
-  return {requested_.load(), installed_.load(), failed_.load(),       stale_.load(),
-          worse_.load(),     deferred_.load(),  cold_started_.load(), iteration_limit_.load()};
+  return {requested_.load(),    installed_.load(),       failed_.load(),
+          stale_.load(),        worse_.load(),           deferred_.load(),
+          cold_started_.load(), iteration_limit_.load(), other_side_.load()};
 }
 
 void RecedingHorizonController::Solve(bool threaded) noexcept {
@@ -174,6 +181,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ready_at_ = request_.time + (threaded ? elapsed : options_.latency);
+    ready_other_side_ = result.summary.other_side;
     state_.store(kReady, std::memory_order_release);
   } catch (...) {
     ++failed_;
@@ -202,6 +210,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
       tracker_.SwapReference(spare_);
       replanned_ = true;
       ++installed_;
+      if (ready_other_side_) ++other_side_;
     }
     state_.store(kIdle, std::memory_order_release);
   }

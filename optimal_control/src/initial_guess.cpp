@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -188,7 +189,8 @@ void AppendTurnThenStraight(const model::Scenario& s, const model::TightestTurn&
 }  // namespace
 
 std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::Vector2d& from,
-                                         const Eigen::Vector2d& to, double obstacle_margin) {
+                                         const Eigen::Vector2d& to, double obstacle_margin,
+                                         int asked_side) {
   // The leg as a polyline: straight when clear; else round the first obstacle on it by one
   // corner, on the side the line passes (its left side when the line goes through the
   // centre, which gives the solver no side to move to; the right side when the left corner is
@@ -218,6 +220,12 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
       if (!clear(o.centre + 1.3 * reach * normal) && clear(o.centre - 1.3 * reach * normal)) {
         normal = -normal;
       }
+      // The side asked for (left of the leg: +1, right: −1), when its corner is clear.
+      if (asked_side != 0) {
+        Eigen::Vector2d asked(-d.y() / len, d.x() / len);
+        if (asked_side < 0) asked = -asked;
+        if (clear(o.centre + 1.3 * reach * asked)) normal = asked;
+      }
       const Eigen::Vector2d corner = o.centre + 1.3 * reach * normal;
       if (!(SegmentClear(s, from, corner, clearance) && SegmentClear(s, corner, to, clearance))) {
         if (auto way = GridPolyline(s, from, to, clearance)) {
@@ -238,11 +246,12 @@ namespace {
 // Straight legs from leg `first` on, starting at `from` with `heading` (StraightLegsGuess).
 void FillStraightLegs(const Transcription& t, const model::Scenario& s, int first,
                       Eigen::Vector2d from, double heading, double obstacle_margin,
-                      bool round_inside, int* rounded, Eigen::VectorXd& z) {
+                      bool round_inside, int* rounded, Eigen::VectorXd& z, int first_leg_side = 0) {
   const model::TightestTurn turn = model::TightestLeftTurn(s.cell, s.field.max_magnitude);
   for (int k = first; k < t.legs(); ++k) {
     const Eigen::Vector2d to = s.waypoints[static_cast<std::size_t>(k)].position;
-    std::vector<Eigen::Vector2d> corners = LegPolyline(s, from, to, obstacle_margin);
+    std::vector<Eigen::Vector2d> corners =
+        LegPolyline(s, from, to, obstacle_margin, k == first ? first_leg_side : 0);
     Track track;
     track.t.push_back(0.0);
     track.x.push_back({from.x(), from.y(), heading});
@@ -298,15 +307,41 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
 }  // namespace
 
 Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
-                                  double obstacle_margin, bool round_inside, int* legs_rounded) {
+                                  double obstacle_margin, bool round_inside, int* legs_rounded,
+                                  int first_leg_side) {
   int rounded = 0;
   Eigen::VectorXd z = Eigen::VectorXd::Zero(t.num_variables());
   // The heading is unwrapped: φ is a real variable of the NLP.
   FillStraightLegs(t, s, 0, Eigen::Vector2d(s.start.x, s.start.y), s.start.heading, obstacle_margin,
-                   round_inside, &rounded, z);
+                   round_inside, &rounded, z, first_leg_side);
   z[Transcription::Index(0, 2)] = s.start.heading;
   if (legs_rounded) *legs_rounded = rounded;
   return z;
+}
+
+int FirstLegSide(const Transcription& t, const model::Scenario& s, const Eigen::VectorXd& guess,
+                 double obstacle_margin) {
+  if (s.waypoints.empty() || t.legs() < 1) return 0;
+  const Eigen::Vector2d from(s.start.x, s.start.y);
+  const Eigen::Vector2d to = s.waypoints.front().position;
+  const std::vector<Eigen::Vector2d> left = LegPolyline(s, from, to, obstacle_margin, 1);
+  const std::vector<Eigen::Vector2d> right = LegPolyline(s, from, to, obstacle_margin, -1);
+  if (left == right || left.size() != 3 || right.size() != 3) return 0;  // no choice of side
+  // The obstacle both go round: midway between their corners.
+  const Eigen::Vector2d centre = 0.5 * (left[1] + right[1]);
+  const Eigen::Vector2d d = to - from;
+  // The guess's node nearest that obstacle, on the first leg.
+  double nearest = std::numeric_limits<double>::infinity();
+  int side = 0;
+  for (int j = t.LegFirstNode(0); j <= t.LegEndNode(0); ++j) {
+    const Eigen::Vector2d p(guess[Transcription::Index(j, 0)], guess[Transcription::Index(j, 1)]);
+    const Eigen::Vector2d q = p * kMetresPerUnit - centre;
+    if (q.norm() < nearest) {
+      nearest = q.norm();
+      side = d.x() * q.y() - d.y() * q.x() >= 0.0 ? 1 : -1;
+    }
+  }
+  return side;
 }
 
 int ContinuationGuess(const Transcription& t, const model::Scenario& s,

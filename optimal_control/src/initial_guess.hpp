@@ -11,10 +11,19 @@
 namespace galvaplan::optimal_control::detail {
 
 /// The way the straight-legs guess takes from `from` to `to`, as a polyline [from, …, to]: the
-/// segment when clear; else round the first obstacle on it by one corner; else, when that is
-/// blocked too (a wall, a cluster), a grid shortest path pulled taut (guess_path.hpp).
+/// segment when clear; else round the first obstacle on it by one corner (on the side the
+/// segment passes; with `side` +1 or −1, on the left or the right of the segment when that
+/// corner is clear); else, when that is blocked too (a wall, a cluster), a grid shortest path
+/// pulled taut (guess_path.hpp).
 std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::Vector2d& from,
-                                         const Eigen::Vector2d& to, double obstacle_margin);
+                                         const Eigen::Vector2d& to, double obstacle_margin,
+                                         int side = 0);
+
+/// The side of the segment from the start to the first waypoint (+1 left, −1 right) on which
+/// the first leg of `guess` passes the first obstacle on that segment; 0 when the leg offers no
+/// choice of side (no obstacle on it, or one side blocked).
+int FirstLegSide(const Transcription& t, const model::Scenario& s, const Eigen::VectorXd& guess,
+                 double obstacle_margin);
 
 /// Straight legs at cruise speed (aligned, at 0.8 E_max: inside the field's bound, see
 /// kGuessFieldFraction) with the field along each leg; a leg to a waypoint more than 135° off
@@ -25,10 +34,11 @@ std::vector<Eigen::Vector2d> LegPolyline(const model::Scenario& s, const Eigen::
 /// lies inside the tightest turning circle on its own side (unreachable by turning toward it)
 /// goes round the other side first — the fallback guess after the default one failed: as a default
 /// it made 13 of 100 random chains 30–70 % slower that solve without it. `legs_rounded` gets the
-/// number of legs it changed.
+/// number of legs it changed. `first_leg_side` (+1 left, −1 right) takes the first leg round its
+/// first obstacle on that side of the segment (LegPolyline).
 Eigen::VectorXd StraightLegsGuess(const Transcription& t, const model::Scenario& s,
                                   double obstacle_margin, bool round_inside = false,
-                                  int* legs_rounded = nullptr);
+                                  int* legs_rounded = nullptr, int first_leg_side = 0);
 
 /// The nodes of a given schedule: simulated (overdamped) until each waypoint in turn is reached.
 /// Returns false if a waypoint is not reached within the schedule.

@@ -225,76 +225,106 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     if (!from_schedule) z = detail::StraightLegsGuess(t, s, copt.obstacle_margin);
   }
   from_schedule = from_schedule || summary.warm_started;
-  detail::PinStartField(t, s, z);
+  // The side the guess takes round the first leg's obstacle (0: no choice of side).
+  const int side =
+      impl_->options.try_other_side ? detail::FirstLegSide(t, s, z, copt.obstacle_margin) : 0;
 
-  // The solve, within the budget.
-  Ipopt::IpoptApplication& app = *structure->app;
-  detail::ConfigureIpopt(app, copt, from_schedule, /*refinement=*/false);
-  app.Options()->SetIntegerValue("max_iter", budget.max_iterations);
-  if (app.Initialize(std::string()) != Ipopt::Solve_Succeeded) {
-    summary.termination = Termination::kSolverFailure;
-    summary.message = "Ipopt failed to initialize";
-    return finish();
-  }
-  detail::IpoptProblem& problem = *structure->problem;
-  problem.SetStart(std::move(z));
-  bool deadline_hit = false, cancelled = false;
-  problem.keep_going = [&] {
-    if (budget.cancel && budget.cancel->load(std::memory_order_relaxed)) {
-      cancelled = true;
-      return false;
+  // One solve from guess `z`, within what is left of the budget, verified.
+  auto solve_from = [&](Eigen::VectorXd guess, bool dynamic_guess, Result& out) {
+    Summary& sum = out.summary;
+    detail::PinStartField(t, s, guess);
+    Ipopt::IpoptApplication& app = *structure->app;
+    detail::ConfigureIpopt(app, copt, dynamic_guess, /*refinement=*/false);
+    app.Options()->SetIntegerValue("max_iter", budget.max_iterations);
+    if (app.Initialize(std::string()) != Ipopt::Solve_Succeeded) {
+      sum.termination = Termination::kSolverFailure;
+      sum.message = "Ipopt failed to initialize";
+      return;
     }
-    if (budget.wall_time &&
-        std::chrono::duration<double>(Clock::now() - t0).count() > *budget.wall_time) {
-      deadline_hit = true;
-      return false;
+    detail::IpoptProblem& problem = *structure->problem;
+    problem.SetStart(std::move(guess));
+    bool deadline_hit = false, cancelled = false;
+    problem.keep_going = [&] {
+      if (budget.cancel && budget.cancel->load(std::memory_order_relaxed)) {
+        cancelled = true;
+        return false;
+      }
+      if (budget.wall_time &&
+          std::chrono::duration<double>(Clock::now() - t0).count() > *budget.wall_time) {
+        deadline_hit = true;
+        return false;
+      }
+      return true;
+    };
+    const Ipopt::ApplicationReturnStatus status = app.OptimizeTNLP(structure->problem);
+    problem.keep_going = nullptr;
+    if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics(); IsValid(stats)) {
+      sum.iterations = stats->IterationCount();
     }
-    return true;
+    if (problem.solution().size() != t.num_variables()) {
+      sum.termination = Termination::kSolverFailure;
+      sum.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
+      return;
+    }
+    out.schedule = detail::ToSchedule(t, problem.solution());
+    sum.objective = problem.objective();
+    if (cancelled || deadline_hit) {
+      sum.termination = cancelled ? Termination::kCancelled : Termination::kDeadline;
+      sum.message = cancelled ? "cancelled" : "stopped at the wall-clock deadline";
+      return;
+    }
+    switch (detail::FromIpopt(problem.status())) {
+      case CollocationSolver::Summary::Termination::kSuccess:
+        break;
+      case CollocationSolver::Summary::Termination::kIterationLimit:
+        sum.termination = Termination::kIterationLimit;
+        sum.message =
+            "stopped at the iteration cap (" + std::to_string(budget.max_iterations) + ")";
+        return;
+      case CollocationSolver::Summary::Termination::kInfeasible:
+        sum.termination = Termination::kInfeasible;
+        sum.message = "Ipopt: locally infeasible";
+        return;
+      default:
+        sum.termination = Termination::kSolverFailure;
+        sum.message = "Ipopt: application status " + std::to_string(status);
+        return;
+    }
+    if (impl_->options.verify) {
+      out.verification = model::VerifySchedule(s, out.schedule);
+      if (!out.verification.passed) {
+        sum.termination = Termination::kVerificationFailed;
+        sum.message = "converged, but " + out.verification.BriefReport();
+        return;
+      }
+    }
+    sum.termination = Termination::kSuccess;
+    sum.message = "converged" + (impl_->options.verify ? "; " + out.verification.BriefReport()
+                                                       : std::string(" (not verified)"));
   };
-  const Ipopt::ApplicationReturnStatus status = app.OptimizeTNLP(structure->problem);
-  problem.keep_going = nullptr;
-  if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics(); IsValid(stats)) {
-    summary.iterations = stats->IterationCount();
-  }
-  if (problem.solution().size() != t.num_variables()) {
-    summary.termination = Termination::kSolverFailure;
-    summary.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
-    return finish();
-  }
-  result.schedule = detail::ToSchedule(t, problem.solution());
-  if (cancelled || deadline_hit) {
-    summary.termination = cancelled ? Termination::kCancelled : Termination::kDeadline;
-    summary.message = cancelled ? "cancelled" : "stopped at the wall-clock deadline";
-    return finish();
-  }
-  switch (detail::FromIpopt(problem.status())) {
-    case CollocationSolver::Summary::Termination::kSuccess:
-      break;
-    case CollocationSolver::Summary::Termination::kIterationLimit:
-      summary.termination = Termination::kIterationLimit;
-      summary.message =
-          "stopped at the iteration cap (" + std::to_string(budget.max_iterations) + ")";
-      return finish();
-    case CollocationSolver::Summary::Termination::kInfeasible:
-      summary.termination = Termination::kInfeasible;
-      summary.message = "Ipopt: locally infeasible";
-      return finish();
-    default:
-      summary.termination = Termination::kSolverFailure;
-      summary.message = "Ipopt: application status " + std::to_string(status);
-      return finish();
-  }
-  if (impl_->options.verify) {
-    result.verification = model::VerifySchedule(s, result.schedule);
-    if (!result.verification.passed) {
-      summary.termination = Termination::kVerificationFailed;
-      summary.message = "converged, but " + result.verification.BriefReport();
-      return finish();
+  solve_from(std::move(z), from_schedule, result);
+
+  // The other way round the first obstacle, when asked (Options::try_other_side): the plan of
+  // the lower objective wins.
+  if (side != 0 && summary.termination != Termination::kCancelled &&
+      summary.termination != Termination::kDeadline) {
+    Result other;
+    other.summary.legs = summary.legs;
+    solve_from(detail::StraightLegsGuess(t, s, copt.obstacle_margin, false, nullptr, -side),
+               /*dynamic_guess=*/false, other);
+    const int iterations = summary.iterations + other.summary.iterations;
+    const bool better = other.summary.IsSuccess() &&
+                        (!summary.IsSuccess() || other.summary.objective < summary.objective);
+    if (better) {
+      other.summary.warm_started = false;
+      other.summary.built = summary.built;
+      other.summary.other_side = true;
+      result = std::move(other);
     }
+    summary.iterations = iterations;
+    summary.other_side_tried = true;
   }
-  summary.termination = Termination::kSuccess;
-  summary.message = "converged" + (impl_->options.verify ? "; " + result.verification.BriefReport()
-                                                         : std::string(" (not verified)"));
+  if (!summary.IsSuccess()) return finish();
   impl_->previous = Previous{start.time, result.schedule};
   return finish();
 }

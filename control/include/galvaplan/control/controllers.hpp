@@ -30,6 +30,7 @@ struct ControllerSettings {
   bool plan_with_sway = true;                ///< RecedingHorizonController::Options
   bool plan_with_estimated_cell = true;      ///< RecedingHorizonController::Options
   std::optional<double> torque_margin;       ///< RecedingHorizonController::Options [σ]
+  bool try_other_side = true;                ///< RecedingHorizonController::Options::replanning
   double judge_margin_sigmas = 0.0;          ///< TrackingController::Options
   bool return_to_missed = true;              ///< TrackingController::Options
   std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ

@@ -19,7 +19,10 @@
 // cell's — with the torque scale taken torque_margin of its standard deviations low,
 // k_τ − m σ_τ (ReplanningCell), when asked: while the estimate is young a plan then asks no more
 // turning than a weaker cell has, and as the frames pin k_τ down the plan comes to the cell's
-// own. A request falls due when the previous one is done; it waits, tick by tick, while the
+// own. Where the window's first leg passes an obstacle that can be passed either way, each
+// re-plan is solved round both sides and the faster plan kept (ReplanningOptions): the side
+// of the first plan, made before the cell was seen, is often the one its sway turns it away
+// from. A request falls due when the previous one is done; it waits, tick by tick, while the
 // field is outside the plans' magnitude bounds (the tracker swings the field round through small
 // magnitudes, and no plan of TrackingScenario's |E| ≥ 0.6 E_max can start there). A converged,
 // verified plan becomes a ReferencePath (tracking.hpp) and is handed to the tracker by a pointer
@@ -70,6 +73,13 @@ namespace galvaplan::control {
 /// turn90 and the U-turn (docs/control.md, "The turn reserve").
 TrackingReserve ReplanningReserve();
 
+/// The re-planning problem's options the receding-horizon controller uses by default:
+/// ReplanningProblem's, with try_other_side on. Under the reference condition a re-plan that
+/// keeps its guess's side round the obstacle example's disc lost 14 of 200 cells to collisions,
+/// most of them cells whose sway turned them the other way; with both sides tried, 7
+/// (docs/control.md, "The other side of an obstacle").
+optimal_control::ReplanningProblem::Options ReplanningOptions();
+
 /// The cell a re-plan is made for: EstimatedCell(planning, k_v, k_τ − torque_margin σ_τ) of the
 /// estimate (its speed scale, and its torque scale lowered by that many of its standard
 /// deviations; EstimatedCell clamps the scales to [0.5, 2]).
@@ -108,7 +118,9 @@ class RecedingHorizonController final : public Controller {
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve = ReplanningReserve();
-    optimal_control::ReplanningProblem::Options replanning;
+    /// The re-planning problem's options: ReplanningOptions() (the other side of an obstacle
+    /// tried on every re-plan whose first leg has one).
+    optimal_control::ReplanningProblem::Options replanning = ReplanningOptions();
     /// Throws std::invalid_argument naming the option when invalid.
     void Validate() const;
   };
@@ -124,6 +136,9 @@ class RecedingHorizonController final : public Controller {
     /// plan, shifted to the request and re-simulated from it, reached the window's first waypoint.
     long cold_started = 0;
     long iteration_limit = 0;  ///< of `failed`: stopped at max_iterations
+    /// Of `installed`: plans that go round an obstacle on the other side than their guess
+    /// (ReplanningProblem::Options::try_other_side).
+    long other_side = 0;
   };
 
   /// Keeps a reference to `scenario` (which must outlive the controller) and a copy of the first
@@ -172,7 +187,8 @@ class RecedingHorizonController final : public Controller {
   double ready_at_ = 0.0;
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
-  std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0};
+  std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0}, other_side_{0};
+  bool ready_other_side_ = false;              // the ready result went round the other side
   bool replanned_ = false;                     // the tracker follows a re-plan (not the first plan)
   std::optional<model::SwayParameters> sway_;  // the context's (its phase unknown)
   bool swaying_asked_ = false;                 // the last request was for a plan with the sway

@@ -21,6 +21,12 @@
 // reaches a waypoint, the collocation solver's default guess (steered_guess.hpp, then straight
 // legs) — which a small iteration cap may not be enough for.
 //
+// The other side. Every guess goes round an obstacle on one side, and Ipopt keeps it: the
+// problem has a local optimum on each side. With Options::try_other_side a first leg that can
+// pass its first obstacle either way is solved a second time from straight legs round the side
+// the first guess did not take, and the plan of the lower objective is returned
+// (Summary::other_side says which).
+//
 // Budget. An iteration cap (deterministic: the same inputs give the same result whatever the
 // load — the closed-loop simulation uses it), and optionally a wall-clock deadline and a cancel
 // flag, both honoured at Ipopt's next iteration through its intermediate callback (a real rig
@@ -80,6 +86,15 @@ class ReplanningProblem {
     }
     /// Verify each converged schedule on the full model (default true).
     bool verify = true;
+    /// When the first leg passes an obstacle that can be passed on either side, also solve
+    /// from the straight legs round the side the guess does not take (a second solve, with its
+    /// own max_iterations and what is left of the wall-clock budget) and return the successful
+    /// plan of the lower objective. A solve keeps the side of its guess (a warm start the previous
+    /// plan's, the default guess the side the straight line passes), and which side is better
+    /// depends on where the cell is, where it heads and how it sways: a cell whose sway turns it
+    /// right when the plan goes left fights the sway at its fastest. Default false (the
+    /// receding-horizon controller turns it on: control/receding_horizon.hpp).
+    bool try_other_side = false;
 
     /// Empty when valid; else a message naming the option.
     [[nodiscard]] std::string ValidationError() const;
@@ -106,11 +121,14 @@ class ReplanningProblem {
     };
     Termination termination = Termination::kSolverFailure;
     std::string message;
-    int iterations = 0;
-    double solve_time = 0.0;    ///< wall time of the call [s]
-    bool warm_started = false;  ///< seeded by the previous solution
-    bool built = false;         ///< this structure's transcription was built by this call
-    int legs = 0;               ///< waypoints planned for
+    int iterations = 0;      ///< Ipopt iterations, both solves with try_other_side
+    double objective = 0.0;  ///< the returned iterate's (s for min_time, (V/cm)²·s for min_energy)
+    double solve_time = 0.0;        ///< wall time of the call [s]
+    bool warm_started = false;      ///< seeded by the previous solution
+    bool built = false;             ///< this structure's transcription was built by this call
+    bool other_side_tried = false;  ///< try_other_side made a second solve
+    bool other_side = false;        ///< the plan returned is that second solve's
+    int legs = 0;                   ///< waypoints planned for
 
     [[nodiscard]] bool IsSuccess() const { return termination == Termination::kSuccess; }
     [[nodiscard]] std::string BriefReport() const;
