@@ -32,7 +32,8 @@
 //
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
 // millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
-// max_us, and the share of re-plans installed (installed_share).
+// max_us, the share of re-plans installed (installed_share) and stopped at the solver's
+// wall-clock deadline (deadline_share), and the solves' wall time (replan_p50_ms, replan_p99_ms).
 //
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
@@ -379,10 +380,12 @@ void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& exam
   control::RecedingHorizonController::Options o;
   o.threaded = true;
   std::vector<double> us;
-  long installed = 0, requested = 0;
+  std::vector<long> solves;  // the solve-time histogram of all cells
+  long installed = 0, requested = 0, deadline = 0;
   for (auto _ : state) {
     us.clear();
-    installed = requested = 0;
+    solves.clear();
+    installed = requested = deadline = 0;
     for (int cell = 0; cell < 5; ++cell) {
       control::RecedingHorizonController rhc(s, TrackedPlan(example, "receding-horizon"), o);
       rhc.Reset(control::PlantContext(s));
@@ -402,6 +405,8 @@ void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& exam
       }
       installed += rhc.counters().installed;
       requested += rhc.counters().requested;
+      deadline += rhc.counters().deadline;
+      rhc.AddSolveTimes(solves);
     }
   }
   state.counters["p50_us"] = Quantile(us, 0.5);
@@ -410,6 +415,10 @@ void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& exam
   state.counters["max_us"] = Quantile(us, 1.0);
   state.counters["installed_share"] =
       requested > 0 ? static_cast<double>(installed) / static_cast<double>(requested) : 0.0;
+  state.counters["deadline_share"] =
+      requested > 0 ? static_cast<double>(deadline) / static_cast<double>(requested) : 0.0;
+  state.counters["replan_p50_ms"] = 1e3 * control::SolveTimeQuantile(solves, 0.5);
+  state.counters["replan_p99_ms"] = 1e3 * control::SolveTimeQuantile(solves, 0.99);
 }
 
 void BM_PlantSpeed(benchmark::State& state) {

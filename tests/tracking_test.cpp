@@ -782,6 +782,29 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("torque_margin"), std::string::npos) << e.what();
   }
+  r = {};
+  r.obstacle_torque_margin = kNaN;
+  try {
+    r.Validate();
+    ADD_FAILURE() << "no exception for obstacle_torque_margin";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("obstacle_torque_margin"), std::string::npos) << e.what();
+  }
+}
+
+// An obstacle is in the way of a segment that passes inside its radius, not of one that passes
+// outside it, ends short of it, or starts past it; the wall example's discs block the straight
+// way from its start to its goal, and a scenario without obstacles never has one in the way.
+TEST(ObstacleInTheWay, IsASegmentThatPassesInsideAnObstaclesRadius) {
+  const Scenario s = Example("obstacle");  // a 250 µm disc at (1000, 0) µm
+  const Eigen::Vector2d start(0.0, 0.0), goal(2000e-6, 0.0);
+  EXPECT_TRUE(ObstacleInTheWay(s, start, goal));
+  EXPECT_TRUE(ObstacleInTheWay(s, Eigen::Vector2d(0.0, 240e-6), Eigen::Vector2d(2000e-6, 240e-6)));
+  EXPECT_FALSE(ObstacleInTheWay(s, Eigen::Vector2d(0.0, 260e-6), Eigen::Vector2d(2000e-6, 260e-6)));
+  EXPECT_FALSE(ObstacleInTheWay(s, start, Eigen::Vector2d(700e-6, 0.0)));
+  EXPECT_FALSE(ObstacleInTheWay(s, Eigen::Vector2d(1300e-6, 0.0), goal));
+  EXPECT_TRUE(ObstacleInTheWay(Example("wall"), start, goal));
+  EXPECT_FALSE(ObstacleInTheWay(Example("straight"), start, goal));
 }
 
 // A re-plan's cell turns as a cell m σ_τ weaker than the estimate would, and swims at k_v: the
@@ -931,6 +954,53 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   EXPECT_LE(g.iteration_limit, g.failed);
   EXPECT_LE(g.cold_started, g.requested);
   EXPECT_LE(g.requested - (g.installed + g.failed + g.stale + g.worse), 1);
+  EXPECT_EQ(g.deadline, 0);  // deterministic mode has no wall-clock deadline
+
+  // Every solve's wall time is kept: as many as the requests solved, each > 0.
+  std::vector<long> histogram;
+  good.AddSolveTimes(histogram);
+  long solves = 0;
+  for (const long n : histogram)
+    solves += n;
+  EXPECT_GE(solves, g.installed + g.failed + g.stale + g.worse);
+  EXPECT_LE(solves, g.requested);
+  EXPECT_GT(SolveTimeQuantile(histogram, 0.5), 0.0);
+  EXPECT_LE(SolveTimeQuantile(histogram, 0.5), SolveTimeQuantile(histogram, 0.99));
+}
+
+// The quantiles of a solve-time histogram: the midpoint of the bin that holds the quantile.
+TEST(SolveTimeQuantile, ReadsTheBinThatHoldsTheQuantile) {
+  constexpr double kBin = RecedingHorizonController::kSolveTimeBin;
+  constexpr double kExact = 1e-15;  // midpoints of bins, products of small integers and kBin
+  std::vector<long> h(RecedingHorizonController::kSolveTimeBins, 0);
+  EXPECT_EQ(SolveTimeQuantile(h, 0.5), 0.0);                     // no solve
+  h[3] = 10;                                                     // ten solves in [1.5, 2) ms
+  h[10] = 10;                                                    // ten in [5, 5.5) ms
+  EXPECT_NEAR(SolveTimeQuantile(h, 0.5), 3.5 * kBin, kExact);    // the 10th of 20
+  EXPECT_NEAR(SolveTimeQuantile(h, 0.55), 10.5 * kBin, kExact);  // the 11th
+  EXPECT_NEAR(SolveTimeQuantile(h, 0.99), 10.5 * kBin, kExact);
+  EXPECT_NEAR(SolveTimeQuantile(h, 0.0), 3.5 * kBin, kExact);  // the first solve
+}
+
+// A wall-clock deadline no solve can meet: in threaded mode every solve stops at it, is counted
+// as failed and as stopped at the deadline, and nothing is installed.
+TEST(RecedingHorizonController, CountsSolvesStoppedAtTheDeadline) {
+  const Scenario s = Example("turn90");
+  RecedingHorizonController::Options o;
+  o.threaded = true;
+  o.deadline = 1e-6;
+  RecedingHorizonController rhc(s, ReplanningPlan(s), o);
+  rhc.Reset(ContextFor(s));
+  model::Plant plant(s, 3.0);
+  plant.Reset(model::DrawPlantCell(s, 2, 0), s.start_field);
+  for (int k = 0; k < 600 && plant.status() == model::Plant::Status::kRunning; ++k) {
+    plant.Step(rhc.Update(PlantMeasurement(plant)));
+    if (k % 100 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto c = rhc.counters();
+  ASSERT_GT(c.failed, 0);
+  EXPECT_EQ(c.deadline, c.failed);
+  EXPECT_EQ(c.installed, 0);
 }
 
 // Re-plans whose first leg passes the obstacle example's disc are solved round both sides

@@ -48,6 +48,7 @@ struct TrackFlags {
   double replan_period_ms = 100.0;
   double judge_margin_sigmas = 0.0;
   std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
+  std::optional<double> obstacle_torque_margin;
   bool no_return_to_missed = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
@@ -175,6 +176,11 @@ int RunTrack(const TrackFlags& o) {
       !(std::isfinite(*o.torque_margin) && *o.torque_margin >= 0.0 && *o.torque_margin <= 10.0)) {
     throw UsageError("--torque-margin must be in [0, 10]");
   }
+  if (o.obstacle_torque_margin &&
+      !(std::isfinite(*o.obstacle_torque_margin) && *o.obstacle_torque_margin >= 0.0 &&
+        *o.obstacle_torque_margin <= 10.0)) {
+    throw UsageError("--obstacle-torque-margin must be in [0, 10]");
+  }
   if (o.torque_prior_sigma && !(std::isfinite(*o.torque_prior_sigma) &&
                                 *o.torque_prior_sigma >= 0.0 && *o.torque_prior_sigma < 1.0)) {
     throw UsageError("--torque-prior-sigma must be in [0, 1)");
@@ -246,6 +252,7 @@ int RunTrack(const TrackFlags& o) {
   settings.plan_with_estimated_cell = !o.no_estimated_cell;
   settings.try_other_side = !o.no_other_side;
   settings.torque_margin = o.torque_margin;
+  settings.obstacle_torque_margin = o.obstacle_torque_margin;
   settings.judge_margin_sigmas = o.judge_margin_sigmas;
   settings.return_to_missed = !o.no_return_to_missed;
   settings.torque_scale_sigma = o.torque_prior_sigma;
@@ -380,6 +387,9 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--torque-margin", o->torque_margin,
                   "receding-horizon: plan each re-plan for a cell this many standard deviations "
                   "of the torque-scale estimate weaker than estimated (default 0)");
+  app->add_option("--obstacle-torque-margin", o->obstacle_torque_margin,
+                  "receding-horizon: the same, for the re-plans made while an obstacle stands on "
+                  "the straight way to the next waypoint (default 3; the larger margin applies)");
   app->add_option("--torque-prior-sigma", o->torque_prior_sigma,
                   "tracking, receding-horizon: the estimator's initial standard deviation of the "
                   "cell's torque scale (default 0.1; the reference mismatch's cells spread 0.22)");

@@ -49,6 +49,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   o.plan_with_sway = settings.plan_with_sway;
   o.plan_with_estimated_cell = settings.plan_with_estimated_cell;
   if (settings.torque_margin) o.torque_margin = *settings.torque_margin;
+  if (settings.obstacle_torque_margin) o.obstacle_torque_margin = *settings.obstacle_torque_margin;
   o.replanning.try_other_side = settings.try_other_side;
   o.reserve = reserve;
   o.tracking = tracking;

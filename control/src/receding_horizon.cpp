@@ -40,6 +40,18 @@ TrackingReserve ReplanningReserve() {
   return r;
 }
 
+bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
+                      const Eigen::Vector2d& to) noexcept {
+  const Eigen::Vector2d d = to - from;
+  const double length2 = d.squaredNorm();
+  for (const model::Obstacle& o : scenario.obstacles) {
+    const double along =
+        length2 > 0.0 ? std::clamp((o.centre - from).dot(d) / length2, 0.0, 1.0) : 0.0;
+    if ((from + along * d - o.centre).norm() < o.radius) return true;
+  }
+  return false;
+}
+
 model::CellParameters ReplanningCell(const model::CellParameters& planning,
                                      const StateEstimate& estimate, double torque_margin) noexcept {
   return EstimatedCell(planning, estimate.speed_scale,
@@ -62,6 +74,10 @@ void RecedingHorizonController::Options::Validate() const {
   if (!(std::isfinite(torque_margin) && torque_margin >= 0.0 && torque_margin <= 10.0)) {
     fail("torque_margin must be in [0, 10] standard deviations");
   }
+  if (!(std::isfinite(obstacle_torque_margin) && obstacle_torque_margin >= 0.0 &&
+        obstacle_torque_margin <= 10.0)) {
+    fail("obstacle_torque_margin must be in [0, 10] standard deviations");
+  }
   tracking.Validate();
   reserve.Validate();
   if (const std::string e = replanning.ValidationError(); !e.empty()) fail(e);
@@ -75,7 +91,8 @@ RecedingHorizonController::RecedingHorizonController(const model::Scenario& scen
       plan_(std::move(plan)),
       options_(options),
       tracker_(plan_, WithPlanCell(options.tracking, planning_.cell)),
-      spare_(std::make_unique<ReferencePath>()) {
+      spare_(std::make_unique<ReferencePath>()),
+      solve_time_bins_(std::make_unique<std::atomic<long>[]>(kSolveTimeBins)) {
   options_.Validate();
   problem_ = std::make_unique<optimal_control::ReplanningProblem>(planning_, options_.replanning);
   ahead_.reserve(scenario_.waypoints.size());
@@ -111,7 +128,9 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   state_.store(kIdle);
   next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
-  cold_started_ = iteration_limit_ = other_side_ = 0;
+  cold_started_ = iteration_limit_ = other_side_ = deadline_ = 0;
+  for (int i = 0; i < kSolveTimeBins; ++i)
+    solve_time_bins_[i] = 0;
   deferred_ = 0;
   replanned_ = false;
   swaying_asked_ = false;
@@ -133,9 +152,32 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
 }
 
 RecedingHorizonController::Counters RecedingHorizonController::counters() const {
-  return {requested_.load(),    installed_.load(),       failed_.load(),
-          stale_.load(),        worse_.load(),           deferred_.load(),
-          cold_started_.load(), iteration_limit_.load(), other_side_.load()};
+  return {requested_.load(),  installed_.load(), failed_.load(),       stale_.load(),
+          worse_.load(),      deferred_.load(),  cold_started_.load(), iteration_limit_.load(),
+          other_side_.load(), deadline_.load()};
+}
+
+void RecedingHorizonController::AddSolveTimes(std::vector<long>& histogram) const {
+  if (histogram.size() < static_cast<std::size_t>(kSolveTimeBins)) histogram.resize(kSolveTimeBins);
+  for (int i = 0; i < kSolveTimeBins; ++i)
+    histogram[i] += solve_time_bins_[i].load();
+}
+
+double SolveTimeQuantile(const std::vector<long>& histogram, double q) {
+  long total = 0;
+  for (const long n : histogram)
+    total += n;
+  if (total == 0) return 0.0;
+  // The smallest bin whose cumulative count reaches q of the total (at least one solve).
+  const double wanted = std::max(1.0, std::clamp(q, 0.0, 1.0) * static_cast<double>(total));
+  long cumulative = 0;
+  for (std::size_t i = 0; i < histogram.size(); ++i) {
+    cumulative += histogram[i];
+    if (static_cast<double>(cumulative) >= wanted - 1e-9) {
+      return (static_cast<double>(i) + 0.5) * RecedingHorizonController::kSolveTimeBin;
+    }
+  }
+  return (static_cast<double>(histogram.size()) - 0.5) * RecedingHorizonController::kSolveTimeBin;
 }
 
 void RecedingHorizonController::Solve(bool threaded) noexcept {
@@ -160,12 +202,19 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
       budget.cancel = &stop_;
     }
     const auto result = problem_->Solve(start, ahead_, budget);
+    const auto bin = std::min<long>(kSolveTimeBins - 1,
+                                    static_cast<long>(result.summary.solve_time / kSolveTimeBin));
+    ++solve_time_bins_[std::max<long>(0, bin)];
     if (!result.summary.warm_started) ++cold_started_;
     if (!result.summary.IsSuccess()) {
       ++failed_;
       if (result.summary.termination ==
           optimal_control::ReplanningProblem::Summary::Termination::kIterationLimit) {
         ++iteration_limit_;
+      }
+      if (result.summary.termination ==
+          optimal_control::ReplanningProblem::Summary::Termination::kDeadline) {
+        ++deadline_;
       }
       state_.store(kIdle, std::memory_order_release);
       return;
@@ -248,9 +297,14 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     request_.field = field;
     // The cell as estimated now (its speed and torque scales), so the plan is the path this cell
     // swims, not the nominal one's.
-    request_.cell = options_.plan_with_estimated_cell
-                        ? ReplanningCell(planning_.cell, est, options_.torque_margin)
-                        : planning_.cell;
+    // A weaker cell than estimated while an obstacle stands in the way (torque margins).
+    const bool obstacle_ahead = ObstacleInTheWay(
+        planning_, est.position, planning_.waypoints[tracker_.next_waypoint()].position);
+    const double margin = obstacle_ahead
+                              ? std::max(options_.torque_margin, options_.obstacle_torque_margin)
+                              : options_.torque_margin;
+    request_.cell = options_.plan_with_estimated_cell ? ReplanningCell(planning_.cell, est, margin)
+                                                      : planning_.cell;
     request_.next_waypoint = tracker_.next_waypoint();
     const std::size_t last =
         std::min(scenario_.waypoints.size(),

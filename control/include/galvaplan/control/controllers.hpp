@@ -26,14 +26,15 @@ TrackingReserve DefaultReserve(const std::string& controller);
 struct ControllerSettings {
   /// The reserve the plan was made with (empty: DefaultReserve(name)).
   std::optional<TrackingReserve> reserve;
-  double replan_period = 0.1;                ///< RecedingHorizonController::Options [s]
-  bool plan_with_sway = true;                ///< RecedingHorizonController::Options
-  bool plan_with_estimated_cell = true;      ///< RecedingHorizonController::Options
-  std::optional<double> torque_margin;       ///< RecedingHorizonController::Options [σ]
-  bool try_other_side = true;                ///< RecedingHorizonController::Options::replanning
-  double judge_margin_sigmas = 0.0;          ///< TrackingController::Options
-  bool return_to_missed = true;              ///< TrackingController::Options
-  std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ
+  double replan_period = 0.1;                    ///< RecedingHorizonController::Options [s]
+  bool plan_with_sway = true;                    ///< RecedingHorizonController::Options
+  bool plan_with_estimated_cell = true;          ///< RecedingHorizonController::Options
+  std::optional<double> torque_margin;           ///< RecedingHorizonController::Options [σ]
+  std::optional<double> obstacle_torque_margin;  ///< RecedingHorizonController::Options [σ]
+  bool try_other_side = true;                    ///< RecedingHorizonController::Options::replanning
+  double judge_margin_sigmas = 0.0;              ///< TrackingController::Options
+  bool return_to_missed = true;                  ///< TrackingController::Options
+  std::optional<double> torque_scale_sigma;      ///< StateEstimator::Options: the prior σ of k_τ
 };
 
 /// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and

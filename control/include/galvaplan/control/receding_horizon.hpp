@@ -80,6 +80,15 @@ TrackingReserve ReplanningReserve();
 /// (docs/control.md, "The other side of an obstacle").
 optimal_control::ReplanningProblem::Options ReplanningOptions();
 
+/// The q-quantile (0 ≤ q ≤ 1) of the solve times in `histogram` (RecedingHorizonController::
+/// AddSolveTimes) [s]: the midpoint of the bin that holds it; 0 when the histogram is empty.
+double SolveTimeQuantile(const std::vector<long>& histogram, double q);
+
+/// True when the segment from `from` to `to` passes within the radius of one of the scenario's
+/// obstacles (a leg that has to go round one). Allocation-free.
+bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
+                      const Eigen::Vector2d& to) noexcept;
+
 /// The cell a re-plan is made for: EstimatedCell(planning, k_v, k_τ − torque_margin σ_τ) of the
 /// estimate (its speed scale, and its torque scale lowered by that many of its standard
 /// deviations; EstimatedCell clamps the scales to [0.5, 2]).
@@ -115,6 +124,13 @@ class RecedingHorizonController final : public Controller {
     /// 92.5 %) and fewer along tight walls and the random chains, every median 3–12 % slower
     /// (docs/control.md, "The torque margin").
     double torque_margin = 0.0;
+    /// With plan_with_estimated_cell: while an obstacle stands on the straight way from the
+    /// estimated centre to the next waypoint (ObstacleInTheWay on the planning scenario), the
+    /// re-plan's cell is the one of k_τ − m σ_τ with m the larger of this and torque_margin
+    /// (≥ 0). Default 3: on the obstacle example, with each re-plan solved round both sides,
+    /// 199 of 200 reference cells pass against 192 at 0 (docs/control.md, "The torque margin
+    /// near an obstacle"); a scenario without obstacles never uses it.
+    double obstacle_torque_margin = 3.0;
     TrackingController::Options tracking;
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve = ReplanningReserve();
@@ -139,7 +155,14 @@ class RecedingHorizonController final : public Controller {
     /// Of `installed`: plans that go round an obstacle on the other side than their guess
     /// (ReplanningProblem::Options::try_other_side).
     long other_side = 0;
+    /// Of `failed`: stopped at the wall-clock deadline (threaded mode).
+    long deadline = 0;
   };
+
+  /// Solve times are kept as counts of bins this wide [s]; the last of kSolveTimeBins holds
+  /// every solve of kSolveTimeBins · kSolveTimeBin (1 s) or longer.
+  static constexpr double kSolveTimeBin = 0.5e-3;
+  static constexpr int kSolveTimeBins = 2000;
 
   /// Keeps a reference to `scenario` (which must outlive the controller) and a copy of the first
   /// plan (a verified schedule from the scenario's start, planned on TrackingScenario(scenario,
@@ -156,6 +179,11 @@ class RecedingHorizonController final : public Controller {
 
   /// Since the last Reset.
   [[nodiscard]] Counters counters() const;
+  /// Adds the wall time of each solve since the last Reset (ReplanningProblem::Solve, failed
+  /// ones included) to `histogram`, kSolveTimeBins bins of kSolveTimeBin (resized to that when
+  /// smaller): called on many controllers in turn, it merges their solves. Read it with
+  /// SolveTimeQuantile.
+  void AddSolveTimes(std::vector<long>& histogram) const;
   [[nodiscard]] const TrackingController& tracker() const { return tracker_; }
 
  private:
@@ -188,6 +216,8 @@ class RecedingHorizonController final : public Controller {
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
   std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0}, other_side_{0};
+  std::atomic<long> deadline_{0};
+  std::unique_ptr<std::atomic<long>[]> solve_time_bins_;  // kSolveTimeBins, since Reset
   bool ready_other_side_ = false;              // the ready result went round the other side
   bool replanned_ = false;                     // the tracker follows a re-plan (not the first plan)
   std::optional<model::SwayParameters> sway_;  // the context's (its phase unknown)
