@@ -140,8 +140,9 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
       while (!stop_.load()) {
         {
           std::unique_lock lock(mutex_);
-          // Bounded wait: Update signals without the mutex, so a wake-up may be missed.
-          wake_.wait_for(lock, std::chrono::milliseconds(5),
+          // Update makes no system call: it sets the flag and the worker looks every
+          // millisecond (a request waits at most that long, against a 100 ms period).
+          wake_.wait_for(lock, std::chrono::milliseconds(1),
                          [this] { return stop_.load() || state_.load() == kRequested; });
         }
         if (stop_.load()) break;
@@ -322,7 +323,6 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     request_.followed_remaining = trusted ? remaining : std::numeric_limits<double>::quiet_NaN();
     ++requested_;
     state_.store(kRequested, std::memory_order_release);
-    if (options_.threaded) wake_.notify_one();
   }
   return field;
 }

@@ -36,8 +36,9 @@
 //    is usable from the request's time + `latency` (a modelled solve time), so the same seed
 //    gives the same bytes under any load.
 //  - Threaded (a rig): a worker thread solves under a wall-clock deadline (`deadline`) and the
-//    result is usable as soon as it is ready. Update only reads an atomic flag and swaps
-//    pointers: it never waits for the solver.
+//    result is usable as soon as it is ready. Update only reads and writes an atomic flag and
+//    swaps pointers: it never waits for the solver and makes no system call (the worker looks
+//    at the flag every millisecond instead of being woken, so a request waits ≤ 1 ms).
 // A result is refused as stale when it arrives more than max_age after its request, or when the
 // tracker has passed the waypoint it started from in the meantime; it is refused as worse when
 // it reaches the last waypoint of its window more than max_delay later than the plan being
@@ -119,10 +120,11 @@ class RecedingHorizonController final : public Controller {
     bool plan_with_estimated_cell = true;
     /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
     /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still
-    /// uncertain (≥ 0). Default 0: the estimate itself. 1.5 with the estimator's
-    /// torque_scale_sigma at 0.22 takes more cells past the obstacle (97.0 % of 200 against
-    /// 92.5 %) and fewer along tight walls and the random chains, every median 3–12 % slower
-    /// (docs/control.md, "The torque margin").
+    /// uncertain (≥ 0). Default 0: the estimate itself. On every re-plan, 1.5 with the
+    /// estimator's torque_scale_sigma at 0.22 takes more cells past the obstacle (97.0 % of 200
+    /// against 92.5 %, one side tried, no obstacle_torque_margin) and fewer along tight walls and
+    /// the random chains, every median 3–12 % slower (docs/control.md, "The torque margin");
+    /// obstacle_torque_margin keeps the gain without the cost.
     double torque_margin = 0.0;
     /// With plan_with_estimated_cell: while an obstacle stands on the straight way from the
     /// estimated centre to the next waypoint (ObstacleInTheWay on the planning scenario), the
