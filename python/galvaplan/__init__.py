@@ -59,14 +59,31 @@ def simulate(scenario, schedule, model="full", rate_hz=1000.0, duration_s=0.0):
 
 
 def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=None,
-          replan_period_ms=100.0):
+          replan_period_ms=100.0, *, torque_margin=None, obstacle_torque_margin=None,
+          try_other_side=True, plan_with_sway=True, plan_with_estimated_cell=True,
+          return_to_missed=True, judge_margin_sigmas=0.0, torque_scale_sigma=None):
     """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
-    success_fraction, success_ci95, failures, completion_time_s, ..."""
+    success_fraction, success_ci95, failures, completion_time_s, ...
+
+    Without a schedule, tracking and receding-horizon follow a plan made with their reserve (half
+    of it, then none, when the planner finds no plan with it), as galvaplan track does. The
+    keyword-only settings are the controllers' options of those names (galvaplan track's flags;
+    None: the controller's default): torque_margin and obstacle_torque_margin (receding-horizon,
+    in standard deviations of the torque-scale estimate; defaults 0 and 3), try_other_side,
+    plan_with_sway and plan_with_estimated_cell (receding-horizon), return_to_missed,
+    judge_margin_sigmas and torque_scale_sigma (the estimator's prior, default 0.1; tracking and
+    receding-horizon). An invalid one raises ValueError naming it."""
     if schedule is not None:
         schedule = np.asarray(schedule, dtype=float)
     return _galvaplan.track(scenario, controller=controller, cells=cells, seed=seed,
                             threads=threads, schedule=schedule,
-                            replan_period_ms=replan_period_ms)
+                            replan_period_ms=replan_period_ms, torque_margin=torque_margin,
+                            obstacle_torque_margin=obstacle_torque_margin,
+                            try_other_side=try_other_side, plan_with_sway=plan_with_sway,
+                            plan_with_estimated_cell=plan_with_estimated_cell,
+                            return_to_missed=return_to_missed,
+                            judge_margin_sigmas=judge_margin_sigmas,
+                            torque_scale_sigma=torque_scale_sigma)
 
 
 def calibrate(tracks, fit=("beta_m_per_V", "f0n_N_per_m", "delta"), cell=None,

@@ -187,7 +187,10 @@ py::array_t<double> Simulate(const py::handle& scenario_h, const Array& schedule
 
 py::dict Track(const py::handle& scenario_h, const std::string& controller, int cells,
                std::uint64_t seed, int threads, const std::optional<Array>& schedule_a,
-               double replan_period_ms) {
+               double replan_period_ms, std::optional<double> torque_margin,
+               std::optional<double> obstacle_torque_margin, bool try_other_side,
+               bool plan_with_sway, bool plan_with_estimated_cell, bool return_to_missed,
+               double judge_margin_sigmas, std::optional<double> torque_scale_sigma) {
   const model::Scenario scenario = ToScenario(scenario_h);
   if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
@@ -201,20 +204,43 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   options.Validate();
   std::optional<model::FieldSchedule> schedule;
   if (schedule_a) schedule = ToSchedule(*schedule_a);
-  py::gil_scoped_release release;
-  const bool tracked = controller == "tracking" || controller == "receding-horizon";
-  const model::Scenario planning =
-      tracked ? control::TrackingScenario(scenario, control::DefaultReserve(controller)) : scenario;
-  if (!schedule && controller != "point") {
-    const planners::PlanResult plan = planners::Plan(planning);
-    if (!plan.summary.IsSuccess()) {
-      throw std::runtime_error("no plan to " + std::string(tracked ? "track" : "play") + ": " +
-                               plan.summary.message);
-    }
-    schedule = plan.schedule;
-  }
+  // The settings are validated (named in the error) before any planning.
   control::ControllerSettings settings;
   settings.replan_period = replan_period_ms * 1e-3;
+  settings.torque_margin = torque_margin;
+  settings.obstacle_torque_margin = obstacle_torque_margin;
+  settings.try_other_side = try_other_side;
+  settings.plan_with_sway = plan_with_sway;
+  settings.plan_with_estimated_cell = plan_with_estimated_cell;
+  settings.return_to_missed = return_to_missed;
+  settings.judge_margin_sigmas = judge_margin_sigmas;
+  settings.torque_scale_sigma = torque_scale_sigma;
+  const model::FieldSchedule validation_plan;
+  control::MakeControllerFactory(controller, scenario, &validation_plan, settings);
+  py::gil_scoped_release release;
+  const bool tracked = controller == "tracking" || controller == "receding-horizon";
+  if (!schedule && controller == "open-loop") {
+    const planners::PlanResult plan = planners::Plan(scenario);
+    if (!plan.summary.IsSuccess())
+      throw std::runtime_error("no plan to play: " + plan.summary.message);
+    schedule = plan.schedule;
+  }
+  // The plan a tracker follows keeps the controller's reserve; when the planner cannot find one
+  // with it, half of it, then none (as galvaplan track does).
+  if (!schedule && tracked) {
+    std::string why;
+    for (const control::TrackingReserve& r :
+         control::RelaxedReserves(control::DefaultReserve(controller))) {
+      const planners::PlanResult plan = planners::Plan(control::TrackingScenario(scenario, r));
+      if (plan.summary.IsSuccess()) {
+        schedule = plan.schedule;
+        settings.reserve = r;
+        break;
+      }
+      why = plan.summary.message;
+    }
+    if (!schedule) throw std::runtime_error("no plan to track: " + why);
+  }
   const control::ControllerFactory factory = control::MakeControllerFactory(
       controller, scenario, schedule ? &*schedule : nullptr, settings);
   const control::ClosedLoopSummary s = control::RunClosedLoop(scenario, factory, options);
@@ -381,7 +407,11 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("rate_hz") = 1000.0, py::arg("duration_s") = 0.0);
   m.def("track", &Track, py::arg("scenario"), py::arg("controller") = "point",
         py::arg("cells") = 200, py::arg("seed") = 1, py::arg("threads") = 0,
-        py::arg("schedule") = py::none(), py::arg("replan_period_ms") = 100.0);
+        py::arg("schedule") = py::none(), py::arg("replan_period_ms") = 100.0,
+        py::arg("torque_margin") = py::none(), py::arg("obstacle_torque_margin") = py::none(),
+        py::arg("try_other_side") = true, py::arg("plan_with_sway") = true,
+        py::arg("plan_with_estimated_cell") = true, py::arg("return_to_missed") = true,
+        py::arg("judge_margin_sigmas") = 0.0, py::arg("torque_scale_sigma") = py::none());
   m.def("calibrate", &Calibrate, py::arg("tracks"),
         py::arg("fit") = std::vector<std::string>{"beta_m_per_V", "f0n_N_per_m", "delta"},
         py::arg("cell") = py::none(), py::arg("algorithm") = "lbfgs", py::arg("loss") = "squared",

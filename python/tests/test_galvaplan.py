@@ -87,6 +87,23 @@ def test_track_is_deterministic_for_a_seed():
         galvaplan.track(STRAIGHT, controller="pid")
 
 
+def test_track_passes_the_controllers_settings_on():
+    obstacle = os.path.join(EXAMPLES, "obstacle.yaml")
+    a = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=1)
+    b = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=2)
+    assert a == b  # the re-planner's work is deterministic whatever the thread count
+    # Round one side of the obstacle, without its torque margin: other plans, other times.
+    c = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=2,
+                        try_other_side=False, obstacle_torque_margin=0.0)
+    assert c["cells"] == 3
+    assert c["completion_time_s"] != a["completion_time_s"]
+    with pytest.raises(ValueError, match="obstacle_torque_margin"):
+        galvaplan.track(obstacle, controller="receding-horizon", cells=1,
+                        obstacle_torque_margin=float("nan"))
+    with pytest.raises(ValueError, match="torque_scale_sigma"):
+        galvaplan.track(obstacle, controller="tracking", cells=1, torque_scale_sigma=-1.0)
+
+
 def test_calibrate_recovers_the_cell_from_simulated_tracks():
     # Tracks of the nominal cell simulated by galvaplan.simulate: zero field, then 4.1 V/cm or
     # 2 V/cm along -X (two magnitudes separate beta from f0n).
