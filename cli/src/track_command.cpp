@@ -54,9 +54,9 @@ struct TrackFlags {
   bool no_other_side = false;
   bool no_sway_planning = false;
   bool track_files = false;
-  double reserve_clearance_um = -1.0;  // < 0: TrackingReserve's default
-  double reserve_turn = -1.0;
-  double reserve_waypoint = -1.0;
+  // Empty: the controller's default reserve (DefaultReserve).
+  std::optional<double> reserve_clearance_um, reserve_turn, reserve_waypoint, reserve_rate,
+      reserve_min_field;
   bool no_plot = false;
   // Plant overrides (file units).
   std::optional<std::string> sway;
@@ -215,9 +215,11 @@ int RunTrack(const TrackFlags& o) {
   control::TrackingReserve reserve = control::DefaultReserve(o.controller);
   if (tracked && !schedule) {
     control::TrackingReserve full = control::DefaultReserve(o.controller);
-    if (o.reserve_clearance_um >= 0.0) full.clearance = o.reserve_clearance_um * 1e-6;
-    if (o.reserve_turn >= 0.0) full.turn_reserve = o.reserve_turn;
-    if (o.reserve_waypoint >= 0.0) full.waypoint_fraction = o.reserve_waypoint;
+    if (o.reserve_clearance_um) full.clearance = *o.reserve_clearance_um * 1e-6;
+    if (o.reserve_turn) full.turn_reserve = *o.reserve_turn;
+    if (o.reserve_waypoint) full.waypoint_fraction = *o.reserve_waypoint;
+    if (o.reserve_rate) full.rate_reserve = *o.reserve_rate;
+    if (o.reserve_min_field) full.min_field_fraction = *o.reserve_min_field;
     try {
       full.Validate();
     } catch (const std::invalid_argument& e) {
@@ -415,6 +417,12 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--reserve-waypoint", o->reserve_waypoint,
                   "tracking, receding-horizon: the plan reaches waypoints within this fraction "
                   "of their radius (default 0.5)");
+  app->add_option("--reserve-rate", o->reserve_rate,
+                  "tracking, receding-horizon: share of the field's rate limit the plan keeps "
+                  "back (default 0.3)");
+  app->add_option("--reserve-min-field", o->reserve_min_field,
+                  "tracking, receding-horizon: the plan keeps |E| at least this fraction of "
+                  "E_max (default 0.6)");
   app->add_flag("--track-files", o->track_files,
                 "also write each cell as DIR/track_NNNNNN.csv (a track file for calibrate: the "
                 "true centre, body angle and applied field at every --trajectory-every tick)");
