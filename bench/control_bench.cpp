@@ -225,18 +225,21 @@ struct FollowedPlan {
 };
 
 FollowedPlan PlanToFollow(const Scenario& s, const std::string& controller) {
+  const control::RelaxedPlan p = control::PlanWithRelaxedReserves(
+      s, control::DefaultReserve(controller),
+      [](const Scenario& t, std::string& message) -> std::optional<model::FieldSchedule> {
+        const planners::PlanResult r = planners::Plan(t);
+        if (!r.summary.IsSuccess()) {
+          message = r.summary.message;
+          return std::nullopt;
+        }
+        return r.schedule;
+      });
   FollowedPlan f;
-  for (const control::TrackingReserve& r :
-       control::RelaxedReserves(control::DefaultReserve(controller))) {
-    const planners::PlanResult p = planners::Plan(control::TrackingScenario(s, r));
-    if (p.summary.IsSuccess()) {
-      f.schedule = p.schedule;
-      f.reserve = r;
-      f.planned = true;
-      break;
-    }
-    f.relaxed = true;
-  }
+  f.planned = p.schedule.has_value();
+  if (f.planned) f.schedule = *p.schedule;
+  f.reserve = p.reserve;
+  f.relaxed = p.relaxed;
   return f;
 }
 

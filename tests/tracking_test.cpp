@@ -520,6 +520,48 @@ TEST(TrackingScenario, RelaxedReservesHalveThenDropTheReserve) {
     EXPECT_NO_THROW(each.Validate());
 }
 
+// The ladder walked: a planner that plans only the half reserve's scenario (its waypoint discs at
+// 0.75 of the scenario's) is asked for the full one, then the half, and the half is returned;
+// one that never plans leaves no schedule and its last message; one that plans at once is not
+// relaxed.
+TEST(TrackingScenario, PlanWithRelaxedReservesWalksTheLadderToTheFirstThatPlans) {
+  const Scenario s = Example("obstacle");
+  const TrackingReserve full = ReplanningReserve();
+  const double radius = s.waypoints[0].radius;
+  int calls = 0;
+  const RelaxedPlan half = PlanWithRelaxedReserves(
+      s, full, [&](const Scenario& t, std::string& message) -> std::optional<model::FieldSchedule> {
+        ++calls;
+        if (t.waypoints[0].radius != 0.75 * radius) {
+          message = "no plan " + std::to_string(calls);
+          return std::nullopt;
+        }
+        return model::FieldSchedule::Constant(FieldVector(100.0, 0.0));
+      });
+  EXPECT_EQ(calls, 2);
+  ASSERT_TRUE(half.schedule.has_value());
+  EXPECT_TRUE(half.relaxed);
+  EXPECT_DOUBLE_EQ(half.reserve.waypoint_fraction, 0.75);
+  EXPECT_DOUBLE_EQ(half.reserve.turn_reserve, 0.5 * full.turn_reserve);
+  calls = 0;
+  const RelaxedPlan none =
+      PlanWithRelaxedReserves(s, full, [&](const Scenario&, std::string& message) {
+        message = "no plan " + std::to_string(++calls);
+        return std::optional<model::FieldSchedule>();
+      });
+  EXPECT_EQ(calls, 3);
+  EXPECT_FALSE(none.schedule.has_value());
+  EXPECT_TRUE(none.relaxed);
+  EXPECT_EQ(none.message, "no plan 3");
+  const RelaxedPlan first = PlanWithRelaxedReserves(s, full, [](const Scenario&, std::string&) {
+    return std::optional<model::FieldSchedule>(
+        model::FieldSchedule::Constant(FieldVector(100.0, 0.0)));
+  });
+  ASSERT_TRUE(first.schedule.has_value());
+  EXPECT_FALSE(first.relaxed);
+  EXPECT_DOUBLE_EQ(first.reserve.turn_reserve, full.turn_reserve);
+}
+
 // Without sway the tracker reaches the waypoints of three examples on most cells (measured 94-98 %
 // on 100 cells each, docs/control.md): at p = 0.94 fewer than 30 of 40 cells has probability
 // < 1e-3, so 75 % over 40 seeded cells fails only when the controller breaks.

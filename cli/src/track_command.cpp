@@ -225,24 +225,27 @@ int RunTrack(const TrackFlags& o) {
     } catch (const std::invalid_argument& e) {
       throw UsageError(std::string("--reserve-*: ") + e.what());
     }
-    std::string why;
-    for (const control::TrackingReserve& r : control::RelaxedReserves(full)) {
-      const planners::PlanResult plan =
-          planners::Plan(control::TrackingScenario(scenario, r), planners::PlanOptions{});
-      if (plan.summary.IsSuccess()) {
-        schedule = plan.schedule;
-        reserve = r;
-        std::cout << "plan to track (turn reserve " << r.turn_reserve << ", rate reserve "
-                  << r.rate_reserve << "): " << plan.summary.BriefReport() << "\n";
-        break;
-      }
-      why = plan.summary.message;
-    }
-    if (!schedule) {
-      std::cerr << "galvaplan track: failed: no plan to track (" << why
+    std::string report;
+    const control::RelaxedPlan followed = control::PlanWithRelaxedReserves(
+        scenario, full,
+        [&report](const Scenario& s, std::string& message) -> std::optional<model::FieldSchedule> {
+          const planners::PlanResult plan = planners::Plan(s, planners::PlanOptions{});
+          if (!plan.summary.IsSuccess()) {
+            message = plan.summary.message;
+            return std::nullopt;
+          }
+          report = plan.summary.BriefReport();
+          return plan.schedule;
+        });
+    if (!followed.schedule) {
+      std::cerr << "galvaplan track: failed: no plan to track (" << followed.message
                 << "); give one with --schedule; nothing was written to " << o.out << "\n";
       return kExitJobFailed;
     }
+    schedule = followed.schedule;
+    reserve = followed.reserve;
+    std::cout << "plan to track (turn reserve " << reserve.turn_reserve << ", rate reserve "
+              << reserve.rate_reserve << "): " << report << "\n";
   }
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();

@@ -54,6 +54,20 @@ std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full) {
   return {full, half, none};
 }
 
+RelaxedPlan PlanWithRelaxedReserves(const model::Scenario& scenario, const TrackingReserve& full,
+                                    const ReservePlanner& plan) {
+  RelaxedPlan out;
+  for (const TrackingReserve& r : RelaxedReserves(full)) {
+    out.schedule = plan(TrackingScenario(scenario, r), out.message);
+    if (out.schedule) {
+      out.reserve = r;
+      return out;
+    }
+    out.relaxed = true;
+  }
+  return out;
+}
+
 model::Scenario TrackingScenario(const model::Scenario& scenario, const TrackingReserve& reserve) {
   reserve.Validate();
   model::Scenario s = scenario;

@@ -228,18 +228,19 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   // The plan a tracker follows keeps the controller's reserve; when the planner cannot find one
   // with it, half of it, then none (as galvaplan track does).
   if (!schedule && tracked) {
-    std::string why;
-    for (const control::TrackingReserve& r :
-         control::RelaxedReserves(control::DefaultReserve(controller))) {
-      const planners::PlanResult plan = planners::Plan(control::TrackingScenario(scenario, r));
-      if (plan.summary.IsSuccess()) {
-        schedule = plan.schedule;
-        settings.reserve = r;
-        break;
-      }
-      why = plan.summary.message;
-    }
-    if (!schedule) throw std::runtime_error("no plan to track: " + why);
+    const control::RelaxedPlan followed = control::PlanWithRelaxedReserves(
+        scenario, control::DefaultReserve(controller),
+        [](const model::Scenario& s, std::string& message) -> std::optional<model::FieldSchedule> {
+          const planners::PlanResult plan = planners::Plan(s);
+          if (!plan.summary.IsSuccess()) {
+            message = plan.summary.message;
+            return std::nullopt;
+          }
+          return plan.schedule;
+        });
+    if (!followed.schedule) throw std::runtime_error("no plan to track: " + followed.message);
+    schedule = followed.schedule;
+    settings.reserve = followed.reserve;
   }
   const control::ControllerFactory factory = control::MakeControllerFactory(
       controller, scenario, schedule ? &*schedule : nullptr, settings);

@@ -77,8 +77,10 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "galvaplan/control/controller.hpp"
@@ -122,6 +124,20 @@ model::Scenario TrackingScenario(const model::Scenario& scenario,
 /// (waypoint_fraction 0.75, every other member halved), then none. A planner that fails at one
 /// tries the next; `galvaplan track` and the benchmarks do.
 std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full);
+
+/// Plans a scenario on TrackingScenario(scenario, r) for r in RelaxedReserves(full), in turn,
+/// until one plans. `plan` is the planner (the caller's: control does not depend on planners):
+/// it returns the schedule, or empty with why in `message`.
+struct RelaxedPlan {
+  std::optional<model::FieldSchedule> schedule;  ///< empty: no reserve planned
+  TrackingReserve reserve;                       ///< the reserve `schedule` was made with
+  bool relaxed = false;                          ///< `full` found no plan
+  std::string message;                           ///< the last failure's message
+};
+using ReservePlanner = std::function<std::optional<model::FieldSchedule>(const model::Scenario&,
+                                                                         std::string& message)>;
+RelaxedPlan PlanWithRelaxedReserves(const model::Scenario& scenario, const TrackingReserve& full,
+                                    const ReservePlanner& plan);
 
 /// True when a wall of the chamber or an obstacle is nearer the scenario's start than the
 /// nominal cell swims at E_max in 2 E_max / max_rate, the time the rate limit takes to turn the
