@@ -42,12 +42,8 @@ TrackingReserve ReplanningReserve() {
 
 bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
                       const Eigen::Vector2d& to) noexcept {
-  const Eigen::Vector2d d = to - from;
-  const double length2 = d.squaredNorm();
   for (const model::Obstacle& o : scenario.obstacles) {
-    const double along =
-        length2 > 0.0 ? std::clamp((o.centre - from).dot(d) / length2, 0.0, 1.0) : 0.0;
-    if ((from + along * d - o.centre).norm() < o.radius) return true;
+    if (model::SegmentDistance(from, to, o.centre) < o.radius) return true;
   }
   return false;
 }

@@ -1,5 +1,6 @@
 #include "galvaplan/model/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -263,6 +264,14 @@ void Scenario::Validate() const {
   if (!problems.empty()) {
     throw ScenarioError(problems.front().key + ": " + problems.front().message);
   }
+}
+
+double SegmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       const Eigen::Vector2d& p) noexcept {
+  const Eigen::Vector2d d = b - a;
+  const double len2 = d.squaredNorm();
+  const double s = len2 > 0.0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+  return (a + s * d - p).norm();
 }
 
 }  // namespace galvaplan::model

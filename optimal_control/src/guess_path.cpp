@@ -18,21 +18,13 @@ constexpr int kCellsAlongLongerSide = 200;
 // decides how narrow a closed ring can be and still be found closed.
 constexpr int kCellsForSeparation = 400;
 
-double SegmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                       const Eigen::Vector2d& p) {
-  const Eigen::Vector2d d = b - a;
-  const double len2 = d.squaredNorm();
-  const double s = len2 > 0.0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
-  return (a + s * d - p).norm();
-}
-
 }  // namespace
 
 bool SegmentClear(const model::Scenario& s, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                   double clearance) {
   if (s.chamber && !(s.chamber->Contains(a) && s.chamber->Contains(b))) return false;
   for (const model::Obstacle& o : s.obstacles) {
-    if (SegmentDistance(a, b, o.centre) < o.radius + clearance) return false;
+    if (model::SegmentDistance(a, b, o.centre) < o.radius + clearance) return false;
   }
   return true;
 }

@@ -49,6 +49,10 @@ struct Obstacle {
   double radius = 0.0;                               ///< [m]
 };
 
+/// Distance from `p` to the segment a–b [m] (a leg against an obstacle's disc).
+double SegmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       const Eigen::Vector2d& p) noexcept;
+
 /// Reached when the centre is within `radius`, and, if `heading` is set, the heading is within
 /// `heading_tolerance` of it.
 struct Waypoint {
