@@ -1,6 +1,7 @@
 add_library(galvaplan_control
   src/baselines.cpp
   src/closed_loop.cpp
+  src/controller_tally.cpp
   src/controllers.cpp
   src/perfect_knowledge.cpp
   src/receding_horizon.cpp

@@ -123,6 +123,27 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
     EXPECT_GT(summary["tracked_plan_duration_s"].get<double>(),
               summary["nominal_duration_s"].get<double>());
     EXPECT_EQ(summary["clipped_ticks"], 0);
+    if (controller == "tracking") {
+      // No background work: nothing counted, nothing timed.
+      EXPECT_TRUE(summary["controller_counts"].is_null());
+      EXPECT_TRUE(summary["background_solve_ms"].is_null());
+    } else {
+      // The re-planner's requests, each installed, failed, refused, or pending at a cell's end,
+      // and every solve timed.
+      const auto& n = summary["controller_counts"];
+      const long requested = n["requested"].get<long>();
+      const long settled = n["installed"].get<long>() + n["failed"].get<long>() +
+                           n["stale"].get<long>() + n["worse"].get<long>();
+      EXPECT_GT(requested, 0);
+      EXPECT_LE(settled, requested);
+      EXPECT_LE(requested, settled + 2);  // 2 cells
+      const auto& solves = summary["background_solve_ms"];
+      EXPECT_GE(solves["count"].get<long>(), settled);
+      EXPECT_LE(solves["count"].get<long>(), requested);
+      EXPECT_GT(solves["p50"].get<double>(), 0.0);
+      EXPECT_LE(solves["p50"].get<double>(), solves["p99"].get<double>());
+      EXPECT_NE(r.output.find("background solves: "), std::string::npos) << r.output;
+    }
   }
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "allocation_counter.hpp"
@@ -236,6 +237,83 @@ TEST(ClosedLoop, AControllersResetErrorReachesTheCaller) {
                std::invalid_argument);
   o.cells = 0;
   EXPECT_THROW(RunClosedLoop(Straight(""), Point(), o), std::invalid_argument);
+}
+
+// Counts add up by name, in the order first added; histograms of one bin width merge bin by
+// bin, and their quantiles are bin midpoints.
+TEST(ControllerTally, AddsCountsByNameAndSolveTimesByBin) {
+  constexpr double kBin = 1e-3;
+  constexpr double kExact = 1e-15;  // midpoints: products of small integers and kBin
+  ControllerTally a;
+  EXPECT_TRUE(a.empty());
+  EXPECT_EQ(a.SolveTimeQuantile(0.5), 0.0);
+  a.Add("requested", 2);
+  a.Add("failed", 1);
+  a.Add("requested", 3);
+  ASSERT_EQ(a.counts.size(), 2u);
+  EXPECT_EQ(a.counts[0].first, "requested");
+  EXPECT_EQ(a.Count("requested"), 5);
+  EXPECT_EQ(a.Count("failed"), 1);
+  EXPECT_EQ(a.Count("never"), 0);
+  a.AddSolveTimes({0, 2, 0, 1}, kBin);  // two solves in [1, 2) ms, one in [3, 4) ms
+  EXPECT_EQ(a.Solves(), 3);
+  EXPECT_NEAR(a.SolveTimeQuantile(0.5), 1.5 * kBin, kExact);
+  EXPECT_NEAR(a.SolveTimeQuantile(1.0), 3.5 * kBin, kExact);
+
+  ControllerTally b;
+  b.Add("stale", 4);
+  b.Add("requested", 1);
+  b.AddSolveTimes({0, 0, 0, 0, 0, 6}, kBin);  // a longer histogram: six in [5, 6) ms
+  a.Merge(b);
+  ASSERT_EQ(a.counts.size(), 3u);
+  EXPECT_EQ(a.counts[2].first, "stale");
+  EXPECT_EQ(a.Count("requested"), 6);
+  EXPECT_EQ(a.Solves(), 9);
+  EXPECT_NEAR(a.SolveTimeQuantile(0.5), 5.5 * kBin, kExact);  // the 5th of 9
+
+  EXPECT_THROW(a.AddSolveTimes({1}, 2 * kBin), std::invalid_argument);  // another width
+  EXPECT_THROW(ControllerTally().AddSolveTimes({1}, 0.0), std::invalid_argument);
+}
+
+// A controller that counts its Update calls, and times one "solve" per cell.
+class CountingController final : public Controller {
+ public:
+  [[nodiscard]] const char* name() const noexcept override { return "counting"; }
+  void Reset(const ControlContext&) override { updates_ = 0; }
+  FieldVector Update(const Measurement&) noexcept override {
+    ++updates_;
+    return FieldVector(500, 0);
+  }
+  void Tally(ControllerTally& tally) const override {
+    tally.Add("updates", updates_);
+    tally.Add("cells", 1);
+    tally.AddSolveTimes({0, 0, 1}, 1e-3);
+  }
+
+ private:
+  long updates_ = 0;
+};
+
+// The closed loop adds each cell's tally to the run's: one Update per tick of every cell, one
+// entry per cell — the same on any number of threads. A controller that counts nothing leaves
+// the tally empty.
+TEST(ClosedLoop, AddsUpWhatTheControllersCount) {
+  const ControllerFactory counting = [] { return std::make_unique<CountingController>(); };
+  for (int threads : {1, 3}) {
+    ClosedLoopOptions o;
+    o.cells = 5;
+    o.threads = threads;
+    const ClosedLoopSummary r = RunClosedLoop(Straight(kQuiet), counting, o);
+    EXPECT_EQ(r.tally.Count("updates"), r.ticks) << threads;
+    EXPECT_EQ(r.tally.Count("cells"), 5) << threads;
+    EXPECT_EQ(r.tally.Solves(), 5) << threads;
+    EXPECT_NE(r.FullReport().find("counting: updates " + std::to_string(r.ticks) + ", cells 5"),
+              std::string::npos)
+        << r.FullReport();
+  }
+  ClosedLoopOptions o;
+  o.cells = 2;
+  EXPECT_TRUE(RunClosedLoop(Straight(kQuiet), Point(), o).tally.empty());
 }
 
 }  // namespace

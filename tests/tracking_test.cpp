@@ -1010,6 +1010,32 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   EXPECT_LE(SolveTimeQuantile(histogram, 0.5), SolveTimeQuantile(histogram, 0.99));
 }
 
+// Over a closed-loop run the re-planner's counters add up across cells: every request is
+// installed, failed, refused, or still pending when its cell ended; every solve is timed; and
+// the counts are the same on one and two threads.
+TEST(RecedingHorizonController, TalliesItsRequestsOverTheCellsOfARun) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = ReplanningPlan(s);
+  ControllerTally tallies[2];
+  for (int threads : {1, 2}) {
+    ClosedLoopOptions run;
+    run.cells = 3;
+    run.seed = 4;
+    run.threads = threads;
+    const ControllerTally t = RunClosedLoop(s, Receding(s, plan, {}), run).tally;
+    const long settled =
+        t.Count("installed") + t.Count("failed") + t.Count("stale") + t.Count("worse");
+    EXPECT_GT(t.Count("installed"), 0);
+    EXPECT_LE(settled, t.Count("requested"));
+    EXPECT_LE(t.Count("requested"), settled + run.cells);
+    EXPECT_LE(t.Count("iteration_limit") + t.Count("deadline"), t.Count("failed"));
+    EXPECT_GE(t.Solves(), settled);
+    EXPECT_LE(t.Solves(), t.Count("requested"));
+    tallies[threads - 1] = t;
+  }
+  EXPECT_EQ(tallies[0].counts, tallies[1].counts);
+}
+
 // The quantiles of a solve-time histogram: the midpoint of the bin that holds the quantile.
 TEST(SolveTimeQuantile, ReadsTheBinThatHoldsTheQuantile) {
   constexpr double kBin = RecedingHorizonController::kSolveTimeBin;

@@ -125,6 +125,19 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
     completion = {
         {"median", s.completion_median}, {"p90", s.completion_p90}, {"max", s.completion_max}};
   }
+  // What the controller counted of its own work (the re-planner's solves), when it counts any.
+  json counts = nullptr;
+  if (!s.tally.counts.empty()) {
+    counts = json::object();
+    for (const auto& [name, n] : s.tally.counts)
+      counts[name] = n;
+  }
+  json solves = nullptr;
+  if (s.tally.Solves() > 0) {
+    solves = {{"count", s.tally.Solves()},
+              {"p50", 1e3 * s.tally.SolveTimeQuantile(0.5)},
+              {"p99", 1e3 * s.tally.SolveTimeQuantile(0.99)}};
+  }
   return {{"controller", s.controller},
           {"cells", s.cells},
           {"seed", o.seed},
@@ -143,6 +156,8 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
           {"clipped_ticks", s.clipped_ticks},
           {"ticks", s.ticks},
           {"update_time_us", {{"p50", s.update_p50_us}, {"p99", s.update_p99_us}}},
+          {"controller_counts", counts},
+          {"background_solve_ms", solves},
           {"wall_time_s", s.wall_time},
           {"plant", PlantJson(scenario.plant)},
           {"scenario", ScenarioGeometryJson(scenario)}};

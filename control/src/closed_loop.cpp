@@ -21,6 +21,7 @@ struct Statistics {
   double completion_max = 0.0;
   std::vector<long> completion;  // successes per completion-time bin
   std::vector<long> update;      // Update calls per 2 % bin of nanoseconds
+  ControllerTally tally;         // what the controllers counted of their own work
 
   // Update times in bins of 1/64 of an octave (1.1 % wide) from 1 ns: the bin of v ns is
   // 64·e + the top 6 bits of the mantissa, v = m·2^e (no logarithm on the hot path).
@@ -57,6 +58,7 @@ struct Statistics {
       completion[i] += o.completion[i];
     for (std::size_t i = 0; i < update.size(); ++i)
       update[i] += o.update[i];
+    tally.Merge(o.tally);
   }
 };
 
@@ -155,6 +157,7 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
   record.clipped_ticks = plant.clipped_ticks();
   record.ticks = plant.ticks();
 
+  controller.Tally(stats.tally);
   ++stats.cells;
   stats.clipped += record.clipped_ticks;
   stats.ticks += record.ticks;
@@ -420,6 +423,7 @@ ClosedLoopSummary RunClosedLoop(const model::Scenario& scenario, const Controlle
   };
   s.update_p50_us = update_at(0.5);
   s.update_p99_us = update_at(0.99);
+  s.tally = std::move(total.tally);
   s.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return s;
 }
@@ -445,6 +449,20 @@ std::string ClosedLoopSummary::FullReport() const {
   }
   os << "  electrodes clipped " << clipped_ticks << " of " << ticks << " ticks; Update p50 "
      << update_p50_us << " us, p99 " << update_p99_us << " us; wall " << Seconds(wall_time) << "\n";
+  if (!tally.counts.empty()) {
+    os << "  " << controller << ":";
+    const char* separator = " ";
+    for (const auto& [name, n] : tally.counts) {
+      os << separator << name << " " << n;
+      separator = ", ";
+    }
+    os << "\n";
+  }
+  if (tally.Solves() > 0) {
+    os << "  background solves: " << tally.Solves() << ", wall time p50 "
+       << 1e3 * tally.SolveTimeQuantile(0.5) << " ms, p99 " << 1e3 * tally.SolveTimeQuantile(0.99)
+       << " ms\n";
+  }
   return os.str();
 }
 

@@ -161,20 +161,26 @@ void RecedingHorizonController::AddSolveTimes(std::vector<long>& histogram) cons
 }
 
 double SolveTimeQuantile(const std::vector<long>& histogram, double q) {
-  long total = 0;
-  for (const long n : histogram)
-    total += n;
-  if (total == 0) return 0.0;
-  // The smallest bin whose cumulative count reaches q of the total (at least one solve).
-  const double wanted = std::max(1.0, std::clamp(q, 0.0, 1.0) * static_cast<double>(total));
-  long cumulative = 0;
-  for (std::size_t i = 0; i < histogram.size(); ++i) {
-    cumulative += histogram[i];
-    if (static_cast<double>(cumulative) >= wanted - 1e-9) {
-      return (static_cast<double>(i) + 0.5) * RecedingHorizonController::kSolveTimeBin;
-    }
-  }
-  return (static_cast<double>(histogram.size()) - 0.5) * RecedingHorizonController::kSolveTimeBin;
+  ControllerTally tally;
+  tally.AddSolveTimes(histogram, RecedingHorizonController::kSolveTimeBin);
+  return tally.SolveTimeQuantile(q);
+}
+
+void RecedingHorizonController::Tally(ControllerTally& tally) const {
+  const Counters c = counters();
+  tally.Add("requested", c.requested);
+  tally.Add("installed", c.installed);
+  tally.Add("failed", c.failed);
+  tally.Add("stale", c.stale);
+  tally.Add("worse", c.worse);
+  tally.Add("deferred", c.deferred);
+  tally.Add("cold_started", c.cold_started);
+  tally.Add("iteration_limit", c.iteration_limit);
+  tally.Add("other_side", c.other_side);
+  tally.Add("deadline", c.deadline);
+  std::vector<long> solves;
+  AddSolveTimes(solves);
+  tally.AddSolveTimes(solves, kSolveTimeBin);
 }
 
 void RecedingHorizonController::Solve(bool threaded) noexcept {

@@ -63,7 +63,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
           try_other_side=True, plan_with_sway=True, plan_with_estimated_cell=True,
           return_to_missed=True, judge_margin_sigmas=0.0, torque_scale_sigma=None):
     """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
-    success_fraction, success_ci95, failures, completion_time_s, ...
+    success_fraction, success_ci95, failures, completion_time_s, ..., and controller_counts
+    (what the re-planner counted of its solves, as in summary.json; None for the others).
 
     Without a schedule, tracking and receding-horizon follow a plan made with their reserve (half
     of it, then none, when the planner finds no plan with it), as galvaplan track does. The

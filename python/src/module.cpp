@@ -271,6 +271,16 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   out["plan_duration_s"] = schedule ? py::object(py::float_(schedule->Duration())) : py::none();
   out["clipped_ticks"] = s.clipped_ticks;
   out["ticks"] = s.ticks;
+  // What the controller counted of its own work (the re-planner's solves); None for one that
+  // counts nothing. Counts only: solve times are the machine's, not the run's.
+  if (s.tally.counts.empty()) {
+    out["controller_counts"] = py::none();
+  } else {
+    py::dict counts;
+    for (const auto& [name, n] : s.tally.counts)
+      counts[py::str(name)] = n;
+    out["controller_counts"] = counts;
+  }
   return out;
 }
 

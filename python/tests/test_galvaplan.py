@@ -83,6 +83,7 @@ def test_track_is_deterministic_for_a_seed():
     b = galvaplan.track(STRAIGHT, controller="point", cells=6, seed=3, threads=2)
     assert a == b
     assert a["cells"] == 6 and 0.0 <= a["success_fraction"] <= 1.0
+    assert a["controller_counts"] is None  # pointing does no background work to count
     with pytest.raises(ValueError, match="controller must be"):
         galvaplan.track(STRAIGHT, controller="pid")
 
@@ -92,6 +93,11 @@ def test_track_passes_the_controllers_settings_on():
     a = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=1)
     b = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=2)
     assert a == b  # the re-planner's work is deterministic whatever the thread count
+    n = a["controller_counts"]
+    assert n["requested"] > 0 and n["installed"] > 0
+    # Each request is installed, failed or refused, or still pending when its cell ended.
+    settled = n["installed"] + n["failed"] + n["stale"] + n["worse"]
+    assert settled <= n["requested"] <= settled + a["cells"]
     # Round one side of the obstacle, without its torque margin: other plans, other times.
     c = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=2,
                         try_other_side=False, obstacle_torque_margin=0.0)

@@ -117,6 +117,9 @@ struct ClosedLoopSummary {
   /// Wall time of one Update [µs], from a histogram of 1.1 % wide bins.
   double update_p50_us = 0.0, update_p99_us = 0.0;
   double wall_time = 0.0;  ///< of the whole run [s]
+  /// What the controllers counted of their own work, over all cells (Controller::Tally): the
+  /// counts are the seed's (the same on any number of threads), the solve times the machine's.
+  ControllerTally tally;
 
   [[nodiscard]] std::string BriefReport() const;
   [[nodiscard]] std::string FullReport() const;

@@ -18,6 +18,9 @@
 
 #include <Eigen/Core>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/scenario.hpp"
@@ -62,6 +65,34 @@ struct ControlContext {
   void Validate() const;
 };
 
+/// What controllers counted of their own work — a re-planner's solves asked for, installed,
+/// failed, ... — added up over the cells of a closed-loop run (ClosedLoopSummary::tally,
+/// `galvaplan track`'s summary.json). Counts are named; a controller adds the same names in the
+/// same order every time, so tallies merged in any order list the same counts in the same order.
+struct ControllerTally {
+  std::vector<std::pair<std::string, long>> counts;
+  /// Wall times of the controllers' background solves: counts per bin of solve_time_bin
+  /// seconds, the last bin holding every longer one; empty when nothing was solved.
+  std::vector<long> solve_times;
+  double solve_time_bin = 0.0;  ///< [s]
+
+  /// Adds n to the count `name` (a name not yet counted goes last).
+  void Add(const std::string& name, long n);
+  /// Adds a histogram of solve times in bins `bin` seconds wide. Throws std::invalid_argument
+  /// when `bin` is not positive or differs from the bins already held.
+  void AddSolveTimes(const std::vector<long>& histogram, double bin);
+  /// Adds every count and solve time of `other`.
+  void Merge(const ControllerTally& other);
+  /// The count `name`; 0 when it was never counted.
+  [[nodiscard]] long Count(const std::string& name) const;
+  /// Solves timed (the histogram's total).
+  [[nodiscard]] long Solves() const;
+  /// The q-quantile (0 ≤ q ≤ 1) of the solve times [s]: the midpoint of the bin that holds it; 0
+  /// when no solve was timed.
+  [[nodiscard]] double SolveTimeQuantile(double q) const;
+  [[nodiscard]] bool empty() const { return counts.empty() && Solves() == 0; }
+};
+
 class Controller {
  public:
   virtual ~Controller() = default;
@@ -82,6 +113,10 @@ class Controller {
   /// it; a controller that needs background work there runs its own thread. May allocate;
   /// must not throw.
   virtual void BackgroundWork() noexcept {}
+  /// Adds what the controller counted of its own work since its last Reset to `tally` (the
+  /// closed-loop simulation calls it after each cell, outside the loop; may allocate). Default:
+  /// nothing — a controller without background work has nothing to count.
+  virtual void Tally(ControllerTally& tally) const { (void)tally; }
 };
 
 }  // namespace galvaplan::control

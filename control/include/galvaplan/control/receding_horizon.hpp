@@ -178,6 +178,9 @@ class RecedingHorizonController final : public Controller {
   FieldVector Update(const Measurement& measurement) noexcept override;
   [[nodiscard]] bool Finished() const noexcept override { return tracker_.Finished(); }
   void BackgroundWork() noexcept override;
+  /// Adds counters() — "requested", "installed", "failed", "stale", "worse", "deferred",
+  /// "cold_started", "iteration_limit", "other_side", "deadline" — and the solve times.
+  void Tally(ControllerTally& tally) const override;
 
   /// Since the last Reset.
   [[nodiscard]] Counters counters() const;
