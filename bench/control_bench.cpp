@@ -33,7 +33,8 @@
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
 // millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
 // max_us, the share of re-plans installed (installed_share) and stopped at the solver's
-// wall-clock deadline (deadline_share), and the solves' wall time (replan_p50_ms, replan_p99_ms).
+// wall-clock deadline (deadline_share), and the solves' wall time (replan_p50_ms, replan_p99_ms);
+// /capture100: the same with the re-plans' warm_start_capture at 100 µm.
 //
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
@@ -378,10 +379,12 @@ void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& exampl
 // Threaded mode at a rig's pace: the loop ticks once per millisecond of wall time (it sleeps to
 // the next tick), the solver runs in the controller's worker thread under its deadline, and
 // each Update is timed (5 cells of the reference condition).
-void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& example) {
+void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& example,
+                                double warm_start_capture) {
   const Scenario& s = StoredExample(example);
   control::RecedingHorizonController::Options o;
   o.threaded = true;
+  o.replanning.warm_start_capture = warm_start_capture;
   std::vector<double> us;
   std::vector<long> solves;  // the solve-time histogram of all cells
   long installed = 0, requested = 0, deadline = 0;
@@ -502,7 +505,13 @@ void Register() {
   for (const char* example : {"turn90", "uturn", "obstacle"}) {
     benchmark::RegisterBenchmark(
         ("BM_RecedingHorizonThreaded/" + std::string(example)).c_str(),
-        [example](benchmark::State& s) { BM_RecedingHorizonThreaded(s, example); })
+        [example](benchmark::State& s) { BM_RecedingHorizonThreaded(s, example, 0.0); })
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+    // The warm start let pass a disc by 100 µm (ReplanningProblem::Options::warm_start_capture).
+    benchmark::RegisterBenchmark(
+        ("BM_RecedingHorizonThreaded/" + std::string(example) + "/capture100").c_str(),
+        [example](benchmark::State& s) { BM_RecedingHorizonThreaded(s, example, 100e-6); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }

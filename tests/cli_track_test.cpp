@@ -143,6 +143,15 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
       EXPECT_GT(solves["p50"].get<double>(), 0.0);
       EXPECT_LE(solves["p50"].get<double>(), solves["p99"].get<double>());
       EXPECT_NE(r.output.find("background solves: "), std::string::npos) << r.output;
+      // The same cells with the warm start let pass the disc by: fewer re-plans start cold.
+      const CliResult loose =
+          RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller " + controller +
+                 " --cells 2 --no-plot --trajectory-every 0 " + extra +
+                 "--replan-period-ms 200 --warm-start-capture-um 1000 " + "--out " + Path("loose"));
+      ASSERT_EQ(loose.status, 0) << loose.output;
+      const auto other = nlohmann::json::parse(Read(Path("loose") + "/summary.json"));
+      EXPECT_LT(other["controller_counts"]["cold_started"].get<long>(),
+                n["cold_started"].get<long>());
     }
   }
 }
@@ -258,6 +267,11 @@ INSTANTIATE_TEST_SUITE_P(
                  "--replan-period-ms must be in"},
         BadTrack{"NegativeJudgeMargin", "--controller tracking --judge-margin-sigmas -1",
                  "--judge-margin-sigmas must be in"},
+        BadTrack{"NegativeWarmStartCapture",
+                 "--controller receding-horizon --warm-start-capture-um -1",
+                 "--warm-start-capture-um"},
+        BadTrack{"NaNWarmStartCapture", "--controller receding-horizon --warm-start-capture-um nan",
+                 "--warm-start-capture-um"},
         BadTrack{"NegativeTorqueMargin", "--controller receding-horizon --torque-margin -1",
                  "--torque-margin must be in"},
         BadTrack{"HugeObstacleTorqueMargin",

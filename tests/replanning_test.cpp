@@ -4,10 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 #include "galvaplan/model/integrators.hpp"
@@ -280,6 +282,102 @@ TEST(ReplanningProblem, TriesTheOtherSideOfAnObstacleAndReturnsTheShorterPlan) {
   for (std::size_t i = 0; i < a.schedule.rows().size(); ++i) {
     EXPECT_EQ(a.schedule.rows()[i].field, b.schedule.rows()[i].field);
   }
+}
+
+// turn90 as a re-planner plans it (a reserve: half-size disc, a cell that turns 0.9 times as
+// fast, 70 % of the rate, |E| ≥ 0.6 E_max), a cell swaying with phase `phase` (no noise), and
+// the swaying plan from the start, 5 V/cm toward +Y.
+struct SwayingTurn {
+  model::Scenario scenario = [] {
+    model::Scenario s = Example("turn90");
+    for (model::Waypoint& w : s.waypoints)
+      w.radius *= 0.5;
+    s.cell.delta /= 0.9;
+    *s.field.max_rate *= 0.7;
+    s.field.min_magnitude = std::max(s.field.min_magnitude, 0.6 * s.field.max_magnitude);
+    return s;
+  }();
+  StartState start;
+  explicit SwayingTurn(double phase) {
+    start.pose = scenario.start;
+    start.field = scenario.field.max_magnitude * model::FieldVector(0.0, 1.0);
+    model::SwayParameters sway;
+    sway.noise_magnitude = 0.0;
+    sway.phase = phase;
+    start.sway = sway;
+  }
+  // Where the cell is `dt` into `schedule` from `from` on the swaying overdamped model: the
+  // start state there (the field the schedule applies then, the phase moved on by dt).
+  StartState After(const StartState& from, const model::FieldSchedule& schedule, double dt) const {
+    const model::SwayPath path(*from.sway, 0.0, 0);
+    model::SimulationOptions so;
+    so.duration = dt;
+    so.output_interval = 1e-3;
+    const auto run =
+        model::AdaptiveIntegrator(model::OverdampedDynamics(scenario.cell))
+            .Simulate({from.pose.x, from.pose.y, from.pose.heading}, schedule, so, &path);
+    const auto& x = run.states.back();
+    StartState next = from;
+    next.pose = {x[0], x[1], x[2]};
+    next.field = schedule.FieldAt(dt);
+    next.time = from.time + dt;
+    next.sway->phase =
+        std::remainder(from.sway->phase + from.sway->angular_velocity / from.sway->amplitude_x * dt,
+                       2.0 * std::numbers::pi);
+    return next;
+  }
+};
+
+// Bellman on the swaying model: the rest of an optimal plan, re-planned from the plan's own
+// state every 0.1 s, arrives when the plan does. (So a re-planner whose successive plans
+// arrive later and later is losing that time in the loop, not in the planner: docs/control.md.)
+TEST(ReplanningProblem, ASwayingPlanReplannedFromItsOwnStateArrivesWhenItDoes) {
+  // The re-plans differ from the plan by the mesh alone: 20 intervals over a shorter horizon
+  // (measured: within 8 ms on this route).
+  constexpr double kMeshTolerance = 0.015;  // [s]
+  SwayingTurn turn(0.5);
+  ReplanningProblem problem(turn.scenario);
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 300;  // the first solve is cold
+  auto plan = problem.Solve(turn.start, turn.scenario.waypoints, budget);
+  ASSERT_TRUE(plan.summary.IsSuccess()) << plan.summary.message;
+  const double arrival = plan.schedule.Duration();
+  StartState start = turn.start;
+  for (int k = 1; k <= 5; ++k) {
+    start = turn.After(start, plan.schedule, 0.1);
+    plan = problem.Solve(start, turn.scenario.waypoints, budget);
+    ASSERT_TRUE(plan.summary.IsSuccess()) << k << ": " << plan.summary.message;
+    EXPECT_TRUE(plan.summary.warm_started) << k;
+    EXPECT_NEAR(start.time + plan.schedule.Duration(), arrival, kMeshTolerance) << k;
+  }
+}
+
+// A previous solution that, shifted and re-simulated from a start beside its path, passes the
+// disc by seeds the solve only within warm_start_capture; the solve from it converges
+// to a verified plan.
+TEST(ReplanningProblem, AWarmStartThatPassesTheDiscByWithinTheCaptureSeedsTheSolve) {
+  SwayingTurn turn(0.5);
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 300;
+  ReplanningProblem::Options captured;
+  captured.warm_start_capture = 300e-6;
+  ReplanningProblem strict(turn.scenario), loose(turn.scenario, captured);
+  const auto a = strict.Solve(turn.start, turn.scenario.waypoints, budget);
+  const auto b = loose.Solve(turn.start, turn.scenario.waypoints, budget);
+  ASSERT_TRUE(a.summary.IsSuccess()) << a.summary.message;
+  ASSERT_TRUE(b.summary.IsSuccess()) << b.summary.message;
+  StartState off = turn.After(turn.start, a.schedule, 0.1);
+  off.pose.x += 80e-6;  // the cell 80 µm beside the plan's path (the field keeps its heading)
+  const auto c = strict.Solve(off, turn.scenario.waypoints, budget);
+  const auto d = loose.Solve(off, turn.scenario.waypoints, budget);
+  EXPECT_FALSE(c.summary.warm_started);
+  EXPECT_TRUE(d.summary.warm_started);
+  ASSERT_TRUE(d.summary.IsSuccess()) << d.summary.message;
+  EXPECT_TRUE(d.verification.passed);
+
+  ReplanningProblem::Options bad;
+  bad.warm_start_capture = -1e-6;
+  EXPECT_THROW(ReplanningProblem(turn.scenario, bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -49,6 +49,7 @@ struct TrackFlags {
   double judge_margin_sigmas = 0.0;
   std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
   std::optional<double> obstacle_torque_margin;
+  double warm_start_capture_um = 0.0;
   bool no_return_to_missed = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
@@ -196,6 +197,10 @@ int RunTrack(const TrackFlags& o) {
         *o.obstacle_torque_margin <= 10.0)) {
     throw UsageError("--obstacle-torque-margin must be in [0, 10]");
   }
+  if (!(std::isfinite(o.warm_start_capture_um) && o.warm_start_capture_um >= 0.0 &&
+        o.warm_start_capture_um <= 10000.0)) {
+    throw UsageError("--warm-start-capture-um must be in [0, 10000] um");
+  }
   if (o.torque_prior_sigma && !(std::isfinite(*o.torque_prior_sigma) &&
                                 *o.torque_prior_sigma >= 0.0 && *o.torque_prior_sigma < 1.0)) {
     throw UsageError("--torque-prior-sigma must be in [0, 1)");
@@ -273,6 +278,7 @@ int RunTrack(const TrackFlags& o) {
   settings.try_other_side = !o.no_other_side;
   settings.torque_margin = o.torque_margin;
   settings.obstacle_torque_margin = o.obstacle_torque_margin;
+  settings.warm_start_capture = 1e-6 * o.warm_start_capture_um;
   settings.judge_margin_sigmas = o.judge_margin_sigmas;
   settings.return_to_missed = !o.no_return_to_missed;
   settings.torque_scale_sigma = o.torque_prior_sigma;
@@ -410,6 +416,10 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--obstacle-torque-margin", o->obstacle_torque_margin,
                   "receding-horizon: the same, for the re-plans made while an obstacle stands on "
                   "the straight way to the next waypoint (default 3; the larger margin applies)");
+  app->add_option("--warm-start-capture-um", o->warm_start_capture_um,
+                  "receding-horizon: a re-plan is warm-started from the previous plan even when "
+                  "that, replayed from the cell, passes a waypoint's disc by up to this far [um] "
+                  "(default 0: it must reach the disc; 100 halves the median solve time)");
   app->add_option("--torque-prior-sigma", o->torque_prior_sigma,
                   "tracking, receding-horizon: the estimator's initial standard deviation of the "
                   "cell's torque scale (default 0.1; the reference mismatch's cells spread 0.22)");

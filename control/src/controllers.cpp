@@ -51,6 +51,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   if (settings.torque_margin) o.torque_margin = *settings.torque_margin;
   if (settings.obstacle_torque_margin) o.obstacle_torque_margin = *settings.obstacle_torque_margin;
   o.replanning.try_other_side = settings.try_other_side;
+  o.replanning.warm_start_capture = settings.warm_start_capture;
   o.reserve = reserve;
   o.tracking = tracking;
   o.Validate();

@@ -270,7 +270,7 @@ void FillStraightLegs(const Transcription& t, const model::Scenario& s, int firs
 // turn: fills the legs it reaches and returns how many.
 int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
                      const model::FieldSchedule& schedule, Eigen::VectorXd& guess,
-                     OverdampedDynamics::State* end) {
+                     OverdampedDynamics::State* end, double capture = 0.0) {
   const OverdampedDynamics dyn(s.cell);
   model::SimulationOptions so;
   so.duration = std::max(schedule.Duration(), 1e-3);
@@ -285,16 +285,31 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
     const model::Waypoint& w = s.waypoints[static_cast<std::size_t>(k)];
     Track track;
     bool reached = false;
+    const std::size_t leg_start = i;
+    std::size_t nearest = i;
+    double nearest_distance = std::numeric_limits<double>::infinity();
     for (; i < r.times.size(); ++i) {
       track.t.push_back(r.times[i]);
       track.x.push_back(r.states[i]);
       track.e.push_back(schedule.FieldAt(r.times[i]));
       // Split where the schedule reaches the disc (its full radius: a solution of the shrunk
       // problem ends right on the shrunk edge, which a re-simulation may just miss).
-      if ((r.states[i].head<2>() - w.position).norm() <= w.radius) {
+      const double d = (r.states[i].head<2>() - w.position).norm();
+      if (d <= w.radius) {
         reached = true;
         break;
       }
+      if (d < nearest_distance) nearest_distance = d, nearest = i;
+    }
+    // A schedule that passes the disc by within `capture` of its edge: the leg ends at its
+    // closest approach, and the solve closes the gap.
+    if (!reached && capture > 0.0 && nearest_distance <= w.radius + capture) {
+      const std::size_t keep = nearest - leg_start + 1;
+      track.t.resize(keep);
+      track.x.resize(keep);
+      track.e.resize(keep);
+      i = nearest;
+      reached = true;
     }
     if (!reached || track.t.size() < 2) break;
     FillLeg(t, k, track, guess);
@@ -346,10 +361,10 @@ int FirstLegSide(const Transcription& t, const model::Scenario& s, const Eigen::
 
 int ContinuationGuess(const Transcription& t, const model::Scenario& s,
                       const model::FieldSchedule& schedule, double obstacle_margin,
-                      Eigen::VectorXd& guess) {
+                      Eigen::VectorXd& guess, double capture) {
   guess = Eigen::VectorXd::Zero(t.num_variables());
   OverdampedDynamics::State end;
-  const int filled = FillScheduleLegs(t, s, schedule, guess, &end);
+  const int filled = FillScheduleLegs(t, s, schedule, guess, &end, capture);
   if (filled == 0) return 0;
   int rounded = 0;
   FillStraightLegs(t, s, filled, end.head<2>(), end[2], obstacle_margin, false, &rounded, guess);

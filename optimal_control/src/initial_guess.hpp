@@ -57,10 +57,12 @@ void PinStartField(const Transcription& t, const model::Scenario& s, Eigen::Vect
 /// A schedule that reaches the first legs' waypoints and then stops (the rest of a previous
 /// solution, when a window or a re-plan moves on along the route): its simulated nodes for the
 /// legs it reaches, straight legs from where it ends for the others. Returns the number of legs
-/// the schedule covered; 0 (and no guess) when it reaches not even the first waypoint.
+/// the schedule covered; 0 (and no guess) when it reaches not even the first waypoint. A
+/// schedule that passes a disc by within `capture` [m] of its edge counts as reaching it, the
+/// leg ending at its closest approach.
 int ContinuationGuess(const Transcription& t, const model::Scenario& s,
                       const model::FieldSchedule& schedule, double obstacle_margin,
-                      Eigen::VectorXd& guess);
+                      Eigen::VectorXd& guess, double capture = 0.0);
 
 /// The solution `z` of `coarse` on the mesh of `fine` (any mesh of the same legs), by linear
 /// interpolation of states and fields at the fine nodes' places in their legs.

@@ -59,6 +59,9 @@ struct ReplanningProblem::Impl {
 };
 
 std::string ReplanningProblem::Options::ValidationError() const {
+  if (!(std::isfinite(warm_start_capture) && warm_start_capture >= 0.0)) {
+    return "warm_start_capture must be finite and >= 0 [m]";
+  }
   return collocation.ValidationError();
 }
 
@@ -205,7 +208,8 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
         ShiftedBy((*candidate)->schedule, start.time - (*candidate)->time);
     if (shifted.empty()) continue;
     Eigen::VectorXd guess;
-    const int legs = detail::ContinuationGuess(t, s, shifted, copt.obstacle_margin, guess);
+    const int legs = detail::ContinuationGuess(t, s, shifted, copt.obstacle_margin, guess,
+                                               impl_->options.warm_start_capture);
     if (legs > covered) {
       covered = legs;
       z = std::move(guess);

@@ -32,9 +32,10 @@ struct ControllerSettings {
   std::optional<double> torque_margin;           ///< RecedingHorizonController::Options [σ]
   std::optional<double> obstacle_torque_margin;  ///< RecedingHorizonController::Options [σ]
   bool try_other_side = true;                    ///< RecedingHorizonController::Options::replanning
-  double judge_margin_sigmas = 0.0;              ///< TrackingController::Options
-  bool return_to_missed = true;                  ///< TrackingController::Options
-  std::optional<double> torque_scale_sigma;      ///< StateEstimator::Options: the prior σ of k_τ
+  double warm_start_capture = 0.0;           ///< RecedingHorizonController::Options::replanning [m]
+  double judge_margin_sigmas = 0.0;          ///< TrackingController::Options
+  bool return_to_missed = true;              ///< TrackingController::Options
+  std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ
 };
 
 /// A factory of the named controller. `schedule` is the plan open-loop plays and tracking and

@@ -17,9 +17,11 @@
 // waypoints it still reaches, straight legs the rest (e.g. a waypoint that came into the
 // window). Two such candidates are tried — the last successful solve and the schedule given to
 // Seed (the plan a controller starts with, which covers the whole route) — and the one that
-// reaches more of the window's waypoints seeds the solve. With neither, or when neither shift
-// reaches a waypoint, the collocation solver's default guess (steered_guess.hpp, then straight
-// legs) — which a small iteration cap may not be enough for.
+// reaches more of the window's waypoints seeds the solve (a shift that passes a disc by within
+// Options::warm_start_capture of its edge counts as reaching it, its leg cut at the closest
+// approach). With neither, or when neither shift reaches a waypoint, the collocation solver's
+// default guess (steered_guess.hpp, then straight legs) — which a small iteration cap may not
+// be enough for.
 //
 // The other side. Every guess goes round an obstacle on one side, and Ipopt keeps it: the
 // problem has a local optimum on each side. With Options::try_other_side a first leg that can
@@ -95,6 +97,14 @@ class ReplanningProblem {
     /// right when the plan goes left fights the sway at its fastest. Default false (the
     /// receding-horizon controller turns it on: control/receding_horizon.hpp).
     bool try_other_side = false;
+    /// How far past a waypoint's disc the previous solution, shifted and re-simulated from the
+    /// new start, may pass and still seed the solve [m]: its leg then ends at its closest
+    /// approach, and the solve closes the gap. Default 0: the shift must reach the disc. A
+    /// swaying plan re-simulated from where the cell really is seldom reaches a small disc (on
+    /// turn90 under the reference condition three re-plans in four then start from the default
+    /// guess); 100 µm halves the median solve time and cuts the failed solves by a fifth, for
+    /// 2–3 % on the median completion (docs/control.md, "Warm starts").
+    double warm_start_capture = 0.0;
 
     /// Empty when valid; else a message naming the option.
     [[nodiscard]] std::string ValidationError() const;
