@@ -190,7 +190,8 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                double replan_period_ms, std::optional<double> torque_margin,
                std::optional<double> obstacle_torque_margin, bool try_other_side,
                bool plan_with_sway, bool plan_with_estimated_cell, bool return_to_missed,
-               double judge_margin_sigmas, std::optional<double> torque_scale_sigma) {
+               double judge_margin_sigmas, std::optional<double> torque_scale_sigma,
+               double warm_start_capture_um) {
   const model::Scenario scenario = ToScenario(scenario_h);
   if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
@@ -215,6 +216,7 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   settings.return_to_missed = return_to_missed;
   settings.judge_margin_sigmas = judge_margin_sigmas;
   settings.torque_scale_sigma = torque_scale_sigma;
+  settings.warm_start_capture = warm_start_capture_um * 1e-6;
   const model::FieldSchedule validation_plan;
   control::MakeControllerFactory(controller, scenario, &validation_plan, settings);
   py::gil_scoped_release release;
@@ -422,7 +424,8 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("torque_margin") = py::none(), py::arg("obstacle_torque_margin") = py::none(),
         py::arg("try_other_side") = true, py::arg("plan_with_sway") = true,
         py::arg("plan_with_estimated_cell") = true, py::arg("return_to_missed") = true,
-        py::arg("judge_margin_sigmas") = 0.0, py::arg("torque_scale_sigma") = py::none());
+        py::arg("judge_margin_sigmas") = 0.0, py::arg("torque_scale_sigma") = py::none(),
+        py::arg("warm_start_capture_um") = 0.0);
   m.def("calibrate", &Calibrate, py::arg("tracks"),
         py::arg("fit") = std::vector<std::string>{"beta_m_per_V", "f0n_N_per_m", "delta"},
         py::arg("cell") = py::none(), py::arg("algorithm") = "lbfgs", py::arg("loss") = "squared",

@@ -106,6 +106,13 @@ def test_track_passes_the_controllers_settings_on():
     with pytest.raises(ValueError, match="obstacle_torque_margin"):
         galvaplan.track(obstacle, controller="receding-horizon", cells=1,
                         obstacle_torque_margin=float("nan"))
+    # The warm start let pass the disc by: fewer re-plans start from the default guess.
+    d = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=2,
+                        warm_start_capture_um=1000.0)
+    assert d["controller_counts"]["cold_started"] < n["cold_started"]
+    with pytest.raises(ValueError, match="warm_start_capture"):
+        galvaplan.track(obstacle, controller="receding-horizon", cells=1,
+                        warm_start_capture_um=-1.0)
     with pytest.raises(ValueError, match="torque_scale_sigma"):
         galvaplan.track(obstacle, controller="tracking", cells=1, torque_scale_sigma=-1.0)
 
