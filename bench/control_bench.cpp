@@ -7,7 +7,9 @@
 // The tracking controller (tracking) and the receding-horizon one (receding-horizon, which
 // re-plans every 100 ms) follow the plan made on TrackingScenario with the controller's default
 // reserve (control::DefaultReserve: a turn reserve of 0.25 for the tracker, 0.1 for the
-// re-planner); tracked_s is its duration, ratio = median_s / nominal_s.
+// re-planner); tracked_s is its duration, ratio = median_s / nominal_s; for the re-planner
+// replan_failed_share and replan_cold_share, the shares of its re-plans that failed and that
+// started from the default guess.
 // BM_NoSway/<example>/tracking: the reference condition with the sway switched off, 200 cells.
 // BM_Perturbation/<example>/<perturbation>: open-loop under one perturbation alone (sway,
 // mismatch, start error or camera; everything else off), 200 cells: success.
@@ -128,6 +130,15 @@ void Report(benchmark::State& state, const control::ClosedLoopSummary& s, double
   state.counters["nominal_s"] = nominal;
   state.counters["clipped"] = static_cast<double>(s.clipped_ticks) / s.cells;
   state.counters["ratio"] = nominal > 0.0 ? s.completion_median / nominal : 0.0;
+  // The re-planner's solver over the run (ClosedLoopSummary::tally): the shares of its requests
+  // that failed and that started from the default guess.
+  if (const long requested = s.tally.Count("requested"); requested > 0) {
+    const auto share = [&](const char* name) {
+      return static_cast<double>(s.tally.Count(name)) / static_cast<double>(requested);
+    };
+    state.counters["replan_failed_share"] = share("failed");
+    state.counters["replan_cold_share"] = share("cold_started");
+  }
 }
 
 void BM_Reference(benchmark::State& state, const std::string& example,
