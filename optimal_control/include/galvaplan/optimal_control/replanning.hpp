@@ -102,8 +102,9 @@ class ReplanningProblem {
     /// approach, and the solve closes the gap. Default 0: the shift must reach the disc. A
     /// swaying plan re-simulated from where the cell really is seldom reaches a small disc (on
     /// turn90 under the reference condition three re-plans in four then start from the default
-    /// guess); 100 µm halves the median solve time and cuts the failed solves by a fifth, for
-    /// 2–3 % on the median completion (docs/control.md, "Warm starts").
+    /// guess); 100 µm halves the median solve time and cuts the failed solves on turn90 and the
+    /// obstacle by a fifth, for 0–3 % on the median completion (docs/control.md, "Warm
+    /// starts").
     double warm_start_capture = 0.0;
 
     /// Empty when valid; else a message naming the option.
