@@ -14,6 +14,8 @@
 #include <random>
 
 #include "galvaplan/model/analysis.hpp"
+#include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/ludloff_forces.hpp"
 #include "galvaplan/model/scenario_reader.hpp"
 #include "galvaplan/model/verification.hpp"
 #include "guess_path.hpp"
@@ -74,6 +76,7 @@ TEST_P(Derivatives, JacobianAndHessianMatchFiniteDifferences) {
   Options o;
   o.scheme = std::get<0>(GetParam());
   model::Scenario s = Rich(std::get<1>(GetParam()));
+  s.turn_rate_fraction = 0.9;     // the turn-rate rows too
   if (std::get<2>(GetParam())) {  // the paper's sway, planned for, at a phase off its symmetries
     s.planned_sway = model::SwayParameters{};
     s.planned_sway->phase = 0.7;
@@ -225,6 +228,93 @@ INSTANTIATE_TEST_SUITE_P(Examples, SwayingScenarios,
                          ::testing::Combine(::testing::Values("straight.yaml", "turn90.yaml",
                                                               "obstacle.yaml"),
                                             ::testing::Values(0.0, 2.0, 4.0)));
+
+// The relative angle at which |τ| peaks at E_max and the turn rate there, |τ|/D' (Eq. 5), by
+// golden-section search (|τ| is unimodal on (0, π)): independent of the transcription's grid.
+struct TorquePeak {
+  double angle = 0.0, rate = 0.0;
+};
+TorquePeak FindTorquePeak(const model::Scenario& s) {
+  const model::LudloffForces forces(s.cell);
+  const double drag = s.cell.RotationalDrag();
+  const auto rate_at = [&](double angle) {
+    return std::abs(
+               forces.Evaluate(std::cos(angle), std::sin(angle), s.field.max_magnitude).torque) /
+           drag;
+  };
+  double lo = 0.1, hi = std::numbers::pi - 0.1;
+  const double golden = (std::sqrt(5.0) - 1.0) / 2.0;
+  for (int k = 0; k < 200; ++k) {
+    const double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
+    if (rate_at(a) < rate_at(b)) {
+      lo = a;
+    } else {
+      hi = b;
+    }
+  }
+  return {0.5 * (lo + hi), rate_at(0.5 * (lo + hi))};
+}
+
+// A turn-rate bound (Scenario::turn_rate_fraction) holds along the plan and binds on a turn:
+// the cell's |φ̇|, simulated under the plan's field on the overdamped model, stays within the
+// fraction of the peak at each instant's |E| (the peak found independently, by golden-section
+// search on the torque of Eq. 5), reaches near it, and the plan is longer than the unbounded one.
+TEST(CollocationSolver, TurnRateBoundHoldsAlongThePlanAndBindsOnATurn) {
+  model::Scenario s = Example("turn90.yaml");
+  const auto free_plan = CollocationSolver().Solve(s);
+  ASSERT_TRUE(free_plan.verification.passed) << free_plan.summary.FullReport();
+  constexpr double kFraction = 0.8;
+  s.turn_rate_fraction = kFraction;
+  const auto r = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, r);
+  EXPECT_GT(r.summary.duration, free_plan.summary.duration + 1e-3);
+
+  const TorquePeak peak = FindTorquePeak(s);
+  const double peak_per_gain = peak.rate / (1.0 + s.cell.beta * s.field.max_magnitude);
+
+  const model::OverdampedDynamics dyn(s.cell);
+  model::SimulationOptions so;
+  so.duration = r.schedule.Duration();
+  so.output_interval = 1e-3;
+  const auto sim = model::AdaptiveIntegrator(dyn).Simulate(
+      model::OverdampedDynamics::State(s.start.x, s.start.y, s.start.heading), r.schedule, so);
+  double worst = 0.0, worst_time = 0.0;
+  for (std::size_t k = 0; k < sim.times.size(); ++k) {
+    const model::FieldVector e = r.schedule.FieldAt(sim.times[k]);
+    const double gain = 1.0 + s.cell.beta * e.norm();
+    const double share = std::abs(dyn.Rates(sim.states[k][2], e)[2]) / (gain * peak_per_gain);
+    if (share > worst) {
+      worst = share;
+      worst_time = sim.times[k];
+    }
+  }
+  SCOPED_TRACE("the fastest turn at t = " + std::to_string(worst_time) + " s");
+  // The rows bound the nodes only: between two nodes (~0.05 s apart here) the axis turns
+  // toward the field's linear path and the relative angle drifts toward the torque's peak, where
+  // |τ| is flat; measured 0.83 on this plan. Allowed: 5 % of the peak.
+  constexpr double kBetweenNodes = 0.05;
+  EXPECT_LE(worst, kFraction + kBetweenNodes);
+  // A minimum-time 90° turn turns as fast as it may.
+  constexpr double kBinds = 0.05;
+  EXPECT_GE(worst, kFraction - kBinds);
+}
+
+// A re-plan starts from the field the tracker left, which may turn the cell at its peak, inside
+// the band a turn-rate bound excludes: the start itself is not bounded, and the plan swings the
+// field out of the band, on either side of the axis.
+TEST(CollocationSolver, AReplanThatStartsTurningAtThePeakPlansUnderATurnRateBound) {
+  model::Scenario s = Example("turn90.yaml");
+  s.turn_rate_fraction = 0.9;
+  const TorquePeak peak = FindTorquePeak(s);
+  const model::OverdampedDynamics dyn(s.cell);
+  for (double side : {1.0, -1.0}) {
+    const double angle = s.start.heading + side * peak.angle;
+    s.start_field = s.field.max_magnitude * model::FieldVector(std::cos(angle), std::sin(angle));
+    constexpr double kAtThePeak = 0.999;
+    ASSERT_GE(std::abs(dyn.Rates(s.start.heading, *s.start_field)[2]), kAtThePeak * peak.rate);
+    ExpectVerifiedWithinLimits(s, CollocationSolver().Solve(s));
+  }
+}
 
 TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {
   Options o;

@@ -208,6 +208,21 @@ TEST(Scenario, APlannedSwayIsValidated) {
   EXPECT_NE(s.Problems().front().message.find("spiral"), std::string::npos);
 }
 
+// A turn-rate bound (set in code) must be a share in (0, 1]; a bad one names turn_rate_fraction.
+TEST(Scenario, ATurnRateFractionIsAShareOfThePeak) {
+  Scenario s = ParseScenario(kMinimal, "min.yaml");
+  for (double ok : {1.0, 0.5, 1e-3}) {
+    s.turn_rate_fraction = ok;
+    EXPECT_TRUE(s.Problems().empty()) << ok;
+  }
+  for (double bad : {0.0, -0.5, 1.5, std::numeric_limits<double>::quiet_NaN(),
+                     std::numeric_limits<double>::infinity()}) {
+    s.turn_rate_fraction = bad;
+    ASSERT_FALSE(s.Problems().empty()) << bad;
+    EXPECT_EQ(s.Problems().front().key, "turn_rate_fraction") << bad;
+  }
+}
+
 TEST(ScenarioReader, MissingFileAndDirectoryAreNamed) {
   EXPECT_THROW(ReadScenarioFile("/nonexistent.yaml"), ScenarioError);
   EXPECT_THROW(ReadScenarioFile("/tmp"), ScenarioError);

@@ -147,6 +147,11 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
     }
   }
 
+  if (!(turn_rate_fraction > 0.0 && turn_rate_fraction <= 1.0)) {
+    c.Add("turn_rate_fraction",
+          "expected a share of the peak turn rate in (0, 1], got " + Num(turn_rate_fraction));
+  }
+
   // Chamber.
   if (chamber) {
     bool ok = c.Coordinate("chamber.x_min_um", chamber->x_min);

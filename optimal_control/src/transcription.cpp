@@ -16,6 +16,12 @@ constexpr double kInfinity = 2e19;  // beyond Ipopt's 1e19: no bound
 constexpr int kNonlinear = 9;       // (φ_a, ex_a, ey_a, φ_b, ex_b, ey_b, T, t_a, t_b)
 constexpr int kUntimed = 7;         // the first seven: all there is without a planned sway
 constexpr double kBackOff = 1e-5;   // relative back-off of the field bounds
+// Nodes after a given start field without the turn-rate row (node 0, fixed, never has one).
+// Leaving five free made fewer re-plans fail on 100 cells each of turn90, the U-turn and
+// straight (29 / 36 / 38 % against 37 / 44 / 43 %) for medians 1.52 / 1.49 / 1.30× against
+// 1.56 / 1.50 / 1.31×, but was not measured on the other examples (docs/control.md, "The
+// turn-rate reserve").
+constexpr int kTurnRateFreeStartNodes = 0;
 
 template <int N>
 using JetN = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
@@ -136,6 +142,14 @@ Transcription::Transcription(const model::Scenario& scenario,
     for (int i = 0; i < intervals; ++i)
       AddRow(Kind::kNodeTime, i, 0, 0.0, 0.0);
   }
+  if (scenario.turn_rate_fraction < 1.0) {
+    // With a given start field (a re-plan's) node 0 is fixed, and the field there is where the
+    // tracker left it, possibly in the band round the torque's peak that the bound excludes: the
+    // rate limit takes ~0.1–0.2 s to swing it out (20° of a 5 V/cm field at 17.5 V/cm/s), so
+    // kTurnRateFreeStartNodes more may be left free.
+    for (int j = scenario.start_field ? kTurnRateFreeStartNodes + 1 : 0; j < nodes(); ++j)
+      AddRow(Kind::kTurnRate, j, 0, -scenario.turn_rate_fraction, scenario.turn_rate_fraction);
+  }
 
   // Record the sparsity once, at a harmless point.
   Eigen::VectorXd z = Eigen::VectorXd::Constant(num_variables(), 0.5);
@@ -169,6 +183,7 @@ bool Transcription::SameStructure(const model::Scenario& s) const {
   }
   return s.start_field.has_value() == scenario_.start_field.has_value() &&
          s.planned_sway.has_value() == scenario_.planned_sway.has_value() &&
+         (s.turn_rate_fraction < 1.0) == (scenario_.turn_rate_fraction < 1.0) &&
          s.max_duration.has_value() == scenario_.max_duration.has_value() && same_obstacles &&
          same_chamber(s.chamber, scenario_.chamber) &&
          s.field.max_magnitude == scenario_.field.max_magnitude &&
@@ -185,6 +200,7 @@ void Transcription::SetRoute(const model::Scenario& s) {
   scenario_.waypoints = s.waypoints;
   scenario_.max_duration = s.max_duration;
   scenario_.planned_sway = s.planned_sway;
+  scenario_.turn_rate_fraction = s.turn_rate_fraction;
   TakeSway(s);
   TakeCell(s.cell);
   RouteBounds();
@@ -197,6 +213,66 @@ void Transcription::TakeCell(const model::CellParameters& cell) {
   // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
   turning_radius_ = model::TightestLeftTurn(cell, scenario_.field.max_magnitude).radius;
   sagitta_coefficient_ = kMetresPerUnit / (8.0 * turning_radius_);
+  // ω̂: the peak of |φ̇| over the relative angle at E_max, per unit of (1 + β|E|) (τ ∝ 1 + β|E|,
+  // Eq. 5), on a 0.05° grid refined by a parabola through the best three points.
+  const double e_max = scenario_.field.max_magnitude;
+  constexpr int kSteps = 3600;
+  const auto rate = [&](double angle) {
+    return std::abs(dynamics_.RatesT<double>(angle, e_max, 0.0)[2]);
+  };
+  int best = 1;
+  double best_rate = 0.0;
+  for (int k = 1; k < kSteps; ++k) {
+    const double v = rate(M_PI * k / kSteps);
+    if (v > best_rate) {
+      best_rate = v;
+      best = k;
+    }
+  }
+  const double step = M_PI / kSteps;
+  const double lo = rate(step * (best - 1)), hi = rate(step * (best + 1));
+  const double curvature = lo - 2.0 * best_rate + hi;
+  if (curvature < 0.0) {
+    const double x = 0.5 * (lo - hi) / curvature;  // in steps, |x| ≤ 1/2
+    best_rate = rate(step * (best + x));
+  }
+  turn_rate_scale_ = best_rate / (1.0 + cell.beta * e_max);
+}
+
+Transcription::TurnRateValue Transcription::TurnRate(const Eigen::VectorXd& z, int node) const {
+  using J1 = Eigen::AutoDiffScalar<Eigen::Vector3d>;
+  using J2 = Eigen::AutoDiffScalar<Eigen::Matrix<J1, 3, 1>>;
+  const SwayValue s = sway_ ? Sway(z[TimeIndex(node)]) : SwayValue{};
+  const double x[3] = {z[Index(node, 2)] + s.angle, z[Index(node, 3)], z[Index(node, 4)]};
+  J2 v[3];
+  for (int k = 0; k < 3; ++k) {
+    v[k].value() = J1(x[k], 3, k);
+    v[k].derivatives() = Eigen::Matrix<J1, 3, 1>::Constant(J1(0.0));
+    v[k].derivatives()[k] = J1(1.0);
+  }
+  const J2 ex = J2(kVoltsPerMetrePerUnit * v[1]), ey = J2(kVoltsPerMetrePerUnit * v[2]);
+  const J2 phi_dot = dynamics_.RatesT<J2>(v[0], ex, ey)[2];
+  using std::sqrt;
+  const J2 gain = 1.0 + scenario_.cell.beta * sqrt(ex * ex + ey * ey);
+  const J2 g = phi_dot / (gain * turn_rate_scale_);
+  // Chain rule to (φ, ex, ey, t): ∂ψ/∂φ = 1, ∂ψ/∂t = φ̄', ∂²ψ/∂t² = φ̄''.
+  Eigen::Matrix<double, 3, 4> P = Eigen::Matrix<double, 3, 4>::Zero();
+  P(0, 0) = 1.0;
+  P(0, 3) = s.rate;
+  P(1, 1) = P(2, 2) = 1.0;
+  Eigen::Vector3d grad;
+  Eigen::Matrix3d hess;
+  for (int a = 0; a < 3; ++a) {
+    grad[a] = g.derivatives()[a].value();
+    for (int b = 0; b < 3; ++b)
+      hess(a, b) = g.derivatives()[a].derivatives()[b];
+  }
+  TurnRateValue out;
+  out.g = g.value().value();
+  out.gradient = P.transpose() * grad;
+  out.hessian = P.transpose() * hess * P;
+  out.hessian(3, 3) += grad[0] * s.acceleration;
+  return out;
 }
 
 void Transcription::TakeSway(const model::Scenario& s) {
@@ -229,6 +305,9 @@ void Transcription::RouteBounds() {
           std::cos(shrink * scenario_.waypoints[static_cast<std::size_t>(row.a)].heading_tolerance);
     } else if (row.kind == Kind::kDuration) {
       upper_[index] = *scenario_.max_duration;
+    } else if (row.kind == Kind::kTurnRate) {
+      lower_[index] = -scenario_.turn_rate_fraction;
+      upper_[index] = scenario_.turn_rate_fraction;
     }
   }
 }
@@ -613,6 +692,9 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
                z[DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)])] / divisor_[i];
         break;
       }
+      case Kind::kTurnRate:
+        g[r] = TurnRate(z, row.a).g;
+        break;
     }
   }
 }
@@ -737,6 +819,13 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         J.Add(r, DurationIndex(leg_of_interval_[static_cast<std::size_t>(i)]), -1.0 / divisor_[i]);
         break;
       }
+      case Kind::kTurnRate: {
+        const TurnRateValue t = TurnRate(z, row.a);
+        for (int c = 0; c < 3; ++c)
+          J.Add(r, Index(row.a, c + 2), t.gradient[c]);
+        if (sway_) J.Add(r, TimeIndex(row.a), t.gradient[3]);
+        break;
+      }
     }
   }
 }
@@ -849,6 +938,18 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
       case Kind::kDuration:
       case Kind::kNodeTime:  // linear
         break;
+      case Kind::kTurnRate: {
+        const TurnRateValue t = TurnRate(z, row.a);
+        const int cols[4] = {Index(row.a, 2), Index(row.a, 3), Index(row.a, 4),
+                             sway_ ? TimeIndex(row.a) : -1};
+        for (int a = 0; a < 4; ++a) {
+          if (cols[a] < 0) continue;
+          for (int b = 0; b <= a; ++b) {
+            if (cols[b] >= 0) H.Add(cols[a], cols[b], l * t.hessian(a, b), true);
+          }
+        }
+        break;
+      }
     }
   }
 }

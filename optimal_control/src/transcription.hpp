@@ -120,10 +120,12 @@ class Transcription {
   double NodeTime(const Eigen::VectorXd& z, int node) const;
 
   /// True when `scenario` has this transcription's structure: as many waypoints, with headings
-  /// where it has them, a start field and a max_duration_s when it has them, the same obstacles
+  /// where it has them, a start field, a max_duration_s and a turn-rate bound (a
+  /// turn_rate_fraction below 1) when it has them, the same obstacles
   /// (count), chamber, field bounds and objective. SetRoute then re-parameterises it.
   bool SameStructure(const model::Scenario& scenario) const;
-  /// Takes `scenario`'s start (pose and field), waypoints, max_duration_s, planned sway and cell
+  /// Takes `scenario`'s start (pose and field), waypoints, max_duration_s, planned sway,
+  /// turn_rate_fraction and cell
   /// (its dynamics and the tightest turn of the sagitta bound); the row bounds are recomputed,
   /// the sparsity is kept. Throws std::invalid_argument when the structure differs
   /// (SameStructure).
@@ -140,7 +142,8 @@ class Transcription {
     kHeading,
     kObstacle,
     kDuration,
-    kNodeTime
+    kNodeTime,
+    kTurnRate
   };
   struct Row {
     Kind kind;
@@ -174,6 +177,14 @@ class Transcription {
     double angle = 0.0, rate = 0.0, acceleration = 0.0;
   };
   SwayValue Sway(double t) const;
+  // The turn-rate row at node j: g = f_φ(ψ_j, E_j) / ((1 + β|E_j|) ω̂), ψ_j = φ_j + φ̄(t_j), with
+  // its gradient and Hessian over (φ_j, ex_j, ey_j, t_j) (the time column zero without a sway).
+  struct TurnRateValue {
+    double g = 0.0;
+    Eigen::Vector4d gradient = Eigen::Vector4d::Zero();
+    Eigen::Matrix4d hessian = Eigen::Matrix4d::Zero();
+  };
+  TurnRateValue TurnRate(const Eigen::VectorXd& z, int node) const;
   // The planned sway, noise-free (SetRoute takes its phase).
   void TakeSway(const model::Scenario& scenario);
 
@@ -192,6 +203,7 @@ class Transcription {
   double rate_limit_ = 0.0;            // V/cm/s; 0 = unlimited
   double turning_radius_ = 0.0;        // [m]
   double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
+  double turn_rate_scale_ = 0.0;       // ω̂ = max_φ |τ(φ, E_max)| / (D'(1 + βE_max)) [rad/s]
   bool sway_ = false;                  // a planned sway: node times are variables
   model::SwayPath sway_path_;          // its noise-free spiral φ̄(t)
   std::vector<Row> rows_;

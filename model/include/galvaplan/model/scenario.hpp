@@ -122,6 +122,12 @@ struct Scenario {
   /// ignored). Empty (the default): the nominal model, no sway. Set in code only; scenario files
   /// do not carry it.
   std::optional<SwayParameters> planned_sway;
+  /// The share of the cell's peak turn rate a plan may use: collocation keeps |φ̇| ≤ this ×
+  /// max_φ |τ(φ, |E|)| / D' at every node (τ ∝ 1 + β|E|, Eq. 5, so the bound follows the node's
+  /// |E|) but a given start_field's own. In (0, 1]; 1 (the default) bounds nothing. A
+  /// plan to be tracked leaves the rest to its tracker (TrackingReserve::turn_rate_reserve,
+  /// control/tracking.hpp). Set in code only; scenario files do not carry it.
+  double turn_rate_fraction = 1.0;
   PlantOptions plant;  ///< the closed-loop world of `galvaplan track`
 
   using Problem = ScenarioProblem;
