@@ -114,9 +114,10 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
     ASSERT_EQ(r.status, 0) << r.output;
     // Each on its own default reserve: the re-planner keeps back less of the turning authority
     // (it re-plans for the cell as estimated).
-    const std::string turn = controller == "tracking" ? "0.25" : "0.1";
-    EXPECT_NE(r.output.find("plan to track (turn reserve " + turn + ","), std::string::npos)
-        << r.output;
+    const std::string reserve = controller == "tracking"
+                                    ? "turn reserve 0.25, turn-rate reserve 0,"
+                                    : "turn reserve 0.05, turn-rate reserve 0.05,";
+    EXPECT_NE(r.output.find("plan to track (" + reserve), std::string::npos) << r.output;
     const auto summary = nlohmann::json::parse(Read(Path(controller) + "/summary.json"));
     EXPECT_EQ(summary["controller"], controller);
     // The tracked plan keeps a reserve, so it is longer than the nominal one.
@@ -259,6 +260,10 @@ INSTANTIATE_TEST_SUITE_P(
                  "--reserve-*: tracking reserve: clearance"},
         BadTrack{"BadReserveRate", "--controller receding-horizon --reserve-rate 0.95",
                  "--reserve-*: tracking reserve: rate_reserve"},
+        BadTrack{"BadReserveTurnRate", "--controller receding-horizon --reserve-turn-rate 1",
+                 "--reserve-*: tracking reserve: turn_rate_reserve"},
+        BadTrack{"NaNReserveTurnRate", "--controller tracking --reserve-turn-rate nan",
+                 "--reserve-*: tracking reserve: turn_rate_reserve"},
         BadTrack{"BadReserveMinField", "--controller tracking --reserve-min-field 1",
                  "--reserve-*: tracking reserve: min_field_fraction"},
         BadTrack{"ZeroReplanPeriod",

@@ -485,13 +485,25 @@ TEST(TrackingScenario, TakesTheReserveOutAndRejectsABadOne) {
   EXPECT_DOUBLE_EQ(t.cell.delta, s.cell.delta / 0.75);
   EXPECT_DOUBLE_EQ(*t.field.max_rate, 0.7 * *s.field.max_rate);
   EXPECT_DOUBLE_EQ(t.field.min_magnitude, 0.6 * s.field.max_magnitude);
-  TrackingReserve bad;
-  bad.turn_reserve = -0.1;
-  try {
-    (void)TrackingScenario(s, bad);
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("turn_reserve"), std::string::npos) << e.what();
+  EXPECT_DOUBLE_EQ(t.turn_rate_fraction, 1.0);  // no turn-rate reserve by default
+  // A turn-rate reserve bounds the planned turn rate and keeps the cell's drag.
+  TrackingReserve rate;
+  rate.turn_reserve = 0.0;
+  rate.turn_rate_reserve = 0.1;
+  const Scenario b = TrackingScenario(s, rate);
+  EXPECT_DOUBLE_EQ(b.turn_rate_fraction, 0.9);
+  EXPECT_DOUBLE_EQ(b.cell.delta, s.cell.delta);
+  for (const auto& [name, value] :
+       {std::pair{"turn_reserve", -0.1}, std::pair{"turn_rate_reserve", 0.95},
+        std::pair{"turn_rate_reserve", std::nan("")}}) {
+    TrackingReserve bad;
+    (std::string(name) == "turn_reserve" ? bad.turn_reserve : bad.turn_rate_reserve) = value;
+    try {
+      (void)TrackingScenario(s, bad);
+      FAIL() << "no exception for " << name << " = " << value;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
   }
 }
 
@@ -501,6 +513,7 @@ TEST(TrackingScenario, RelaxedReservesHalveThenDropTheReserve) {
   TrackingReserve full;
   full.clearance = 40e-6;
   full.turn_reserve = 0.3;
+  full.turn_rate_reserve = 0.2;
   const std::array<TrackingReserve, 3> r = RelaxedReserves(full);
   EXPECT_DOUBLE_EQ(r[0].clearance, 40e-6);
   EXPECT_DOUBLE_EQ(r[0].turn_reserve, 0.3);
@@ -509,6 +522,8 @@ TEST(TrackingScenario, RelaxedReservesHalveThenDropTheReserve) {
   EXPECT_DOUBLE_EQ(r[1].turn_reserve, 0.15);
   EXPECT_DOUBLE_EQ(r[1].rate_reserve, 0.5 * full.rate_reserve);
   EXPECT_DOUBLE_EQ(r[1].min_field_fraction, 0.5 * full.min_field_fraction);
+  EXPECT_DOUBLE_EQ(r[1].turn_rate_reserve, 0.1);
+  EXPECT_DOUBLE_EQ(r[2].turn_rate_reserve, 0.0);
   const Scenario s = Example("obstacle");
   const Scenario none = TrackingScenario(s, r[2]);
   EXPECT_DOUBLE_EQ(none.waypoints[0].radius, s.waypoints[0].radius);
@@ -516,6 +531,7 @@ TEST(TrackingScenario, RelaxedReservesHalveThenDropTheReserve) {
   EXPECT_DOUBLE_EQ(none.cell.delta, s.cell.delta);
   EXPECT_DOUBLE_EQ(*none.field.max_rate, *s.field.max_rate);
   EXPECT_DOUBLE_EQ(none.field.min_magnitude, s.field.min_magnitude);
+  EXPECT_DOUBLE_EQ(none.turn_rate_fraction, s.turn_rate_fraction);
   for (const TrackingReserve& each : r)
     EXPECT_NO_THROW(each.Validate());
 }

@@ -57,7 +57,7 @@ struct TrackFlags {
   bool track_files = false;
   // Empty: the controller's default reserve (DefaultReserve).
   std::optional<double> reserve_clearance_um, reserve_turn, reserve_waypoint, reserve_rate,
-      reserve_min_field;
+      reserve_min_field, reserve_turn_rate;
   bool no_plot = false;
   // Plant overrides (file units).
   std::optional<std::string> sway;
@@ -240,6 +240,7 @@ int RunTrack(const TrackFlags& o) {
     if (o.reserve_waypoint) full.waypoint_fraction = *o.reserve_waypoint;
     if (o.reserve_rate) full.rate_reserve = *o.reserve_rate;
     if (o.reserve_min_field) full.min_field_fraction = *o.reserve_min_field;
+    if (o.reserve_turn_rate) full.turn_rate_reserve = *o.reserve_turn_rate;
     try {
       full.Validate();
     } catch (const std::invalid_argument& e) {
@@ -264,8 +265,9 @@ int RunTrack(const TrackFlags& o) {
     }
     schedule = followed.schedule;
     reserve = followed.reserve;
-    std::cout << "plan to track (turn reserve " << reserve.turn_reserve << ", rate reserve "
-              << reserve.rate_reserve << "): " << report << "\n";
+    std::cout << "plan to track (turn reserve " << reserve.turn_reserve << ", turn-rate reserve "
+              << reserve.turn_rate_reserve << ", rate reserve " << reserve.rate_reserve
+              << "): " << report << "\n";
   }
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
@@ -441,7 +443,10 @@ Command AddTrackCommand(CLI::App& parent) {
                   "[um] (default 25)");
   app->add_option("--reserve-turn", o->reserve_turn,
                   "tracking, receding-horizon: share of the turning authority the plan keeps "
-                  "back (default 0.25; receding-horizon 0.1)");
+                  "back as a larger rotational drag (default 0.25; receding-horizon 0.05)");
+  app->add_option("--reserve-turn-rate", o->reserve_turn_rate,
+                  "tracking, receding-horizon: share of the cell's peak turn rate the plan may "
+                  "not use, a bound with the cell's true drag (default 0; receding-horizon 0.05)");
   app->add_option("--reserve-waypoint", o->reserve_waypoint,
                   "tracking, receding-horizon: the plan reaches waypoints within this fraction "
                   "of their radius (default 0.5)");

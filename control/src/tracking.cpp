@@ -41,6 +41,7 @@ void TrackingReserve::Validate() const {
   fraction("turn_reserve", turn_reserve, 0.9);
   fraction("rate_reserve", rate_reserve, 0.9);
   fraction("min_field_fraction", min_field_fraction, 1.0);
+  fraction("turn_rate_reserve", turn_rate_reserve, 0.9);
 }
 
 std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full) {
@@ -50,7 +51,8 @@ std::array<TrackingReserve, 3> RelaxedReserves(const TrackingReserve& full) {
   half.turn_reserve *= 0.5;
   half.rate_reserve *= 0.5;
   half.min_field_fraction *= 0.5;
-  const TrackingReserve none{1.0, 0.0, 0.0, 0.0, 0.0};
+  half.turn_rate_reserve *= 0.5;
+  const TrackingReserve none{1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   return {full, half, none};
 }
 
@@ -84,6 +86,7 @@ model::Scenario TrackingScenario(const model::Scenario& scenario, const Tracking
     s.chamber->y_max -= reserve.clearance;
   }
   s.cell.delta /= 1.0 - reserve.turn_reserve;
+  s.turn_rate_fraction = std::min(s.turn_rate_fraction, 1.0 - reserve.turn_rate_reserve);
   if (s.field.max_rate) *s.field.max_rate *= 1.0 - reserve.rate_reserve;
   s.field.min_magnitude =
       std::max(s.field.min_magnitude, reserve.min_field_fraction * s.field.max_magnitude);

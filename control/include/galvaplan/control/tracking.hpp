@@ -109,12 +109,19 @@ struct TrackingReserve {
   /// with it the authority to cancel the sway, falls with |E| (τ ∝ 1 + β|E|, Eq. 5), and a plan
   /// that drops |E| to swing the field round quickly leaves the tracker none.
   double min_field_fraction = 0.6;
+  /// Share of the cell's peak turn rate the plan may not use, kept with the cell's true drag: a
+  /// bound |φ̇| ≤ (1 − turn_rate_reserve) × the peak at every node of the plan
+  /// (model::Scenario::turn_rate_fraction). Unlike turn_reserve, the plan then turns the cell as
+  /// the cell turns, at field angles the tracker also holds. 0 by default (the receding-horizon
+  /// controller keeps 0.1 this way instead of its turn_reserve: ReplanningReserve).
+  double turn_rate_reserve = 0.0;
   /// Throws std::invalid_argument naming the member when invalid.
   void Validate() const;
 };
 
 /// The scenario with `reserve` taken out: smaller waypoint discs and heading windows, larger
-/// obstacles, a smaller chamber, a cell that turns more slowly, a lower rate limit. Throws
+/// obstacles, a smaller chamber, a cell that turns more slowly or a bound on its planned turn
+/// rate, a lower rate limit. Throws
 /// std::invalid_argument when the reserve is invalid, model::ScenarioError when what is left is
 /// not a valid scenario (a chamber narrower than twice the clearance, ...).
 model::Scenario TrackingScenario(const model::Scenario& scenario,
