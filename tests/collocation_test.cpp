@@ -301,10 +301,13 @@ TEST(CollocationSolver, TurnRateBoundHoldsAlongThePlanAndBindsOnATurn) {
 
 // A re-plan starts from the field the tracker left, which may turn the cell at its peak, inside
 // the band a turn-rate bound excludes: the start itself is not bounded, and the plan swings the
-// field out of the band, on either side of the axis.
+// field out of the band, on either side of the axis, at the re-planner's bound (0.95: its
+// turn_rate_reserve, ReplanningReserve()). Turning away from the waypoint (side −1) is the hard
+// case: unbounded it takes two solves and ~260 iterations; under a bound of 0.9 it stops at the
+// 300-iteration cap (docs/control.md, "The turn-rate reserve").
 TEST(CollocationSolver, AReplanThatStartsTurningAtThePeakPlansUnderATurnRateBound) {
   model::Scenario s = Example("turn90.yaml");
-  s.turn_rate_fraction = 0.9;
+  s.turn_rate_fraction = 0.95;
   const TorquePeak peak = FindTorquePeak(s);
   const model::OverdampedDynamics dyn(s.cell);
   for (double side : {1.0, -1.0}) {
