@@ -114,9 +114,8 @@ TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
     ASSERT_EQ(r.status, 0) << r.output;
     // Each on its own default reserve: the re-planner keeps back less of the turning authority
     // (it re-plans for the cell as estimated).
-    const std::string reserve = controller == "tracking"
-                                    ? "turn reserve 0.25, turn-rate reserve 0,"
-                                    : "turn reserve 0.05, turn-rate reserve 0.05,";
+    const std::string reserve = controller == "tracking" ? "turn reserve 0.25, turn-rate reserve 0,"
+                                                         : "turn reserve 0.1, turn-rate reserve 0,";
     EXPECT_NE(r.output.find("plan to track (" + reserve), std::string::npos) << r.output;
     const auto summary = nlohmann::json::parse(Read(Path(controller) + "/summary.json"));
     EXPECT_EQ(summary["controller"], controller);

@@ -443,10 +443,10 @@ Command AddTrackCommand(CLI::App& parent) {
                   "[um] (default 25)");
   app->add_option("--reserve-turn", o->reserve_turn,
                   "tracking, receding-horizon: share of the turning authority the plan keeps "
-                  "back as a larger rotational drag (default 0.25; receding-horizon 0.05)");
+                  "back as a larger rotational drag (default 0.25; receding-horizon 0.1)");
   app->add_option("--reserve-turn-rate", o->reserve_turn_rate,
                   "tracking, receding-horizon: share of the cell's peak turn rate the plan may "
-                  "not use, a bound with the cell's true drag (default 0; receding-horizon 0.05)");
+                  "not use, a bound with the cell's true drag (default 0)");
   app->add_option("--reserve-waypoint", o->reserve_waypoint,
                   "tracking, receding-horizon: the plan reaches waypoints within this fraction "
                   "of their radius (default 0.5)");

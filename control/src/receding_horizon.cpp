@@ -35,12 +35,11 @@ TrackingReserve ReplanningReserve() {
   // 1.68 / 1.58 / 1.50 / 1.10 / 1.18× (turn90, U-turn, zigzag, obstacle, wall) with as many
   // cells through (± 1; the channel 22 of 50 against 24); 0.05 and 0 lost cells on straight and
   // at the obstacle (89–90 of 100). The tracker keeps 0.25: at 0.1 it lost 16 of 200 obstacle
-  // cells (docs/control.md, "The turn reserve"). Half of that tenth is then kept as a bound on
-  // the planned turn rate instead, with the cell's true drag: on 100 cells of each example the
-  // medians of turn90, the U-turn and the wall fell from 1.66 / 1.59 / 1.24× to 1.56 / 1.50 /
-  // 1.19×, the others within a cell and 0.02× (docs/control.md, "The turn-rate reserve").
-  r.turn_reserve = 0.05;
-  r.turn_rate_reserve = 0.05;
+  // cells (docs/control.md, "The turn reserve"). Half of the tenth as a turn-rate bound
+  // (turn_rate_reserve 0.05, turn_reserve 0.05) took the simulated medians down by 1–10 % but
+  // made more re-plans fail and, on a rig, solve slower (the obstacle's median re-plan 56 ms
+  // against the 50 ms target): not the default (docs/control.md, "The turn-rate reserve").
+  r.turn_reserve = 0.1;
   return r;
 }
 

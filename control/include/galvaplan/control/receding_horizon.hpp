@@ -67,14 +67,12 @@
 namespace galvaplan::control {
 
 /// The reserve the receding-horizon controller plans with by default (its first plan and every
-/// re-plan): TrackingReserve's, with a tenth of the turning authority kept back instead of a
-/// quarter, half of it as a larger rotational drag (turn_reserve 0.05) and half as a bound on the
-/// planned turn rate (turn_rate_reserve 0.05). The re-plans are made for the cell as estimated
-/// (its torque scale k_τ), so the authority held back has to cover the sway and the estimate's
-/// error, not the cell's own mismatch; at 0.25 the re-planner's turns take a third longer than
-/// the cell needs. A drag reserve alone makes the plan turn a slower cell than the one tracked,
-/// which then falls behind its plan (docs/control.md, "The turn reserve" and "The turn-rate
-/// reserve").
+/// re-plan): TrackingReserve's, with a turn reserve of 0.1 instead of 0.25. The re-plans are
+/// made for the cell as estimated (its torque scale k_τ), so the turning authority held back
+/// has to cover the sway and the estimate's error, not the cell's own mismatch; at 0.25 the
+/// re-planner's turns take a third longer than the cell needs, most of its medians' excess on
+/// turn90 and the U-turn (docs/control.md, "The turn reserve"). Keeping half of it as a bound on
+/// the planned turn rate instead (turn_rate_reserve) is measured in "The turn-rate reserve".
 TrackingReserve ReplanningReserve();
 
 /// The re-planning problem's options the receding-horizon controller uses by default:

@@ -112,8 +112,9 @@ struct TrackingReserve {
   /// Share of the cell's peak turn rate the plan may not use, kept with the cell's true drag: a
   /// bound |φ̇| ≤ (1 − turn_rate_reserve) × the peak at every node of the plan
   /// (model::Scenario::turn_rate_fraction). Unlike turn_reserve, the plan then turns the cell as
-  /// the cell turns, at field angles the tracker also holds. 0 by default (the receding-horizon
-  /// controller keeps 0.1 this way instead of its turn_reserve: ReplanningReserve).
+  /// the cell turns, at field angles the tracker also holds. 0 by default (docs/control.md, "The
+  /// turn-rate reserve", measures 0.05 with a turn_reserve of 0.05 on the receding-horizon
+  /// controller).
   double turn_rate_reserve = 0.0;
   /// Throws std::invalid_argument naming the member when invalid.
   void Validate() const;
