@@ -38,6 +38,32 @@ struct SpiralAngle {
   }
 };
 
+// ω̂: the peak of |φ̇| over the relative angle at E_max, per unit of (1 + β|E|) (τ ∝ 1 + β|E|,
+// Eq. 5), on a 0.05° grid refined by a parabola through the best three points.
+double PeakTurnRatePerGain(const model::OverdampedDynamics& dynamics, double e_max, double beta) {
+  constexpr int kSteps = 3600;
+  const auto rate = [&](double angle) {
+    return std::abs(dynamics.RatesT<double>(angle, e_max, 0.0)[2]);
+  };
+  int best = 1;
+  double best_rate = 0.0;
+  for (int k = 1; k < kSteps; ++k) {
+    const double v = rate(M_PI * k / kSteps);
+    if (v > best_rate) {
+      best_rate = v;
+      best = k;
+    }
+  }
+  const double step = M_PI / kSteps;
+  const double lo = rate(step * (best - 1)), hi = rate(step * (best + 1));
+  const double curvature = lo - 2.0 * best_rate + hi;
+  if (curvature < 0.0) {
+    const double x = 0.5 * (lo - hi) / curvature;  // in steps, |x| ≤ 1/2
+    best_rate = rate(step * (best + x));
+  }
+  return best_rate / (1.0 + beta * e_max);
+}
+
 }  // namespace
 
 Transcription::Transcription(const model::Scenario& scenario,
@@ -213,30 +239,10 @@ void Transcription::TakeCell(const model::CellParameters& cell) {
   // between two nodes it bulges from the chord by at most the sagitta ≈ L² / (8 R_min).
   turning_radius_ = model::TightestLeftTurn(cell, scenario_.field.max_magnitude).radius;
   sagitta_coefficient_ = kMetresPerUnit / (8.0 * turning_radius_);
-  // ω̂: the peak of |φ̇| over the relative angle at E_max, per unit of (1 + β|E|) (τ ∝ 1 + β|E|,
-  // Eq. 5), on a 0.05° grid refined by a parabola through the best three points.
-  const double e_max = scenario_.field.max_magnitude;
-  constexpr int kSteps = 3600;
-  const auto rate = [&](double angle) {
-    return std::abs(dynamics_.RatesT<double>(angle, e_max, 0.0)[2]);
-  };
-  int best = 1;
-  double best_rate = 0.0;
-  for (int k = 1; k < kSteps; ++k) {
-    const double v = rate(M_PI * k / kSteps);
-    if (v > best_rate) {
-      best_rate = v;
-      best = k;
-    }
+  // ω̂ only where the turn-rate rows use it (SameStructure keeps whether they exist).
+  if (scenario_.turn_rate_fraction < 1.0) {
+    turn_rate_scale_ = PeakTurnRatePerGain(dynamics_, scenario_.field.max_magnitude, cell.beta);
   }
-  const double step = M_PI / kSteps;
-  const double lo = rate(step * (best - 1)), hi = rate(step * (best + 1));
-  const double curvature = lo - 2.0 * best_rate + hi;
-  if (curvature < 0.0) {
-    const double x = 0.5 * (lo - hi) / curvature;  // in steps, |x| ≤ 1/2
-    best_rate = rate(step * (best + x));
-  }
-  turn_rate_scale_ = best_rate / (1.0 + cell.beta * e_max);
 }
 
 Transcription::TurnRateValue Transcription::TurnRate(const Eigen::VectorXd& z, int node) const {
