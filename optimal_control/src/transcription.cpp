@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
 
 namespace galvaplan::optimal_control::detail {
@@ -245,39 +246,60 @@ void Transcription::TakeCell(const model::CellParameters& cell) {
   }
 }
 
-Transcription::TurnRateValue Transcription::TurnRate(const Eigen::VectorXd& z, int node) const {
+Transcription::TurnRateValue Transcription::TurnRate(const Eigen::VectorXd& z, int node,
+                                                     int order) const {
   using J1 = Eigen::AutoDiffScalar<Eigen::Vector3d>;
   using J2 = Eigen::AutoDiffScalar<Eigen::Matrix<J1, 3, 1>>;
   const SwayValue s = sway_ ? Sway(z[TimeIndex(node)]) : SwayValue{};
   const double x[3] = {z[Index(node, 2)] + s.angle, z[Index(node, 3)], z[Index(node, 4)]};
-  J2 v[3];
-  for (int k = 0; k < 3; ++k) {
-    v[k].value() = J1(x[k], 3, k);
-    v[k].derivatives() = Eigen::Matrix<J1, 3, 1>::Constant(J1(0.0));
-    v[k].derivatives()[k] = J1(1.0);
+  // g at (ψ, ex, ey) for any scalar: the same operations for the value and both derivatives.
+  const auto g_of = [&](const auto& psi, const auto& ex_unit, const auto& ey_unit) {
+    using T = std::decay_t<decltype(psi)>;
+    using std::sqrt;
+    const T ex = T(kVoltsPerMetrePerUnit * ex_unit), ey = T(kVoltsPerMetrePerUnit * ey_unit);
+    const T phi_dot = dynamics_.RatesT<T>(psi, ex, ey)[2];
+    const T gain = 1.0 + scenario_.cell.beta * sqrt(ex * ex + ey * ey);
+    return T(phi_dot / (gain * turn_rate_scale_));
+  };
+  TurnRateValue out;
+  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d hess = Eigen::Matrix3d::Zero();
+  if (order == 0) {
+    out.g = g_of(x[0], x[1], x[2]);
+    return out;
   }
-  const J2 ex = J2(kVoltsPerMetrePerUnit * v[1]), ey = J2(kVoltsPerMetrePerUnit * v[2]);
-  const J2 phi_dot = dynamics_.RatesT<J2>(v[0], ex, ey)[2];
-  using std::sqrt;
-  const J2 gain = 1.0 + scenario_.cell.beta * sqrt(ex * ex + ey * ey);
-  const J2 g = phi_dot / (gain * turn_rate_scale_);
+  if (order == 1) {
+    J1 v[3];
+    for (int k = 0; k < 3; ++k)
+      v[k] = J1(x[k], 3, k);
+    const J1 g = g_of(v[0], v[1], v[2]);
+    out.g = g.value();
+    grad = g.derivatives();
+  } else {
+    J2 v[3];
+    for (int k = 0; k < 3; ++k) {
+      v[k].value() = J1(x[k], 3, k);
+      v[k].derivatives() = Eigen::Matrix<J1, 3, 1>::Constant(J1(0.0));
+      v[k].derivatives()[k] = J1(1.0);
+    }
+    const J2 g = g_of(v[0], v[1], v[2]);
+    out.g = g.value().value();
+    for (int a = 0; a < 3; ++a) {
+      grad[a] = g.derivatives()[a].value();
+      for (int b = 0; b < 3; ++b)
+        hess(a, b) = g.derivatives()[a].derivatives()[b];
+    }
+  }
   // Chain rule to (φ, ex, ey, t): ∂ψ/∂φ = 1, ∂ψ/∂t = φ̄', ∂²ψ/∂t² = φ̄''.
   Eigen::Matrix<double, 3, 4> P = Eigen::Matrix<double, 3, 4>::Zero();
   P(0, 0) = 1.0;
   P(0, 3) = s.rate;
   P(1, 1) = P(2, 2) = 1.0;
-  Eigen::Vector3d grad;
-  Eigen::Matrix3d hess;
-  for (int a = 0; a < 3; ++a) {
-    grad[a] = g.derivatives()[a].value();
-    for (int b = 0; b < 3; ++b)
-      hess(a, b) = g.derivatives()[a].derivatives()[b];
-  }
-  TurnRateValue out;
-  out.g = g.value().value();
   out.gradient = P.transpose() * grad;
-  out.hessian = P.transpose() * hess * P;
-  out.hessian(3, 3) += grad[0] * s.acceleration;
+  if (order == 2) {
+    out.hessian = P.transpose() * hess * P;
+    out.hessian(3, 3) += grad[0] * s.acceleration;
+  }
   return out;
 }
 
@@ -699,7 +721,7 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
         break;
       }
       case Kind::kTurnRate:
-        g[r] = TurnRate(z, row.a).g;
+        g[r] = TurnRate(z, row.a, 0).g;
         break;
     }
   }
@@ -826,7 +848,7 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         break;
       }
       case Kind::kTurnRate: {
-        const TurnRateValue t = TurnRate(z, row.a);
+        const TurnRateValue t = TurnRate(z, row.a, 1);
         for (int c = 0; c < 3; ++c)
           J.Add(r, Index(row.a, c + 2), t.gradient[c]);
         if (sway_) J.Add(r, TimeIndex(row.a), t.gradient[3]);
@@ -945,7 +967,7 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
       case Kind::kNodeTime:  // linear
         break;
       case Kind::kTurnRate: {
-        const TurnRateValue t = TurnRate(z, row.a);
+        const TurnRateValue t = TurnRate(z, row.a, 2);
         const int cols[4] = {Index(row.a, 2), Index(row.a, 3), Index(row.a, 4),
                              sway_ ? TimeIndex(row.a) : -1};
         for (int a = 0; a < 4; ++a) {

@@ -177,14 +177,15 @@ class Transcription {
     double angle = 0.0, rate = 0.0, acceleration = 0.0;
   };
   SwayValue Sway(double t) const;
-  // The turn-rate row at node j: g = f_φ(ψ_j, E_j) / ((1 + β|E_j|) ω̂), ψ_j = φ_j + φ̄(t_j), with
-  // its gradient and Hessian over (φ_j, ex_j, ey_j, t_j) (the time column zero without a sway).
+  // The turn-rate row at node j: g = f_φ(ψ_j, E_j) / ((1 + β|E_j|) ω̂), ψ_j = φ_j + φ̄(t_j), and
+  // up to `order` (0, 1 or 2) of its gradient and Hessian over (φ_j, ex_j, ey_j, t_j) (the time
+  // column zero without a sway), by forward AD of that order.
   struct TurnRateValue {
     double g = 0.0;
     Eigen::Vector4d gradient = Eigen::Vector4d::Zero();
     Eigen::Matrix4d hessian = Eigen::Matrix4d::Zero();
   };
-  TurnRateValue TurnRate(const Eigen::VectorXd& z, int node) const;
+  TurnRateValue TurnRate(const Eigen::VectorXd& z, int node, int order) const;
   // The planned sway, noise-free (SetRoute takes its phase).
   void TakeSway(const model::Scenario& scenario);
 
