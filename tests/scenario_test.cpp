@@ -223,6 +223,35 @@ TEST(Scenario, ATurnRateFractionIsAShareOfThePeak) {
   }
 }
 
+TEST(Scenario, APlannedResponseLagAndTheStartsActingFieldAreChecked) {
+  Scenario s = ParseScenario(kMinimal, "min.yaml");
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (double ok : {0.0, 0.3, 100.0}) {
+    s.planned_response_lag = ok;
+    EXPECT_TRUE(s.Problems().empty()) << ok;
+  }
+  for (double bad : {-0.1, 100.5, kNaN, kInf}) {
+    s.planned_response_lag = bad;
+    ASSERT_FALSE(s.Problems().empty()) << bad;
+    EXPECT_EQ(s.Problems().front().key, "planned_response_lag") << bad;
+  }
+  s.planned_response_lag = 0.3;
+  // Without a start field the cell acts on nothing at first; with one, on it (the lag settled).
+  EXPECT_EQ(s.StartActingField(), Eigen::Vector2d::Zero());
+  s.start_field = Eigen::Vector2d(0.0, s.field.max_magnitude);
+  EXPECT_EQ(s.StartActingField(), *s.start_field);
+  s.start_acting_field = Eigen::Vector2d(0.5 * s.field.max_magnitude, 0.0);
+  EXPECT_TRUE(s.Problems().empty());
+  EXPECT_EQ(s.StartActingField(), *s.start_acting_field);
+  for (const Eigen::Vector2d& bad :
+       {Eigen::Vector2d(1.01 * s.field.max_magnitude, 0.0), Eigen::Vector2d(kNaN, 0.0)}) {
+    s.start_acting_field = bad;
+    ASSERT_FALSE(s.Problems().empty());
+    EXPECT_EQ(s.Problems().front().key, "start_acting_field");
+  }
+}
+
 TEST(ScenarioReader, MissingFileAndDirectoryAreNamed) {
   EXPECT_THROW(ReadScenarioFile("/nonexistent.yaml"), ScenarioError);
   EXPECT_THROW(ReadScenarioFile("/tmp"), ScenarioError);

@@ -152,6 +152,16 @@ std::vector<Scenario::Problem> Scenario::Problems() const {
           "expected a share of the peak turn rate in (0, 1], got " + Num(turn_rate_fraction));
   }
 
+  if (!(std::isfinite(planned_response_lag) && planned_response_lag >= 0.0 &&
+        planned_response_lag <= 100.0)) {
+    c.Add("planned_response_lag", "expected a lag in [0, 100] s, got " + Num(planned_response_lag));
+  }
+  if (start_acting_field &&
+      (!start_acting_field->allFinite() ||
+       (max_ok && start_acting_field->norm() > field.max_magnitude * (1 + 1e-9)))) {
+    c.Add("start_acting_field", "expected two finite numbers with |E| <= field.max_V_per_cm");
+  }
+
   // Chamber.
   if (chamber) {
     bool ok = c.Coordinate("chamber.x_min_um", chamber->x_min);
@@ -269,6 +279,11 @@ void Scenario::Validate() const {
   if (!problems.empty()) {
     throw ScenarioError(problems.front().key + ": " + problems.front().message);
   }
+}
+
+Eigen::Vector2d Scenario::StartActingField() const {
+  if (start_acting_field) return *start_acting_field;
+  return start_field.value_or(Eigen::Vector2d::Zero());
 }
 
 double SegmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b,

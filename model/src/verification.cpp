@@ -187,6 +187,41 @@ SwayPath PlannedSwayPath(const Scenario& scenario, double from, double duration)
   return SwayPath(p, duration, 0);
 }
 
+FieldSchedule ActingFieldSchedule(const FieldSchedule& schedule, double tau,
+                                  const FieldVector& start, double step, double until) {
+  if (!(tau > 0.0) || !(step > 0.0) || schedule.empty() || !std::isfinite(until)) {
+    throw std::invalid_argument("ActingFieldSchedule needs a lag > 0, a step > 0 and a schedule");
+  }
+  const std::vector<FieldSchedule::Row>& in = schedule.rows();
+  std::vector<FieldSchedule::Row> out;
+  out.reserve(static_cast<std::size_t>(std::max(until, schedule.Duration()) / step) + in.size() +
+              2);
+  FieldVector y = start;
+  out.push_back({0.0, y});
+  // Over a span h with the applied field linear from u_a to u_b (s = h/τ, φ = e^(−s),
+  // q = (1 − φ)/s): y_b = φ y_a + (q − φ) u_a + (1 − q) u_b.
+  const auto advance = [&](double h, const FieldVector& ua, const FieldVector& ub) {
+    const double x = h / tau, phi = std::exp(-x);
+    const double q = x < 1e-8 ? 1.0 - 0.5 * x : -std::expm1(-x) / x;
+    y = phi * y + (q - phi) * ua + (1.0 - q) * ub;
+  };
+  const auto span = [&](double t0, double t1, const FieldVector& u0, const FieldVector& u1) {
+    const double h = t1 - t0;
+    if (!(h > 0.0)) return;
+    const int n = static_cast<int>(std::ceil(h / step - 1e-9));
+    for (int k = 0; k < n; ++k) {
+      const double a = static_cast<double>(k) / n, b = static_cast<double>(k + 1) / n;
+      advance(h / n, u0 + (u1 - u0) * a, u0 + (u1 - u0) * b);
+      out.push_back({k + 1 == n ? t1 : t0 + h * b, y});
+    }
+  };
+  for (std::size_t i = 1; i < in.size(); ++i)
+    span(in[i - 1].time, in[i].time, in[i - 1].field, in[i].field);
+  if (until > schedule.Duration())
+    span(schedule.Duration(), until, in.back().field, in.back().field);
+  return FieldSchedule(std::move(out));
+}
+
 FullDynamics::State InitialFullState(const Scenario& scenario) {
   FullDynamics::State q =
       FullDynamics::AtRest(scenario.start.x, scenario.start.y, scenario.start.heading);
@@ -196,8 +231,10 @@ FullDynamics::State InitialFullState(const Scenario& scenario) {
         scenario.planned_sway
             ? scenario.start.heading + PlannedSwayPath(scenario, 0.0, 0.0).SpiralAngle(0.0)
             : scenario.start.heading;
-    const OverdampedDynamics::State rates =
-        OverdampedDynamics(scenario.cell).Rates(axis, *scenario.start_field);
+    const FieldVector acting = scenario.planned_response_lag > 0.0
+                                   ? FieldVector(scenario.StartActingField())
+                                   : FieldVector(*scenario.start_field);
+    const OverdampedDynamics::State rates = OverdampedDynamics(scenario.cell).Rates(axis, acting);
     q[FullDynamics::kVelocityX] = rates[0];
     q[FullDynamics::kVelocityY] = rates[1];
     q[FullDynamics::kAngularVelocity] = rates[2];
@@ -217,6 +254,14 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
         "the schedule has a single row and the scenario no max_duration_s: nothing to simulate");
   }
   CheckSchedule(scenario, schedule, rep);
+  // The cell acts on the field through the planned lag: the path is simulated under that.
+  const std::optional<FieldSchedule> acting =
+      scenario.planned_response_lag > 0.0
+          ? std::optional<FieldSchedule>(ActingFieldSchedule(
+                schedule, scenario.planned_response_lag, scenario.StartActingField(),
+                options.sample_interval, rep.duration))
+          : std::nullopt;
+  const FieldSchedule& simulated = acting ? *acting : schedule;
 
   const ExponentialIntegrator sim(FullDynamics(scenario.cell), {options.sample_interval});
   SimulationOptions so;
@@ -250,7 +295,7 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
           scenario.planned_sway
               ? std::optional<SwayPath>(PlannedSwayPath(scenario, t0, seg_options.duration))
               : std::nullopt;
-      const auto seg = sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(schedule, t0) : schedule,
+      const auto seg = sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(simulated, t0) : simulated,
                                     seg_options, sway ? &*sway : nullptr);
       for (std::size_t i = t0 > 0.0 ? 1 : 0; i < seg.times.size(); ++i, ++k) {
         const double t = t0 + seg.times[i];
@@ -284,7 +329,7 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
     // A cell succeeds when it reaches every waypoint in order and never touches an obstacle nor
     // leaves the chamber. Each cell is judged in its worker; its path is not kept.
     std::vector<char> succeeded(static_cast<std::size_t>(mc.cells), 0);
-    RunMonteCarlo(scenario.cell, start, schedule, so, mc,
+    RunMonteCarlo(scenario.cell, start, simulated, so, mc,
                   [&](int index, const CellOutcome& c) {
                     const std::vector<Pose> cell_poses = Poses(c.result);
                     const auto w = CheckWaypoints(scenario, c.result.times, cell_poses);

@@ -128,6 +128,16 @@ struct Scenario {
   /// plan to be tracked leaves the rest to its tracker (TrackingReserve::turn_rate_reserve,
   /// control/tracking.hpp). Set in code only; scenario files do not carry it.
   double turn_rate_fraction = 1.0;
+  /// The first-order response lag τ [s] a plan accounts for: the cell acts on E_c, which
+  /// follows the schedule's (applied) field E_a through Ė_c = (E_a − E_c) / τ, as in the plant
+  /// (plant.hpp). Planned and verified through it; the schedule is the applied field. In
+  /// [0, 100] s, as the plant's; 0 (the default): the cell acts on the schedule itself. Set in code
+  /// only.
+  double planned_response_lag = 0.0;
+  /// With a planned_response_lag: the field the cell acts on at the start [V/m] (a re-plan's,
+  /// estimated). Empty: start_field when given (the lag settled), else zero (the field off
+  /// before a free start). |E| ≤ E_max. Set in code only.
+  std::optional<Eigen::Vector2d> start_acting_field;
   PlantOptions plant;  ///< the closed-loop world of `galvaplan track`
 
   using Problem = ScenarioProblem;
@@ -135,6 +145,8 @@ struct Scenario {
   [[nodiscard]] std::vector<Problem> Problems() const;
   /// Throws ScenarioError with the first problem ("key: message").
   void Validate() const;
+  /// The field the cell acts on at t = 0 [V/m] (start_acting_field, else start_field, else 0).
+  [[nodiscard]] Eigen::Vector2d StartActingField() const;
 };
 
 }  // namespace galvaplan::model

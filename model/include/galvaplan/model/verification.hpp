@@ -3,7 +3,9 @@
 // The schedule is simulated with the full 6-state model (Eq. 10) from the scenario's start, at
 // rest (or, when the scenario has a start field, already swimming under it), for the schedule's
 // length (or max_duration_s when the schedule is a single row); with the scenario's planned_sway,
-// the cilia act at the swayed axis φ + φ̄(t) (Sec. 3.5, noise-free). Then:
+// the cilia act at the swayed axis φ + φ̄(t) (Sec. 3.5, noise-free); with its
+// planned_response_lag the cell acts on the schedule's field through that lag
+// (ActingFieldSchedule, from the scenario's StartActingField). Then:
 //
 //  - Waypoints, in order (route_judge.hpp): waypoint k is reached at the first time after
 //    waypoint k−1 was reached at which the centre is within its radius (and the heading within
@@ -87,6 +89,14 @@ FullDynamics::State InitialFullState(const Scenario& scenario);
 /// The noise-free spiral of the scenario's planned_sway from scenario time `from` on, for
 /// `duration` seconds (its t = 0 is `from`); the no-sway path when it has none.
 SwayPath PlannedSwayPath(const Scenario& scenario, double from, double duration);
+
+/// The field the cell acts on under `schedule` (the applied field) through a first-order lag
+/// τ > 0, Ė_c = (E_a − E_c) / τ from E_c(0) = `start` (Scenario::StartActingField): rows at every
+/// row of `schedule` and at most `step` apart up to `until` (≥ its duration; the last field
+/// held beyond it), each exact for the applied field linear between rows (first-order hold).
+/// Between its rows the acting field is then within step² |Ë_c| / 8 of linear.
+FieldSchedule ActingFieldSchedule(const FieldSchedule& schedule, double tau,
+                                  const FieldVector& start, double step, double until);
 
 /// Throws ScenarioError if the scenario is invalid, std::invalid_argument on bad options.
 VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule& schedule,
