@@ -61,6 +61,12 @@ Eigen::VectorXd RandomPoint(const detail::Transcription& t, unsigned seed) {
   }
   for (int k = 0; k < t.legs(); ++k)
     z[t.DurationIndex(k)] = 1.5 + 0.5 * u(rng);
+  if (t.lagged()) {  // an applied field off the acting one
+    for (int j = 0; j < t.nodes(); ++j) {
+      z[t.AppliedIndex(j, 0)] = 3.0 + u(rng);
+      z[t.AppliedIndex(j, 1)] = 2.0 * u(rng);
+    }
+  }
   if (t.has_sway()) {  // node times near, not on, their durations' (a point off the time rows)
     t.FillNodeTimes(z);
     for (int j = 1; j < t.nodes(); ++j)
@@ -69,22 +75,30 @@ Eigen::VectorXd RandomPoint(const detail::Transcription& t, unsigned seed) {
   return z;
 }
 
+// The model variants: 0 the nominal model, 1 a planned sway, 2 a planned sway and a response lag.
 class Derivatives
-    : public ::testing::TestWithParam<std::tuple<Options::Scheme, model::Objective, bool>> {};
+    : public ::testing::TestWithParam<std::tuple<Options::Scheme, model::Objective, int>> {};
 
 TEST_P(Derivatives, JacobianAndHessianMatchFiniteDifferences) {
   Options o;
   o.scheme = std::get<0>(GetParam());
   model::Scenario s = Rich(std::get<1>(GetParam()));
-  s.turn_rate_fraction = 0.9;     // the turn-rate rows too
-  if (std::get<2>(GetParam())) {  // the paper's sway, planned for, at a phase off its symmetries
+  s.turn_rate_fraction = 0.9;          // the turn-rate rows too
+  if (std::get<2>(GetParam()) >= 1) {  // the paper's sway, at a phase off its symmetries
     s.planned_sway = model::SwayParameters{};
     s.planned_sway->phase = 0.7;
   }
+  // A lag of the order of the intervals (h/τ ≈ 0.5–4 on these meshes: the closed forms of the
+  // hold's weights) and, for the refined mesh's shortest intervals, below it.
+  if (std::get<2>(GetParam()) == 2) s.planned_response_lag = 0.3;
   // A uniform mesh and a refined, non-uniform one (h = T · fraction per interval).
   const detail::Transcription uniform(s, o, 4);
   const detail::Transcription refined(s, o, {{0.1, 0.2, 0.3, 0.4}, {0.5, 0.25, 0.125, 0.125}});
-  for (const detail::Transcription* mesh : {&uniform, &refined}) {
+  // With the lag, an interval of h/τ ≈ 0.005 too: the hold's weights by their series there.
+  const detail::Transcription short_first(s, o, {{0.001, 0.999}, {0.5, 0.5}});
+  std::vector<const detail::Transcription*> meshes = {&uniform, &refined};
+  if (s.planned_response_lag > 0.0) meshes.push_back(&short_first);
+  for (const detail::Transcription* mesh : meshes) {
     const detail::Transcription& t = *mesh;
     const int n = t.num_variables(), m = t.num_constraints();
     for (unsigned seed : {1u, 2u}) {
@@ -158,7 +172,7 @@ INSTANTIATE_TEST_SUITE_P(Schemes, Derivatives,
                                                               Options::Scheme::kHermiteSimpson),
                                             ::testing::Values(model::Objective::kMinTime,
                                                               model::Objective::kMinEnergy),
-                                            ::testing::Bool()));
+                                            ::testing::Values(0, 1, 2)));
 
 TEST(CollocationSolver, IpoptsDerivativeCheckerIsClean) {
   Options o;
@@ -317,6 +331,53 @@ TEST(CollocationSolver, AReplanThatStartsTurningAtThePeakPlansUnderATurnRateBoun
     ASSERT_GE(std::abs(dyn.Rates(s.start.heading, *s.start_field)[2]), kAtThePeak * peak.rate);
     ExpectVerifiedWithinLimits(s, CollocationSolver().Solve(s));
   }
+}
+
+// A response lag of 0.3 s (the controllers' envelope): the cell acts on E_c, Ė_c = (E_a − E_c)/τ.
+// A plan made for it verifies through the lag — from a free start, where the cell acts on no
+// field at first, and from a re-plan's start, whose acting field still lags its applied one —
+// while the lag-free plan, verified through the same lag, misses the turn.
+TEST(CollocationSolver, APlanForALaggedCellVerifiesThroughTheLag) {
+  model::Scenario s = Example("turn90.yaml");
+  const auto free_plan = CollocationSolver().Solve(s);
+  ASSERT_TRUE(free_plan.summary.IsSuccess()) << free_plan.summary.FullReport();
+  s.planned_response_lag = 0.3;
+  EXPECT_FALSE(model::VerifySchedule(s, free_plan.schedule).passed);
+  const auto lagged = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, lagged);
+  // Waiting for the field costs time: the lagged plan is longer.
+  EXPECT_GT(lagged.summary.duration, free_plan.summary.duration);
+
+  const double angle = s.start.heading + 0.5;
+  s.start_field = s.field.max_magnitude * model::FieldVector(std::cos(angle), std::sin(angle));
+  s.start_acting_field = 0.5 * s.field.max_magnitude * model::FieldVector(1.0, 0.0);
+  const auto replan = CollocationSolver().Solve(s);
+  ExpectVerifiedWithinLimits(s, replan);
+  EXPECT_EQ(replan.schedule.rows().front().field, *s.start_field);
+}
+
+// The acting field of a ramp through a first-order lag, against its closed form
+// y(t) = a + b (t − τ) + (y0 − a + b τ) e^(−t/τ), then held: y → the last field.
+TEST(ActingFieldSchedule, FollowsARampThroughTheLagExactly) {
+  const double tau = 0.2, a = 100.0, b = 300.0, y0 = -50.0;
+  const model::FieldSchedule ramp(
+      {{0.0, model::FieldVector(a, 0.0)}, {0.5, model::FieldVector(a + b * 0.5, -a)}});
+  const model::FieldSchedule acting =
+      model::ActingFieldSchedule(ramp, tau, model::FieldVector(y0, 0.0), 1e-3, 3.0);
+  // Rows at most a step apart, exact at each (only round-off): 1e-9 of the field's scale.
+  constexpr double kExact = 1e-9 * 500.0;
+  for (double t : {0.0, 0.1, 0.2345, 0.5}) {
+    const double x = a + b * (t - tau) + (y0 - a + b * tau) * std::exp(-t / tau);
+    const double y = -a * (t / 0.5) - a * (-tau / 0.5) * (1.0 - std::exp(-t / tau));
+    const model::FieldVector e = acting.FieldAt(t);
+    // Between rows the acting field is linear to within step² |Ë_c| / 8 ≤ 1e-6 · 2000 / 8.
+    constexpr double kBetweenRows = 1e-6 * 2000.0 / 8.0;
+    EXPECT_NEAR(e.x(), x, kExact + kBetweenRows) << "t = " << t;
+    EXPECT_NEAR(e.y(), y, kExact + kBetweenRows) << "t = " << t;
+  }
+  // Held after the ramp: 2.5 s = 12.5 τ later it has settled on the last field.
+  EXPECT_NEAR(acting.FieldAt(3.0).x(), a + b * 0.5, 1e-4 * (a + b * 0.5));
+  EXPECT_NEAR(acting.Duration(), 3.0, 1e-12);
 }
 
 TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {

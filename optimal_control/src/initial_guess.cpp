@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "galvaplan/model/analysis.hpp"
@@ -17,11 +18,13 @@ namespace {
 using model::FieldVector;
 using model::OverdampedDynamics;
 
-// A sampled path: times, states (SI) and fields (V/m).
+// A sampled path: times, states (SI) and fields (V/m): the field the cell acts on and, with a
+// planned lag, the applied one (empty without: the same).
 struct Track {
   std::vector<double> t;
   std::vector<OverdampedDynamics::State> x;
   std::vector<FieldVector> e;
+  std::vector<FieldVector> a;
 };
 
 // Writes leg k of the guess from `track` (which starts at the leg's start), resampled at the
@@ -46,6 +49,11 @@ void FillLeg(const Transcription& tr, int leg, const Track& track, Eigen::Vector
     z[Transcription::Index(node, 2)] = x[2];
     z[Transcription::Index(node, 3)] = e.x() / kVoltsPerMetrePerUnit;
     z[Transcription::Index(node, 4)] = e.y() / kVoltsPerMetrePerUnit;
+    if (tr.lagged() && !track.a.empty()) {
+      const FieldVector a = track.a[k] + s * (track.a[k1] - track.a[k]);
+      z[tr.AppliedIndex(node, 0)] = a.x() / kVoltsPerMetrePerUnit;
+      z[tr.AppliedIndex(node, 1)] = a.y() / kVoltsPerMetrePerUnit;
+    }
   }
 }
 
@@ -277,8 +285,14 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
   so.output_interval = 0.005;
   // On the scenario's model: with a planned sway, the cilia act at the swayed axis.
   const model::SwayPath sway = model::PlannedSwayPath(s, 0.0, so.duration);
+  // With a planned lag, under the field the cell acts on (the schedule is the applied one).
+  const std::optional<model::FieldSchedule> acting =
+      t.lagged() ? std::optional<model::FieldSchedule>(model::ActingFieldSchedule(
+                       schedule, s.planned_response_lag, s.StartActingField(), 1e-3, so.duration))
+                 : std::nullopt;
+  const model::FieldSchedule& played = acting ? *acting : schedule;
   const auto r = model::AdaptiveIntegrator(dyn).Simulate(
-      {s.start.x, s.start.y, s.start.heading}, schedule, so, s.planned_sway ? &sway : nullptr);
+      {s.start.x, s.start.y, s.start.heading}, played, so, s.planned_sway ? &sway : nullptr);
   std::size_t i = 0;
   int filled = 0;
   for (int k = 0; k < t.legs(); ++k) {
@@ -291,7 +305,8 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
     for (; i < r.times.size(); ++i) {
       track.t.push_back(r.times[i]);
       track.x.push_back(r.states[i]);
-      track.e.push_back(schedule.FieldAt(r.times[i]));
+      track.e.push_back(played.FieldAt(r.times[i]));
+      if (acting) track.a.push_back(schedule.FieldAt(r.times[i]));
       // Split where the schedule reaches the disc (its full radius: a solution of the shrunk
       // problem ends right on the shrunk edge, which a re-simulation may just miss).
       const double d = (r.states[i].head<2>() - w.position).norm();
@@ -308,6 +323,7 @@ int FillScheduleLegs(const Transcription& t, const model::Scenario& s,
       track.t.resize(keep);
       track.x.resize(keep);
       track.e.resize(keep);
+      if (acting) track.a.resize(keep);
       i = nearest;
       reached = true;
     }
@@ -396,10 +412,14 @@ model::FieldSchedule RampFrom(const model::FieldSchedule& schedule, const model:
 }
 
 void PinStartField(const Transcription& t, const model::Scenario& s, Eigen::VectorXd& guess) {
-  (void)t;
+  if (t.lagged()) {  // node 0's (ex, ey) is the acting field; its applied field is FieldIndex's
+    const Eigen::Vector2d acting = s.StartActingField() / kVoltsPerMetrePerUnit;
+    guess[Transcription::Index(0, 3)] = acting.x();
+    guess[Transcription::Index(0, 4)] = acting.y();
+  }
   if (!s.start_field) return;
-  guess[Transcription::Index(0, 3)] = s.start_field->x() / kVoltsPerMetrePerUnit;
-  guess[Transcription::Index(0, 4)] = s.start_field->y() / kVoltsPerMetrePerUnit;
+  guess[t.FieldIndex(0, 0)] = s.start_field->x() / kVoltsPerMetrePerUnit;
+  guess[t.FieldIndex(0, 1)] = s.start_field->y() / kVoltsPerMetrePerUnit;
 }
 
 Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,
@@ -410,6 +430,12 @@ Eigen::VectorXd Refine(const Transcription& coarse, const Eigen::VectorXd& z,
     for (int c = 0; c < 5; ++c) {
       out[Transcription::Index(j, c)] =
           (1 - s) * z[Transcription::Index(a, c)] + s * z[Transcription::Index(b, c)];
+    }
+    if (coarse.lagged() && fine.lagged()) {
+      for (int c = 0; c < 2; ++c) {
+        out[fine.AppliedIndex(j, c)] =
+            (1 - s) * z[coarse.AppliedIndex(a, c)] + s * z[coarse.AppliedIndex(b, c)];
+      }
     }
   };
   for (int k = 0; k < coarse.legs(); ++k) {

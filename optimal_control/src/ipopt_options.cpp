@@ -135,9 +135,8 @@ model::FieldSchedule ToSchedule(const Transcription& t, const Eigen::VectorXd& z
   for (int j = 0; j < t.nodes(); ++j) {
     double time = t.NodeTime(z, j);
     if (!rows.empty() && time <= rows.back().time) time = std::nextafter(rows.back().time, 1e9);
-    rows.push_back(
-        {time, model::FieldVector(z[Transcription::Index(j, 3)], z[Transcription::Index(j, 4)]) *
-                   kVoltsPerMetrePerUnit});
+    rows.push_back({time, model::FieldVector(z[t.FieldIndex(j, 0)], z[t.FieldIndex(j, 1)]) *
+                              kVoltsPerMetrePerUnit});
   }
   // Node 0's field is fixed to a given start field; the scaling's round trip (x / 100 * 100)
   // can move it by an ulp, and a schedule that continues another must join it exactly.

@@ -16,12 +16,14 @@ class IpoptProblem : public Ipopt::TNLP {
   IpoptProblem(const Transcription& transcription, Eigen::VectorXd start)
       : t_(transcription), start_(std::move(start)) {
     t_.FillNodeTimes(start_);
+    t_.FillAppliedField(start_);
   }
 
   /// A new starting point for the next solve of the same transcription (node times as above).
   void SetStart(Eigen::VectorXd start) {
     start_ = std::move(start);
     t_.FillNodeTimes(start_);
+    t_.FillAppliedField(start_);
   }
   /// Asked at every iteration; returning false stops Ipopt (USER_REQUESTED_STOP). Empty: never.
   std::function<bool()> keep_going;

@@ -160,6 +160,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
   s.start = start.pose;
   s.start.heading = std::remainder(start.pose.heading, 2.0 * std::numbers::pi);
   s.start_field = start.field;
+  s.start_acting_field = start.acting_field;
   s.planned_sway = start.sway;
   if (start.cell) s.cell = *start.cell;
   s.waypoints = waypoints;

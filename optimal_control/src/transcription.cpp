@@ -85,6 +85,7 @@ Transcription::Transcription(const model::Scenario& scenario,
       legs_(static_cast<int>(scenario.waypoints.size())),
       leg_fractions_(std::move(leg_fractions)) {
   TakeSway(scenario);
+  lag_ = scenario.planned_response_lag;
   if (static_cast<int>(leg_fractions_.size()) != legs_) {
     throw std::invalid_argument("collocation needs one mesh per leg");
   }
@@ -122,6 +123,12 @@ Transcription::Transcription(const model::Scenario& scenario,
   for (int i = 0; i < intervals; ++i) {
     for (int r = 0; r < 3; ++r)
       AddRow(Kind::kDefect, i, r, 0.0, 0.0);
+  }
+  if (lagged()) {
+    for (int i = 0; i < intervals; ++i) {
+      for (int c = 0; c < 2; ++c)
+        AddRow(Kind::kLag, i, c, 0.0, 0.0);
+    }
   }
   // Bounds are backed off by kBackOff (relative) so that Ipopt's constraint tolerance never
   // turns into a violation that the exact verification reports.
@@ -174,7 +181,9 @@ Transcription::Transcription(const model::Scenario& scenario,
     // tracker left it, possibly in the band round the torque's peak that the bound excludes: the
     // rate limit takes ~0.1–0.2 s to swing it out (20° of a 5 V/cm field at 17.5 V/cm/s), so
     // kTurnRateFreeStartNodes more may be left free.
-    for (int j = scenario.start_field ? kTurnRateFreeStartNodes + 1 : 0; j < nodes(); ++j)
+    // With a lag node 0's acting field is fixed too (the start's), so its row would be constant.
+    const int first = scenario.start_field ? kTurnRateFreeStartNodes + 1 : (lagged() ? 1 : 0);
+    for (int j = first; j < nodes(); ++j)
       AddRow(Kind::kTurnRate, j, 0, -scenario.turn_rate_fraction, scenario.turn_rate_fraction);
   }
 
@@ -209,6 +218,7 @@ bool Transcription::SameStructure(const model::Scenario& s) const {
                      s.obstacles[o].radius == scenario_.obstacles[o].radius;
   }
   return s.start_field.has_value() == scenario_.start_field.has_value() &&
+         (s.planned_response_lag > 0.0) == (scenario_.planned_response_lag > 0.0) &&
          s.planned_sway.has_value() == scenario_.planned_sway.has_value() &&
          (s.turn_rate_fraction < 1.0) == (scenario_.turn_rate_fraction < 1.0) &&
          s.max_duration.has_value() == scenario_.max_duration.has_value() && same_obstacles &&
@@ -228,6 +238,9 @@ void Transcription::SetRoute(const model::Scenario& s) {
   scenario_.max_duration = s.max_duration;
   scenario_.planned_sway = s.planned_sway;
   scenario_.turn_rate_fraction = s.turn_rate_fraction;
+  scenario_.planned_response_lag = s.planned_response_lag;
+  scenario_.start_acting_field = s.start_acting_field;
+  lag_ = s.planned_response_lag;
   TakeSway(s);
   TakeCell(s.cell);
   RouteBounds();
@@ -317,6 +330,58 @@ void Transcription::FillNodeTimes(Eigen::VectorXd& z) const {
   if (!sway_ || z.size() != num_variables()) return;  // (an empty start: nothing to fill)
   for (int j = 0; j < nodes(); ++j)
     z[TimeIndex(j)] = NodeTime(z, j);
+}
+
+Transcription::LagWeights Transcription::Lag(double h) const {
+  // s = h/τ, φ = e^(−s), q = (1 − e^(−s))/s: γ_a = q − φ, γ_b = 1 − q (the hold's weights on the
+  // interval's end fields). Below s = 0.01 q and its derivatives by their series (the closed
+  // forms cancel there); the truncation is below s⁶/5040 < 1e-15.
+  const double tau = lag_, x = h / tau, e = std::exp(-x);
+  double q, dq, ddq;  // q(s), q'(s), q''(s)
+  if (x < 1e-2) {
+    q = 1.0 - x / 2.0 + x * x / 6.0 - x * x * x / 24.0 + x * x * x * x / 120.0 -
+        x * x * x * x * x / 720.0;
+    dq = -0.5 + x / 3.0 - x * x / 8.0 + x * x * x / 30.0 - x * x * x * x / 144.0;
+    ddq = 1.0 / 3.0 - x / 4.0 + x * x / 10.0 - x * x * x / 36.0;
+  } else {
+    const double n = -std::expm1(-x);
+    q = n / x;
+    dq = e / x - n / (x * x);
+    ddq = -e / x - 2.0 * e / (x * x) + 2.0 * n / (x * x * x);
+  }
+  LagWeights w;
+  w.phi = e;
+  w.ga = q - e;
+  w.gb = 1.0 - q;
+  w.dphi = -e / tau;
+  w.dga = (dq + e) / tau;
+  w.dgb = -dq / tau;
+  w.ddphi = e / (tau * tau);
+  w.ddga = (ddq - e) / (tau * tau);
+  w.ddgb = -ddq / (tau * tau);
+  return w;
+}
+
+void Transcription::FillAppliedField(Eigen::VectorXd& z) const {
+  if (!lagged() || z.size() != num_variables()) return;
+  const double e_max = (1.0 - kBackOff) * scenario_.field.max_magnitude / kVoltsPerMetrePerUnit;
+  for (int j = 0; j < nodes(); ++j) {
+    if (z[AppliedIndex(j, 0)] != 0.0 || z[AppliedIndex(j, 1)] != 0.0) continue;  // it has one
+    const int a = std::max(j - 1, 0), b = std::min(j + 1, nodes() - 1);
+    const double dt = NodeTime(z, b) - NodeTime(z, a);
+    Eigen::Vector2d e(z[Index(j, 3)], z[Index(j, 4)]);
+    if (dt > 0.0) {
+      e += lag_ *
+           Eigen::Vector2d(z[Index(b, 3)] - z[Index(a, 3)], z[Index(b, 4)] - z[Index(a, 4)]) / dt;
+    }
+    if (e.norm() > e_max) e *= e_max / e.norm();
+    z[AppliedIndex(j, 0)] = e.x();
+    z[AppliedIndex(j, 1)] = e.y();
+  }
+  if (scenario_.start_field) {
+    z[AppliedIndex(0, 0)] = scenario_.start_field->x() / kVoltsPerMetrePerUnit;
+    z[AppliedIndex(0, 1)] = scenario_.start_field->y() / kVoltsPerMetrePerUnit;
+  }
 }
 
 void Transcription::RouteBounds() {
@@ -529,9 +594,23 @@ void Transcription::VariableBounds(Eigen::VectorXd& lower, Eigen::VectorXd& uppe
                            scenario_.start.heading};
   for (int c = 0; c < 3; ++c)
     lower[Index(0, c)] = upper[Index(0, c)] = start[c];
+  if (lagged()) {
+    for (int j = 0; j < nodes(); ++j) {
+      for (int c : {0, 1}) {
+        lower[AppliedIndex(j, c)] = -e_max;
+        upper[AppliedIndex(j, c)] = e_max;
+      }
+    }
+    // The cell starts acting on the start's acting field (the lag's state).
+    const Eigen::Vector2d acting = scenario_.StartActingField() / kVoltsPerMetrePerUnit;
+    lower[Index(0, 3)] = upper[Index(0, 3)] = acting.x();
+    lower[Index(0, 4)] = upper[Index(0, 4)] = acting.y();
+  }
   if (scenario_.start_field) {  // a schedule that continues another starts with its field
-    lower[Index(0, 3)] = upper[Index(0, 3)] = scenario_.start_field->x() / kVoltsPerMetrePerUnit;
-    lower[Index(0, 4)] = upper[Index(0, 4)] = scenario_.start_field->y() / kVoltsPerMetrePerUnit;
+    lower[FieldIndex(0, 0)] = upper[FieldIndex(0, 0)] =
+        scenario_.start_field->x() / kVoltsPerMetrePerUnit;
+    lower[FieldIndex(0, 1)] = upper[FieldIndex(0, 1)] =
+        scenario_.start_field->y() / kVoltsPerMetrePerUnit;
   }
   for (int k = 0; k < legs_; ++k) {
     lower[DurationIndex(k)] = 1e-3;
@@ -597,14 +676,14 @@ double Transcription::NodeTime(const Eigen::VectorXd& z, int node) const {
 double Transcription::Objective(const Eigen::VectorXd& z) const {
   double value = 0.0;
   const bool energy = scenario_.objective == model::Objective::kMinEnergy;
+  const auto E = [&](int node, int c) { return z[FieldIndex(node, c)]; };
   for (int i = 0; i < intervals(); ++i) {
-    const double dx = z[Index(i + 1, 3)] - z[Index(i, 3)], dy = z[Index(i + 1, 4)] - z[Index(i, 4)];
+    const double dx = E(i + 1, 0) - E(i, 0), dy = E(i + 1, 1) - E(i, 1);
     value += options_.rate_penalty * (dx * dx + dy * dy);
     if (energy) {
       const double h = z[DurationIndex(leg_of_interval_[i])] / divisor_[i];
-      const double ea = z[Index(i, 3)] * z[Index(i, 3)] + z[Index(i, 4)] * z[Index(i, 4)];
-      const double eb =
-          z[Index(i + 1, 3)] * z[Index(i + 1, 3)] + z[Index(i + 1, 4)] * z[Index(i + 1, 4)];
+      const double ea = E(i, 0) * E(i, 0) + E(i, 1) * E(i, 1);
+      const double eb = E(i + 1, 0) * E(i + 1, 0) + E(i + 1, 1) * E(i + 1, 1);
       value += 0.5 * h * (ea + eb);
     }
   }
@@ -619,19 +698,19 @@ void Transcription::ObjectiveGradient(const Eigen::VectorXd& z, Eigen::VectorXd&
   grad.setZero(num_variables());
   const bool energy = scenario_.objective == model::Objective::kMinEnergy;
   for (int i = 0; i < intervals(); ++i) {
-    for (int c : {3, 4}) {
-      const double d = z[Index(i + 1, c)] - z[Index(i, c)];
-      grad[Index(i + 1, c)] += 2.0 * options_.rate_penalty * d;
-      grad[Index(i, c)] -= 2.0 * options_.rate_penalty * d;
+    for (int c : {0, 1}) {
+      const double d = z[FieldIndex(i + 1, c)] - z[FieldIndex(i, c)];
+      grad[FieldIndex(i + 1, c)] += 2.0 * options_.rate_penalty * d;
+      grad[FieldIndex(i, c)] -= 2.0 * options_.rate_penalty * d;
     }
     if (energy) {
       const int t = DurationIndex(leg_of_interval_[i]);
       const double h = z[t] / divisor_[i];
       double sum = 0.0;
       for (int node : {i, i + 1}) {
-        for (int c : {3, 4}) {
-          grad[Index(node, c)] += h * z[Index(node, c)];
-          sum += z[Index(node, c)] * z[Index(node, c)];
+        for (int c : {0, 1}) {
+          grad[FieldIndex(node, c)] += h * z[FieldIndex(node, c)];
+          sum += z[FieldIndex(node, c)] * z[FieldIndex(node, c)];
         }
       }
       grad[t] += 0.5 * sum / divisor_[i];
@@ -669,17 +748,19 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
         break;
       }
       case Kind::kMagnitude:
-        g[r] = z[Index(row.a, 3)] * z[Index(row.a, 3)] + z[Index(row.a, 4)] * z[Index(row.a, 4)];
+        g[r] = z[FieldIndex(row.a, 0)] * z[FieldIndex(row.a, 0)] +
+               z[FieldIndex(row.a, 1)] * z[FieldIndex(row.a, 1)];
         break;
       case Kind::kMidMagnitude: {
         const int i = row.a;
-        g[r] = z[Index(i, 3)] * z[Index(i + 1, 3)] + z[Index(i, 4)] * z[Index(i + 1, 4)];
+        g[r] = z[FieldIndex(i, 0)] * z[FieldIndex(i + 1, 0)] +
+               z[FieldIndex(i, 1)] * z[FieldIndex(i + 1, 1)];
         break;
       }
       case Kind::kRate: {
         const int i = row.a;
-        const double dx = z[Index(i + 1, 3)] - z[Index(i, 3)];
-        const double dy = z[Index(i + 1, 4)] - z[Index(i, 4)];
+        const double dx = z[FieldIndex(i + 1, 0)] - z[FieldIndex(i, 0)];
+        const double dy = z[FieldIndex(i + 1, 1)] - z[FieldIndex(i, 1)];
         const double h = z[DurationIndex(leg_of_interval_[i])] / divisor_[i];
         g[r] = dx * dx + dy * dy - rate_limit_ * rate_limit_ * h * h;
         break;
@@ -723,6 +804,13 @@ void Transcription::Constraints(const Eigen::VectorXd& z, Eigen::VectorXd& g) co
       case Kind::kTurnRate:
         g[r] = TurnRate(z, row.a, 0).g;
         break;
+      case Kind::kLag: {
+        const int i = row.a, c = row.b;
+        const LagWeights w = Lag(z[DurationIndex(leg_of_interval_[i])] / divisor_[i]);
+        g[r] = z[Index(i + 1, 3 + c)] - w.phi * z[Index(i, 3 + c)] - w.ga * z[AppliedIndex(i, c)] -
+               w.gb * z[AppliedIndex(i + 1, c)];
+        break;
+      }
     }
   }
 }
@@ -783,23 +871,23 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         break;
       }
       case Kind::kMagnitude:
-        J.Add(r, Index(row.a, 3), 2.0 * z[Index(row.a, 3)]);
-        J.Add(r, Index(row.a, 4), 2.0 * z[Index(row.a, 4)]);
+        J.Add(r, FieldIndex(row.a, 0), 2.0 * z[FieldIndex(row.a, 0)]);
+        J.Add(r, FieldIndex(row.a, 1), 2.0 * z[FieldIndex(row.a, 1)]);
         break;
       case Kind::kMidMagnitude: {
         const int i = row.a;
-        for (int c : {3, 4}) {
-          J.Add(r, Index(i, c), z[Index(i + 1, c)]);
-          J.Add(r, Index(i + 1, c), z[Index(i, c)]);
+        for (int c : {0, 1}) {
+          J.Add(r, FieldIndex(i, c), z[FieldIndex(i + 1, c)]);
+          J.Add(r, FieldIndex(i + 1, c), z[FieldIndex(i, c)]);
         }
         break;
       }
       case Kind::kRate: {
         const int i = row.a;
-        for (int c : {3, 4}) {
-          const double d = z[Index(i + 1, c)] - z[Index(i, c)];
-          J.Add(r, Index(i, c), -2.0 * d);
-          J.Add(r, Index(i + 1, c), 2.0 * d);
+        for (int c : {0, 1}) {
+          const double d = z[FieldIndex(i + 1, c)] - z[FieldIndex(i, c)];
+          J.Add(r, FieldIndex(i, c), -2.0 * d);
+          J.Add(r, FieldIndex(i + 1, c), 2.0 * d);
         }
         const int t = DurationIndex(leg_of_interval_[i]);
         J.Add(r, t, -2.0 * rate_limit_ * rate_limit_ * z[t] / (divisor_[i] * divisor_[i]));
@@ -854,6 +942,21 @@ void Transcription::EmitJacobian(const Eigen::VectorXd& z) const {
         if (sway_) J.Add(r, TimeIndex(row.a), t.gradient[3]);
         break;
       }
+      case Kind::kLag: {
+        const int i = row.a, c = row.b;
+        const int t = DurationIndex(leg_of_interval_[i]);
+        const double n = divisor_[i];
+        const LagWeights w = Lag(z[t] / n);
+        J.Add(r, Index(i + 1, 3 + c), 1.0);
+        J.Add(r, Index(i, 3 + c), -w.phi);
+        J.Add(r, AppliedIndex(i, c), -w.ga);
+        J.Add(r, AppliedIndex(i + 1, c), -w.gb);
+        J.Add(r, t,
+              -(w.dphi * z[Index(i, 3 + c)] + w.dga * z[AppliedIndex(i, c)] +
+                w.dgb * z[AppliedIndex(i + 1, c)]) /
+                  n);
+        break;
+      }
     }
   }
 }
@@ -873,17 +976,17 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
   // Objective: the rate penalty and, for min_energy, ∫|E|².
   for (int i = 0; i < intervals(); ++i) {
     const double p = 2.0 * sigma * options_.rate_penalty;
-    for (int c : {3, 4}) {
-      H.Add(Index(i, c), Index(i, c), p, true);
-      H.Add(Index(i + 1, c), Index(i + 1, c), p, true);
-      H.Add(Index(i + 1, c), Index(i, c), -p, true);
+    for (int c : {0, 1}) {
+      H.Add(FieldIndex(i, c), FieldIndex(i, c), p, true);
+      H.Add(FieldIndex(i + 1, c), FieldIndex(i + 1, c), p, true);
+      H.Add(FieldIndex(i + 1, c), FieldIndex(i, c), -p, true);
     }
     if (energy) {
       const int t = DurationIndex(leg_of_interval_[i]);
       for (int node : {i, i + 1}) {
-        for (int c : {3, 4}) {
-          H.Add(Index(node, c), Index(node, c), sigma * z[t] / divisor_[i], true);
-          H.Add(t, Index(node, c), sigma * z[Index(node, c)] / divisor_[i], true);
+        for (int c : {0, 1}) {
+          H.Add(FieldIndex(node, c), FieldIndex(node, c), sigma * z[t] / divisor_[i], true);
+          H.Add(t, FieldIndex(node, c), sigma * z[FieldIndex(node, c)] / divisor_[i], true);
         }
       }
     }
@@ -910,21 +1013,21 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
         break;
       }
       case Kind::kMagnitude:
-        H.Add(Index(row.a, 3), Index(row.a, 3), 2.0 * l, true);
-        H.Add(Index(row.a, 4), Index(row.a, 4), 2.0 * l, true);
+        H.Add(FieldIndex(row.a, 0), FieldIndex(row.a, 0), 2.0 * l, true);
+        H.Add(FieldIndex(row.a, 1), FieldIndex(row.a, 1), 2.0 * l, true);
         break;
       case Kind::kMidMagnitude: {
         const int i = row.a;
-        for (int c : {3, 4})
-          H.Add(Index(i + 1, c), Index(i, c), l, true);
+        for (int c : {0, 1})
+          H.Add(FieldIndex(i + 1, c), FieldIndex(i, c), l, true);
         break;
       }
       case Kind::kRate: {
         const int i = row.a;
-        for (int c : {3, 4}) {
-          H.Add(Index(i, c), Index(i, c), 2.0 * l, true);
-          H.Add(Index(i + 1, c), Index(i + 1, c), 2.0 * l, true);
-          H.Add(Index(i + 1, c), Index(i, c), -2.0 * l, true);
+        for (int c : {0, 1}) {
+          H.Add(FieldIndex(i, c), FieldIndex(i, c), 2.0 * l, true);
+          H.Add(FieldIndex(i + 1, c), FieldIndex(i + 1, c), 2.0 * l, true);
+          H.Add(FieldIndex(i + 1, c), FieldIndex(i, c), -2.0 * l, true);
         }
         const int t = DurationIndex(leg_of_interval_[i]);
         H.Add(t, t, -2.0 * l * rate_limit_ * rate_limit_ / (divisor_[i] * divisor_[i]), true);
@@ -976,6 +1079,23 @@ void Transcription::EmitHessian(const Eigen::VectorXd& z, double sigma,
             if (cols[b] >= 0) H.Add(cols[a], cols[b], l * t.hessian(a, b), true);
           }
         }
+        break;
+      }
+      case Kind::kLag: {
+        // g is linear in the fields and smooth in h = T/n: ∂²g/∂T² and ∂²g/∂T∂(E_c,a, A_a, A_b).
+        const int i = row.a, c = row.b;
+        const int t = DurationIndex(leg_of_interval_[i]);
+        const double n = divisor_[i];
+        const LagWeights w = Lag(z[t] / n);
+        H.Add(t, t,
+              -l *
+                  (w.ddphi * z[Index(i, 3 + c)] + w.ddga * z[AppliedIndex(i, c)] +
+                   w.ddgb * z[AppliedIndex(i + 1, c)]) /
+                  (n * n),
+              true);
+        H.Add(t, Index(i, 3 + c), -l * w.dphi / n, true);
+        H.Add(t, AppliedIndex(i, c), -l * w.dga / n, true);
+        H.Add(t, AppliedIndex(i + 1, c), -l * w.dgb / n, true);
         break;
       }
     }

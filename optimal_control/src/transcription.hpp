@@ -87,12 +87,31 @@ class Transcription {
   double turning_radius() const { return turning_radius_; }
   /// Largest number of intervals in a leg.
   int MaxIntervalsPerLeg() const;
-  int num_variables() const { return 5 * nodes() + legs_ + (sway_ ? nodes() : 0); }
+  int num_variables() const {
+    return 5 * nodes() + legs_ + (sway_ ? nodes() : 0) + (lagged() ? 2 * nodes() : 0);
+  }
   int num_constraints() const { return static_cast<int>(lower_.size()); }
   int DurationIndex(int leg) const { return 5 * nodes() + leg; }
   static int Index(int node, int component) { return 5 * node + component; }
   /// With a planned sway: the column of node j's time t_j (t_0 = 0, t_{i+1} = t_i + h_i).
   int TimeIndex(int node) const { return 5 * nodes() + legs_ + node; }
+  /// With a planned response lag: the column of node j's applied field (c = 0: x, 1: y), after
+  /// everything else. (ex, ey) at Index(j, 3..4) is then the field the cell acts on, E_c.
+  int AppliedIndex(int node, int c) const {
+    return 5 * nodes() + legs_ + (sway_ ? nodes() : 0) + 2 * node + c;
+  }
+  /// The column of node j's schedule field, the electrodes' (c = 0: x, 1: y): the applied field
+  /// with a lag, else (ex, ey).
+  int FieldIndex(int node, int c) const {
+    return lagged() ? AppliedIndex(node, c) : Index(node, 3 + c);
+  }
+  /// True when the scenario has a planned response lag (planned_response_lag > 0).
+  bool lagged() const { return lag_ > 0.0; }
+  /// Sets the applied field of `z` at the nodes where it has none (zero: a guess built from
+  /// (X, Y, φ, ex, ey) and T alone): E_a = E_c + τ Ė_c by central differences,
+  /// within E_max, the start field at node 0 when given. No-op without a lag or when z is not
+  /// of num_variables().
+  void FillAppliedField(Eigen::VectorXd& z) const;
   /// True when the scenario has a planned sway: the model is evaluated at the swayed axis
   /// φ + φ̄(t_j), so the node times are variables (TimeIndex).
   bool has_sway() const { return sway_; }
@@ -143,7 +162,8 @@ class Transcription {
     kObstacle,
     kDuration,
     kNodeTime,
-    kTurnRate
+    kTurnRate,
+    kLag
   };
   struct Row {
     Kind kind;
@@ -186,6 +206,15 @@ class Transcription {
     Eigen::Matrix4d hessian = Eigen::Matrix4d::Zero();
   };
   TurnRateValue TurnRate(const Eigen::VectorXd& z, int node, int order) const;
+  // The lag row of interval i, component c: g = E_c,b − φ E_c,a − γ_a A_a − γ_b A_b, exact for
+  // a field linear in time over h (first-order hold), with the weights' first and second
+  // derivatives in h.
+  struct LagWeights {
+    double phi, ga, gb;        // φ = e^(−h/τ), γ_a, γ_b
+    double dphi, dga, dgb;     // d/dh
+    double ddphi, ddga, ddgb;  // d²/dh²
+  };
+  LagWeights Lag(double h) const;
   // The planned sway, noise-free (SetRoute takes its phase).
   void TakeSway(const model::Scenario& scenario);
 
@@ -206,6 +235,7 @@ class Transcription {
   double sagitta_coefficient_ = 0.0;   // κ = 1 / (8 R_min) [1/mm]
   double turn_rate_scale_ = 0.0;       // ω̂ = max_φ |τ(φ, E_max)| / (D'(1 + βE_max)) [rad/s]
   bool sway_ = false;                  // a planned sway: node times are variables
+  double lag_ = 0.0;                   // τ [s]; 0: the cell acts on the schedule's field
   model::SwayPath sway_path_;          // its noise-free spiral φ̄(t)
   std::vector<Row> rows_;
   Eigen::VectorXd lower_, upper_;

@@ -14,6 +14,13 @@
 // linear rows), so each defect depends on its two node times as well (the Hermite–Simpson
 // midpoint at (t_i + t_{i+1})/2), and its Jacobian and Hessian stay local; verification and
 // mesh refinement run on the same swaying model.
+// With the scenario's planned_response_lag τ (a rig whose cell acts on E_c, Ė_c = (E_a − E_c)/τ,
+// as the plant's), the node's field is the acting one, E_c, and the applied field A_j — the
+// schedule that is written, linear between nodes — is two more variables per node, tied to it by
+// the exact first-order hold over each interval: with s = h/τ, φ = e^(−s), q = (1 − φ)/s,
+//   E_c,{i+1} − φ E_c,i − (q − φ) A_i − (1 − q) A_{i+1} = 0
+// (linear in the fields, smooth in h). The field's bounds, rate and objective terms then hold on
+// A; the turn-rate rows and the dynamics on E_c; E_c,0 is fixed to the start's acting field.
 // Constraints: x_0 = start; E_min² ≤ |E_j|² ≤ E_max² at every node and E_i·E_{i+1} ≥ E_min²
 // on every interval (with the nodes' bounds this keeps |E| ≥ E_min along the whole linear
 // interval: Bernstein form); |E_{i+1} − E_i|² ≤ (rate · h)² on every interval; the last node of leg

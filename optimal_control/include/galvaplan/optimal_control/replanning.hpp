@@ -59,6 +59,9 @@ struct StartState {
   model::Pose pose;  ///< position [m] and heading [rad]
   /// The field applied at that moment [V/m]; empty: free, as at the start of a run.
   std::optional<model::FieldVector> field;
+  /// With the scenario's planned_response_lag: the field the cell acts on at that moment [V/m]
+  /// (model::Scenario::start_acting_field). Empty: `field`, the lag settled.
+  std::optional<model::FieldVector> acting_field;
   /// The moment on the caller's clock [s]: the returned schedule's t = 0 is this time; it also
   /// counts against the scenario's max_duration_s and shifts the previous solution.
   double time = 0.0;
