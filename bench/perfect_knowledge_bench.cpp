@@ -8,6 +8,9 @@
 // judge_disagrees (verified plans the plant's judge does not pass: heading windows, which the
 // plant judges on the direction of travel over a sway period), median_ratio and p90_ratio (the
 // oracle's plan duration over the nominal plan's, successful cells), nominal_s.
+// BM_PerfectKnowledge/<example>/lag300: the same under a 300 ms response lag (control_bench's
+// envelope), planned through it (straight, turn90, obstacle). The ratio is still over the
+// lag-free nominal plan.
 // BM_PerfectKnowledgeEscape/<example>: for every cell of the 200 the oracle found no plan for, a
 // cross-entropy search over field schedules (knots every 50 ms, played in the plant, through
 // the electrodes' limits) for the one that keeps the centre furthest from the chamber's walls
@@ -73,20 +76,30 @@ std::vector<control::PerfectKnowledgeResult> Oracle(const Scenario& s) {
   return out;
 }
 
-// Oracle(Example(example)), made once for every benchmark that asks.
-const std::vector<control::PerfectKnowledgeResult>& OracleOf(const std::string& example) {
-  static std::map<std::string, std::vector<control::PerfectKnowledgeResult>> results;
-  auto it = results.find(example);
-  if (it == results.end()) it = results.emplace(example, Oracle(Example(example))).first;
+// The example, with a response lag [s] when `lag` > 0 (the envelope's: control_bench).
+Scenario Lagged(const std::string& example, double lag) {
+  Scenario s = Example(example);
+  s.plant.response_lag = lag;
+  return s;
+}
+
+// Oracle(Lagged(example, lag)), made once for every benchmark that asks.
+const std::vector<control::PerfectKnowledgeResult>& OracleOf(const std::string& example,
+                                                             double lag = 0.0) {
+  static std::map<std::pair<std::string, double>, std::vector<control::PerfectKnowledgeResult>>
+      results;
+  const auto key = std::make_pair(example, lag);
+  auto it = results.find(key);
+  if (it == results.end()) it = results.emplace(key, Oracle(Lagged(example, lag))).first;
   return it->second;
 }
 
-void BM_PerfectKnowledge(benchmark::State& state, const std::string& example) {
+void BM_PerfectKnowledge(benchmark::State& state, const std::string& example, double lag) {
   const Scenario s = Example(example);
   const double nominal = optimal_control::CollocationSolver().Solve(s).summary.duration;
   const std::vector<control::PerfectKnowledgeResult>* oracle = nullptr;
   for (auto _ : state)
-    oracle = &OracleOf(example);
+    oracle = &OracleOf(example, lag);
   const std::vector<control::PerfectKnowledgeResult>& results = *oracle;
   long succeeded = 0, planned = 0, disagree = 0;
   std::vector<double> ratios;
@@ -226,7 +239,15 @@ void Register() {
   for (const char* example : kExamples) {
     benchmark::RegisterBenchmark(
         ("BM_PerfectKnowledge/" + std::string(example)).c_str(),
-        [example](benchmark::State& s) { BM_PerfectKnowledge(s, example); })
+        [example](benchmark::State& s) { BM_PerfectKnowledge(s, example, 0.0); })
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  // The ceiling of the envelope's response-lag column: the oracle plans through the lag.
+  for (const char* example : {"straight", "turn90", "obstacle"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_PerfectKnowledge/" + std::string(example) + "/lag300").c_str(),
+        [example](benchmark::State& s) { BM_PerfectKnowledge(s, example, 0.3); })
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }

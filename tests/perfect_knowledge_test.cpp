@@ -112,11 +112,19 @@ plant: {sway_omega_rad_per_s: 0.05, sway_amplitude: 0.01, noise_magnitude: 0,
   EXPECT_TRUE(r.succeeded()) << r.message;
 }
 
-TEST(PerfectKnowledge, AResponseLagIsRefused) {
-  const model::Scenario s = Channel(0, 0, "plant: {response_lag_ms: 300}\n");
-  const PerfectKnowledgeResult r = PlanWithPerfectKnowledge(s, model::DrawPlantCell(s, 1, 0));
-  EXPECT_FALSE(r.succeeded());
-  EXPECT_NE(r.message.find("response_lag"), std::string::npos) << r.message;
+// Through the rig's response lag the oracle plans for the lag (the cell acts on the field as the
+// lag lets it), and its plan, played in the lagged plant, takes the quiet cell through; the plan
+// is longer than without the lag (the field is felt late).
+TEST(PerfectKnowledge, PlansThroughAResponseLag) {
+  model::Scenario s = Channel(0, 0, kQuiet);
+  const PerfectKnowledgeResult prompt = PlanWithPerfectKnowledge(s, model::DrawPlantCell(s, 1, 0));
+  ASSERT_TRUE(prompt.succeeded()) << prompt.message;
+  s.plant.response_lag = 0.1;
+  const model::PlantCell cell = model::DrawPlantCell(s, 1, 0);
+  EXPECT_EQ(PerfectKnowledgeScenario(s, cell).planned_response_lag, 0.1);
+  const PerfectKnowledgeResult lagged = PlanWithPerfectKnowledge(s, cell);
+  ASSERT_TRUE(lagged.succeeded()) << lagged.message;
+  EXPECT_GT(lagged.duration, prompt.duration);
 }
 
 }  // namespace

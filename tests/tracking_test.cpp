@@ -351,6 +351,57 @@ TEST(TrackingController, CanKeepTheFieldOffUntilTheFirstFrame) {
   }
 }
 
+// Through a response lag the tracker knows the field the cell acts on from its own commands: the
+// plant's, tick by tick (the same exact rule over a held tick: round-off only), with its lead and
+// without.
+TEST(TrackingController, KnowsTheActingFieldThroughTheLag) {
+  Scenario s = Example("turn90");
+  s.plant.response_lag = 0.3;
+  const model::FieldSchedule plan = TrackingPlan(s);
+  TrackingController::Options o;
+  o.plan_cell = TrackingScenario(s).cell;
+  for (double settling : {0.05, 0.0}) {
+    o.lag_settling_time = settling;
+    TrackingController tc(plan, o);
+    tc.Reset(ContextFor(s));
+    model::Plant plant(s, 2.0);
+    plant.Reset(model::DrawPlantCell(s, 2, 0));
+    double worst = 0.0;
+    for (int k = 0; k < 1500 && plant.status() == model::Plant::Status::kRunning; ++k) {
+      const FieldVector before = plant.acting_field();
+      const FieldVector e = tc.Update(PlantMeasurement(plant));
+      worst = std::max(worst, (tc.acting_field() - before).norm());
+      plant.Step(e);
+    }
+    constexpr double kRoundOff = 1e-9;  // V/m, of fields of ~500 V/m over 1500 ticks
+    EXPECT_LT(worst, kRoundOff) << "settling " << settling;
+    EXPECT_EQ(plant.clipped_ticks(), 0);
+  }
+}
+
+// Under the reference condition with a 300 ms lag, the lead takes more straight cells through
+// than commanding the target itself (measured 7 and 1 of these 40; the tracker alone: the lag
+// defeats it either way, docs/control.md).
+TEST(TrackingController, LeadsTheFieldThroughAResponseLag) {
+  Scenario s = Example("straight");
+  s.plant.response_lag = 0.3;
+  const model::FieldSchedule plan = TrackingPlan(s);
+  ClosedLoopOptions o;
+  o.cells = 40;
+  o.seed = 1;
+  int succeeded[2] = {0, 0};
+  for (int lead = 0; lead < 2; ++lead) {
+    TrackingController::Options t;
+    t.plan_cell = TrackingScenario(s).cell;
+    t.lag_settling_time = lead ? 0.05 : 0.0;
+    const ClosedLoopSummary r = RunClosedLoop(
+        s, [plan, t] { return std::make_unique<TrackingController>(plan, t); }, o);
+    EXPECT_EQ(r.clipped_ticks, 0);
+    succeeded[lead] = r.succeeded;
+  }
+  EXPECT_GE(succeeded[1], succeeded[0] + 3) << succeeded[1] << " against " << succeeded[0];
+}
+
 TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
   const Scenario s = Example("straight");
   TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)));
@@ -399,6 +450,78 @@ TEST(ReferencePath, FollowsTheNominalModelAndItsGainsStabilizeTheErrorModel) {
     EXPECT_LT(std::abs(eigen[0]), 1.0);
     EXPECT_LT(std::abs(eigen[1]), 1.0);
   }
+}
+
+// Through a response lag the reference is the path of the field the cell acts on: against an
+// independent integration with the lag as a co-state, Ė_c = (E_a − E_c)/τ, by Euler at 1 µs
+// (error O(h), ≪ the tolerance), from a start whose acting field still lags the applied one.
+TEST(ReferencePath, ThroughALagFollowsTheFieldTheCellActsOn) {
+  const Scenario s = Example("turn90");
+  const model::FieldSchedule plan = TrackingPlan(s);
+  const double tau = 0.3;
+  const FieldVector start_acting(100.0, -200.0);
+  ReferencePath ref;
+  ref.Build(s.cell, s.start, plan, 2e-3, 1.0, {}, nullptr, tau, start_acting);
+  const model::OverdampedDynamics dyn(s.cell);
+  model::OverdampedDynamics::State x(s.start.x, s.start.y, s.start.heading);
+  FieldVector acting = start_acting;
+  const double h = 1e-6;
+  std::size_t hint = 0;
+  double magnitude_error = 0.0;
+  std::size_t next = 0;
+  for (double t = 0.0; t < plan.Duration() - 0.5 * h; t += h) {
+    if (next < ref.plan_samples() && ref.samples()[next].time <= t + 0.5 * h) {
+      magnitude_error =
+          std::max(magnitude_error, std::abs(ref.samples()[next].magnitude - acting.norm()));
+      ++next;
+    }
+    const FieldVector applied = plan.FieldAt(t, &hint);
+    x += h * dyn.Derivative(x, acting);
+    acting += h * (applied - acting) / tau;
+  }
+  const auto& end = ref.samples()[ref.plan_samples() - 1];
+  constexpr double kPositionTol = 0.05e-6;  // the model's integrator vs Euler at 1 µs
+  EXPECT_NEAR(end.x, x[0], kPositionTol);
+  EXPECT_NEAR(end.y, x[1], kPositionTol);
+  EXPECT_NEAR(end.heading, x[2], 1e-6);
+  // The samples' magnitudes are the acting field's (Euler's O(h) error: ≪ 0.01 V/m).
+  EXPECT_LT(magnitude_error, 0.01);
+  // And not the applied field's: the lag is seen (the start alone is 276 V/m off).
+  ReferencePath unlagged;
+  unlagged.Build(s.cell, s.start, plan, 2e-3, 1.0, {});
+  EXPECT_GT(std::hypot(unlagged.samples()[ref.plan_samples() - 1].x - end.x,
+                       unlagged.samples()[ref.plan_samples() - 1].y - end.y),
+            10e-6);
+}
+
+// A plan made for the plant's lag played open loop on a quiet plant with a 300 ms lag reaches the
+// waypoint on every cell; the plant's lag is its own code (exact over each held tick),
+// independent of the planner's (a first-order hold). The plan made without the lag misses on
+// every cell. (The scenario itself is planned: TrackingScenario's plans are for a cell that turns
+// more slowly, which the open loop would miss by.)
+TEST(TrackingScenario, APlanForThePlantsLagReachesTheWaypointOpenLoop) {
+  Scenario s = Example("turn90",
+                       "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, "
+                       "start_error_um: 0, start_error_deg: 0}\n");
+  const auto plan = [](const Scenario& scenario) {
+    const planners::PlanResult r = planners::Plan(scenario, planners::PlanOptions{});
+    EXPECT_TRUE(r.summary.IsSuccess()) << r.summary.message;
+    return r.schedule;
+  };
+  const model::FieldSchedule unlagged = plan(s);
+  s.plant.response_lag = 0.3;
+  Scenario for_lag = s;
+  for_lag.planned_response_lag = s.plant.response_lag;
+  const model::FieldSchedule lagged = plan(for_lag);
+  const auto open_loop = [](const model::FieldSchedule& schedule) -> ControllerFactory {
+    return [schedule] { return std::make_unique<OpenLoopController>(schedule); };
+  };
+  ClosedLoopOptions o;
+  o.cells = 4;
+  const ClosedLoopSummary played = RunClosedLoop(s, open_loop(lagged), o);
+  EXPECT_EQ(played.succeeded, 4) << played.BriefReport();
+  EXPECT_EQ(played.clipped_ticks, 0);
+  EXPECT_EQ(RunClosedLoop(s, open_loop(unlagged), o).succeeded, 0);
 }
 
 // The arrival times a re-planning controller compares plans by, against the route judge

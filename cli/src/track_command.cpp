@@ -49,8 +49,10 @@ struct TrackFlags {
   double judge_margin_sigmas = 0.0;
   std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
   std::optional<double> obstacle_torque_margin;
+  std::optional<double> lag_settling_ms;  // empty: the tracker's default
   double warm_start_capture_um = 0.0;
   bool no_return_to_missed = false;
+  bool plan_with_lag = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
   bool no_sway_planning = false;
@@ -188,6 +190,10 @@ int RunTrack(const TrackFlags& o) {
         o.judge_margin_sigmas <= 100.0)) {
     throw UsageError("--judge-margin-sigmas must be in [0, 100]");
   }
+  if (o.lag_settling_ms && !(std::isfinite(*o.lag_settling_ms) && *o.lag_settling_ms >= 0.0 &&
+                             *o.lag_settling_ms <= 10000.0)) {
+    throw UsageError("--lag-settling-ms must be in [0, 10000]");
+  }
   if (o.torque_margin &&
       !(std::isfinite(*o.torque_margin) && *o.torque_margin >= 0.0 && *o.torque_margin <= 10.0)) {
     throw UsageError("--torque-margin must be in [0, 10]");
@@ -249,7 +255,10 @@ int RunTrack(const TrackFlags& o) {
     std::string report;
     const control::RelaxedPlan followed = control::PlanWithRelaxedReserves(
         scenario, full,
-        [&report](const Scenario& s, std::string& message) -> std::optional<model::FieldSchedule> {
+        [&report, &o](const Scenario& reserved,
+                      std::string& message) -> std::optional<model::FieldSchedule> {
+          Scenario s = reserved;  // through the plant's lag with --plan-with-lag
+          if (o.plan_with_lag) s.planned_response_lag = s.plant.response_lag;
           const planners::PlanResult plan = planners::Plan(s, planners::PlanOptions{});
           if (!plan.summary.IsSuccess()) {
             message = plan.summary.message;
@@ -283,6 +292,8 @@ int RunTrack(const TrackFlags& o) {
   settings.warm_start_capture = 1e-6 * o.warm_start_capture_um;
   settings.judge_margin_sigmas = o.judge_margin_sigmas;
   settings.return_to_missed = !o.no_return_to_missed;
+  settings.plan_with_lag = o.plan_with_lag;
+  if (o.lag_settling_ms) settings.lag_settling_time = 1e-3 * *o.lag_settling_ms;
   settings.torque_scale_sigma = o.torque_prior_sigma;
   const control::ControllerFactory factory = control::MakeControllerFactory(
       o.controller, scenario, schedule ? &*schedule : nullptr, settings);
@@ -425,6 +436,13 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--torque-prior-sigma", o->torque_prior_sigma,
                   "tracking, receding-horizon: the estimator's initial standard deviation of the "
                   "cell's torque scale (default 0.1; the reference mismatch's cells spread 0.22)");
+  app->add_option("--lag-settling-ms", o->lag_settling_ms,
+                  "tracking, receding-horizon: with a response lag, lead the command so the field "
+                  "the cell acts on would reach the target in this time [ms] (default 50; 0: "
+                  "command the target as it is)");
+  app->add_flag("--plan-with-lag", o->plan_with_lag,
+                "tracking, receding-horizon: make the plan to track (and the re-plans) through the "
+                "plant's response lag");
   app->add_flag("--no-return-to-missed", o->no_return_to_missed,
                 "tracking, receding-horizon: do not steer a cell back to a waypoint whose disc it "
                 "passed by");

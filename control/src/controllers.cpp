@@ -35,6 +35,8 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   TrackingController::Options tracking;
   tracking.judge_margin_sigmas = settings.judge_margin_sigmas;
   tracking.return_to_missed = settings.return_to_missed;
+  if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
+  tracking.plan_with_lag = settings.plan_with_lag;
   if (settings.torque_scale_sigma) {
     tracking.estimator.torque_scale_sigma = *settings.torque_scale_sigma;
   }
@@ -48,6 +50,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   o.replan_period = settings.replan_period;
   o.plan_with_sway = settings.plan_with_sway;
   o.plan_with_estimated_cell = settings.plan_with_estimated_cell;
+  o.plan_with_lag = settings.plan_with_lag;
   if (settings.torque_margin) o.torque_margin = *settings.torque_margin;
   if (settings.obstacle_torque_margin) o.obstacle_torque_margin = *settings.obstacle_torque_margin;
   o.replanning.try_other_side = settings.try_other_side;

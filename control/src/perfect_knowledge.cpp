@@ -23,6 +23,7 @@ model::Scenario PerfectKnowledgeScenario(const model::Scenario& scenario,
     s.planned_sway = cell.sway_parameters;
     s.planned_sway->noise_magnitude = 0.0;
   }
+  s.planned_response_lag = scenario.plant.response_lag;  // the cell acts through the rig's lag
   return s;
 }
 
@@ -31,11 +32,6 @@ PerfectKnowledgeResult PlanWithPerfectKnowledge(
     const optimal_control::CollocationSolver::Options& options) {
   scenario.Validate();
   PerfectKnowledgeResult result;
-  if (scenario.plant.response_lag > 0.0) {
-    result.message =
-        "plant.response_lag: the plan does not model a response lag, so it bounds nothing";
-    return result;
-  }
   const model::Scenario oracle = PerfectKnowledgeScenario(scenario, cell);
   const auto solved = optimal_control::CollocationSolver(options).Solve(oracle);
   result.planning = solved.summary.termination;

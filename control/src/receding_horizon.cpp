@@ -15,9 +15,17 @@ bool PositiveFinite(double v) {
   return std::isfinite(v) && v > 0.0;
 }
 TrackingController::Options WithPlanCell(TrackingController::Options o,
-                                         const model::CellParameters& cell) {
+                                         const model::CellParameters& cell, bool plan_with_lag) {
   o.plan_cell = cell;
+  o.plan_with_lag = plan_with_lag;
   return o;
+}
+
+model::Scenario PlanningScenario(const model::Scenario& scenario,
+                                 const RecedingHorizonController::Options& options) {
+  model::Scenario s = TrackingScenario(scenario, options.reserve);
+  if (options.plan_with_lag) s.planned_response_lag = scenario.plant.response_lag;
+  return s;
 }
 }  // namespace
 
@@ -86,10 +94,10 @@ RecedingHorizonController::RecedingHorizonController(const model::Scenario& scen
                                                      model::FieldSchedule plan,
                                                      const Options& options)
     : scenario_(scenario),
-      planning_(TrackingScenario(scenario, options.reserve)),
+      planning_(PlanningScenario(scenario, options)),
       plan_(std::move(plan)),
       options_(options),
-      tracker_(plan_, WithPlanCell(options.tracking, planning_.cell)),
+      tracker_(plan_, WithPlanCell(options.tracking, planning_.cell, options.plan_with_lag)),
       spare_(std::make_unique<ReferencePath>()),
       solve_time_bins_(std::make_unique<std::atomic<long>[]>(kSolveTimeBins)) {
   options_.Validate();
@@ -198,6 +206,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     optimal_control::StartState start;
     start.pose = request_.pose;
     start.field = request_.field;
+    if (planning_.planned_response_lag > 0.0) start.acting_field = request_.acting;
     start.time = request_.time;
     if (request_.swaying) start.sway = request_.sway;
     start.cell = request_.cell;
@@ -231,7 +240,8 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
         request_.swaying ? model::SwayPath(sway, 0.0, 0) : model::SwayPath();
     spare_->Build(request_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
                   options_.tracking.extension, options_.tracking.weights,
-                  request_.swaying ? &path : nullptr);
+                  request_.swaying ? &path : nullptr, planning_.planned_response_lag,
+                  request_.acting);
     spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -301,6 +311,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
       request_.pose = {est.position.x(), est.position.y(), est.body_angle};
     }
     request_.field = field;
+    request_.acting = tracker_.acting_field();
     // The cell as estimated now (its speed and torque scales), so the plan is the path this cell
     // swims, not the nominal one's.
     // A weaker cell than estimated while an obstacle stands in the way (torque margins).

@@ -11,6 +11,7 @@
 #include "galvaplan/model/dynamics.hpp"
 #include "galvaplan/model/field.hpp"
 #include "galvaplan/model/integrators.hpp"
+#include "galvaplan/model/verification.hpp"
 
 namespace galvaplan::control {
 namespace {
@@ -114,8 +115,12 @@ bool StartNearerThanTurnRound(const model::Scenario& s) {
 
 void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
                           const model::FieldSchedule& schedule, double step, double extension,
-                          const Weights& weights, const model::SwayPath* sway) {
+                          const Weights& weights, const model::SwayPath* sway, double lag,
+                          const model::FieldVector& start_acting) {
   if (schedule.empty()) throw std::invalid_argument("reference path: the schedule is empty");
+  if (!(std::isfinite(lag) && lag >= 0.0) || !start_acting.allFinite()) {
+    throw std::invalid_argument("reference path: the lag must be >= 0, its start field finite");
+  }
   if (!PositiveFinite(step)) throw std::invalid_argument("reference path: step must be > 0");
   if (!(std::isfinite(extension) && extension >= 0.0)) {
     throw std::invalid_argument("reference path: extension must be >= 0");
@@ -135,8 +140,15 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
   std::fill(arrival_samples_.begin(), arrival_samples_.end(), kNoSample);
   // The nominal path by the model's own integrator (adaptive Dormand–Prince on the overdamped
   // model, integrators.hpp), sampled every `step` up to the plan's end.
+  // Through a lag the cell acts on the schedule's field as the lag lets it: the path and the
+  // samples' magnitudes are those of the acting field (at the plant's 1 ms, or the step).
+  const std::optional<model::FieldSchedule> acting =
+      lag > 0.0 ? std::optional<model::FieldSchedule>(model::ActingFieldSchedule(
+                      schedule, lag, start_acting, std::min(step, 1e-3), duration_))
+                : std::nullopt;
+  const model::FieldSchedule& played = acting ? *acting : schedule;
   std::size_t hint = 0;
-  const auto field = [&](double t) { return schedule.FieldAt(std::min(t, duration_), &hint); };
+  const auto field = [&](double t) { return played.FieldAt(std::min(t, duration_), &hint); };
   // With the plan's sway, the body axis b = φ + φ̄(t) is what the cilia act at (Sec. 3.5):
   // the sample's heading is b, its turn rate ḃ = τ/D' + φ̄'(t).
   const auto sample = [&](double t, const model::OverdampedDynamics::State& x) {
@@ -153,7 +165,7 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
     model::SimulationOptions so;
     so.duration = duration_;
     so.output_interval = step;
-    const auto run = model::AdaptiveIntegrator(dynamics).Simulate(x0, schedule, so, sway);
+    const auto run = model::AdaptiveIntegrator(dynamics).Simulate(x0, played, so, sway);
     for (std::size_t i = 0; i < run.times.size(); ++i)
       sample(run.times[i], run.states[i]);
     mean_axis = run.states.back()[2];
@@ -244,6 +256,10 @@ void TrackingController::Options::Validate() const {
       !PositiveFinite(return_gain)) {
     fail("miss_time, return_turn_rate and return_gain must be > 0");
   }
+  if (!(std::isfinite(lag_settling_time) && lag_settling_time >= 0.0 &&
+        lag_settling_time <= 10.0)) {
+    fail("lag_settling_time must be in [0, 10] s");
+  }
   estimator.Validate();
 }
 
@@ -262,8 +278,11 @@ void TrackingController::Reset(const ControlContext& context) {
   context.Validate();
   scenario_ = context.scenario;
   const model::Scenario& s = *scenario_;
+  // A plan made through the plant's lag starts from the field the cell starts on.
   reference_->Build(options_.plan_cell.value_or(s.cell), s.start, plan_, options_.reference_step,
-                    options_.extension, options_.weights);
+                    options_.extension, options_.weights, nullptr,
+                    options_.plan_with_lag ? context.response_lag : 0.0,
+                    context.initial_field.value_or(FieldVector::Zero()));
   reference_->FindArrivals(s.waypoints, 0);
   estimator_.Reset(context, options_.estimator);
   forces_.emplace(s.cell);
@@ -299,6 +318,12 @@ void TrackingController::Reset(const ControlContext& context) {
   field_off_ = options_.field_off_until_first_frame ||
                (options_.field_off_near_walls && StartNearerThanTurnRound(s));
   field_ = context.initial_field.value_or(FieldVector::Zero());
+  acting_ = acting_at_tick_ = field_;  // the plant's: the cell acts on the field it starts with
+  const double lag = context.response_lag;
+  lag_decay_ = lag > 0.0 ? std::exp(-tick_ / lag) : 0.0;
+  lag_lead_ = lag > 0.0 && options_.lag_settling_time > 0.0
+                  ? 1.0 / -std::expm1(-options_.lag_settling_time / lag)
+                  : 1.0;
   first_ = true;
   index_ = 0;
   tracking_error_ = 0.0;
@@ -377,6 +402,8 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     // first frame, whole, toward the axis the camera saw), else the plan's field, open loop.
     if (free_start_ && field_off_) {
       field_ = FieldVector::Zero();
+      acting_at_tick_ = acting_;
+      acting_ *= lag_decay_;
       estimator_.Applied(field_);
       return field_;
     }
@@ -445,6 +472,10 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     }
   }
   if (!target.allFinite()) target = field_;
+  // Through a response lag the target is the acting field's: lead it (but not a free start's
+  // first field, which switches the field on).
+  if (lag_lead_ != 1.0 && !(first_ && free_start_))
+    target = acting_ + lag_lead_ * (target - acting_);
   // The electrodes' rules, by construction: the step toward the target within max_rate·Δ
   // (the straight line in the field plane, as the plan's own field moves between its nodes),
   // then E_max.
@@ -458,6 +489,9 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
   if (cn > s.field.max_magnitude) command *= s.field.max_magnitude / cn;
   first_ = false;
   field_ = command;
+  // The acting field at the next tick, the command held over this one (plant.hpp's exact rule).
+  acting_at_tick_ = acting_;
+  acting_ = command + (acting_ - command) * lag_decay_;
   estimator_.Applied(command);
   return command;
 }

@@ -32,9 +32,13 @@ struct ControllerSettings {
   std::optional<double> torque_margin;           ///< RecedingHorizonController::Options [σ]
   std::optional<double> obstacle_torque_margin;  ///< RecedingHorizonController::Options [σ]
   bool try_other_side = true;                    ///< RecedingHorizonController::Options::replanning
-  double warm_start_capture = 0.0;           ///< RecedingHorizonController::Options::replanning [m]
-  double judge_margin_sigmas = 0.0;          ///< TrackingController::Options
-  bool return_to_missed = true;              ///< TrackingController::Options
+  double warm_start_capture = 0.0;          ///< RecedingHorizonController::Options::replanning [m]
+  double judge_margin_sigmas = 0.0;         ///< TrackingController::Options
+  bool return_to_missed = true;             ///< TrackingController::Options
+  std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
+  /// TrackingController::Options and RecedingHorizonController::Options: the plan (and the
+  /// re-plans) made through the plant's response lag.
+  bool plan_with_lag = false;
   std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ
 };
 

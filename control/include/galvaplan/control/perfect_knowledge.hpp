@@ -24,9 +24,8 @@
 //    at 5 V/cm, Eq. 5) turns it round. docs/control.md gives the share of such cells per example
 //    (bench/perfect_knowledge_bench.cpp), and, in the 300 µm channel, a sampling search over
 //    field schedules that finds no way to keep those cells off the walls.
-//  - With a response lag (PlantOptions::response_lag > 0) the plan does not model the lag, and
-//    the outcome is no longer a bound on what a controller could do: a lag is reported as
-//    invalid.
+//  - With a response lag (PlantOptions::response_lag > 0) the plan is made through it
+//    (model::Scenario::planned_response_lag): the cell acts on the field as the lag lets it.
 #pragma once
 
 #include <string>

@@ -119,6 +119,12 @@ class RecedingHorizonController final : public Controller {
     /// Plan each re-plan for the cell as estimated (default true): the planning cell with the
     /// estimator's speed and torque scales applied (EstimatedCell), and track it on that cell.
     bool plan_with_estimated_cell = true;
+    /// Make every re-plan through the plant's response lag (the scenario's plant.response_lag,
+    /// as model::Scenario::planned_response_lag, from the acting field the tracker knows) and
+    /// track it through the lag; the first plan must have been made so too. Off by default: under
+    /// the reference condition with a lag of 0.1–0.3 s it took no more cells through, and fewer
+    /// at the obstacle (docs/control.md, "Planning through the response lag").
+    bool plan_with_lag = false;
     /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
     /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still
     /// uncertain (≥ 0). Default 0: the estimate itself. On every re-plan, 1.5 with the
@@ -198,6 +204,7 @@ class RecedingHorizonController final : public Controller {
     double time = 0.0;
     model::Pose pose;
     FieldVector field = FieldVector::Zero();
+    FieldVector acting = FieldVector::Zero();  // the field the cell acts on (the lag's state)
     std::size_t next_waypoint = 0;
     std::size_t window_last = 0;      // the last waypoint the re-plan covers
     double followed_remaining = 0.0;  // on the followed plan, to that waypoint [s]
@@ -209,7 +216,7 @@ class RecedingHorizonController final : public Controller {
   void StopWorker();
 
   const model::Scenario& scenario_;
-  model::Scenario planning_;  // TrackingScenario(scenario_, reserve)
+  model::Scenario planning_;  // TrackingScenario(scenario_, reserve), through the lag if asked
   model::FieldSchedule plan_;
   Options options_;
   TrackingController tracker_;

@@ -38,6 +38,13 @@
 // plant's own rule (plant.hpp): the electrodes never clip it. A free start (no field before
 // t = 0) applies the first command whole, as a plan's first field is.
 //
+// Through a response lag (ControlContext::response_lag = τ > 0: the cell acts on E_c,
+// Ė_c = (E_a − E_c)/τ) E* is the field the cell should act on. The tracker knows E_c from its
+// own commands (the plant's exact rule over a held tick) and aims the command at
+//   E_a* = E_c + (E* − E_c) / (1 − e^(−T/τ)),   T = lag_settling_time,
+// the field that, held, would bring E_c to E* in T; then the limits as above. With plan_with_lag
+// the plan was made through the lag, and its reference is its path through it.
+//
 // Why not an LQR on the field itself (the field in the state, its rate as the input)? The sway
 // turns the axis by up to ±63° at up to 4 rad/s (Sec. 3.5's ω = 2, V_Ȳ/V_X̄ = 1): cancelling it
 // needs the field's direction to swing with it, far from the plan's field, where a
@@ -173,11 +180,14 @@ class ReferencePath {
   /// Samples `schedule` from `start` on the nominal model of `cell` every `step` seconds, adds
   /// `extension` seconds straight, and runs the Riccati pass. With `sway` (the plan's, its t = 0
   /// the plan's), the model is the swaying one: `start.heading` is the mean axis φ, and each
-  /// sample's heading is the body axis φ + φ̄(t). Allocates; throws std::invalid_argument on an
+  /// sample's heading is the body axis φ + φ̄(t). With a `lag` τ > 0 the cell acts on the
+  /// schedule's field through it (model::ActingFieldSchedule from `start_acting`), and the
+  /// samples' magnitudes are the acting field's. Allocates; throws std::invalid_argument on an
   /// empty schedule or invalid numbers.
   void Build(const model::CellParameters& cell, const model::Pose& start,
              const model::FieldSchedule& schedule, double step, double extension,
-             const Weights& weights, const model::SwayPath* sway = nullptr);
+             const Weights& weights, const model::SwayPath* sway = nullptr, double lag = 0.0,
+             const model::FieldVector& start_acting = model::FieldVector::Zero());
 
   /// Records when the plan (its samples before the extension) first comes within each waypoint's
   /// radius, in order, from route[first] on: what a re-planning controller compares plans by.
@@ -248,6 +258,15 @@ class TrackingController final : public Controller {
     double miss_time = 0.5;
     double return_turn_rate = 3.0;  ///< the return's largest ḃ* [rad/s]
     double return_gain = 5.0;       ///< ḃ* = gain · (bearing − b) [1/s], within ± that
+    /// With a response lag τ (ControlContext::response_lag) the target is the field the cell
+    /// should act on, and the command leads it so that the acting field would reach it in this
+    /// time with the command held (see above): E_a = E_c + (E* − E_c) / (1 − e^(−T/τ)). 0: the
+    /// target is commanded as it is.
+    double lag_settling_time = 0.05;
+    /// The plan was made through the plant's response lag (ControlContext::response_lag, as
+    /// model::Scenario::planned_response_lag): its reference is then its path through the lag.
+    /// Off by default (docs/control.md, "Planning through the response lag").
+    bool plan_with_lag = false;
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
     std::optional<model::CellParameters> plan_cell;
@@ -274,6 +293,10 @@ class TrackingController final : public Controller {
   [[nodiscard]] std::size_t next_waypoint() const;
   /// The last field commanded [V/m].
   [[nodiscard]] const FieldVector& field() const { return field_; }
+  /// The field the cell acts on at the last Update's tick (before that tick's command acts), as
+  /// the commands so far and the response lag make it (the previous command without a lag)
+  /// [V/m].
+  [[nodiscard]] const FieldVector& acting_field() const { return acting_at_tick_; }
   [[nodiscard]] std::size_t progress() const { return index_; }
   /// Steering back to a missed waypoint (return_to_missed).
   [[nodiscard]] bool returning() const { return returning_; }
@@ -304,6 +327,10 @@ class TrackingController final : public Controller {
   double max_step_ = 0.0;          // largest field change per tick [V/m]
   double tick_ = 1e-3;
   FieldVector field_ = FieldVector::Zero();
+  FieldVector acting_ = FieldVector::Zero();  // E_c at this tick, from the commands and the lag
+  FieldVector acting_at_tick_ = FieldVector::Zero();  // E_c at the last Update's tick
+  double lag_decay_ = 0.0;                            // e^(−Δ/τ) (0 without a lag)
+  double lag_lead_ = 1.0;                             // 1 / (1 − e^(−T/τ)) (1: no lead)
   bool free_start_ = true, first_ = true;
   bool field_off_ = false;  // the field off until the first frame (the options, the start)
   std::size_t index_ = 0;
