@@ -102,6 +102,24 @@ TEST_F(CliTrack, PlantFlagsOverrideTheScenario) {
   EXPECT_EQ(summary["plant"]["camera_hz"], 50.0);
 }
 
+// --plan-with-lag plans the tracked plan through the plant's response lag: it says so, and the
+// plan is longer than the one made without the lag (the field is felt late).
+TEST_F(CliTrack, PlansThroughTheLagWhenAsked) {
+  double duration[2] = {0.0, 0.0};
+  for (int with = 0; with < 2; ++with) {
+    const std::string dir = Path(with ? "lagged" : "prompt");
+    const CliResult r = RunCli("track " + kExamples +
+                               "/scenarios/turn90.yaml --controller tracking --cells 2 --no-plot "
+                               "--trajectory-every 0 --response-lag-ms 100 " +
+                               (with ? "--plan-with-lag " : "") + "--out " + dir);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(r.output.find("through the 100 ms lag") != std::string::npos, with == 1) << r.output;
+    duration[with] =
+        nlohmann::json::parse(Read(dir + "/summary.json"))["tracked_plan_duration_s"].get<double>();
+  }
+  EXPECT_GT(duration[1], duration[0]);
+}
+
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
   for (const std::string controller : {"tracking", "receding-horizon"}) {
     // The tracker without its return to a missed waypoint, the re-planner without the other
@@ -263,6 +281,10 @@ INSTANTIATE_TEST_SUITE_P(
                  "--reserve-*: tracking reserve: turn_rate_reserve"},
         BadTrack{"NaNReserveTurnRate", "--controller tracking --reserve-turn-rate nan",
                  "--reserve-*: tracking reserve: turn_rate_reserve"},
+        BadTrack{"NegativeLagSettling", "--controller tracking --lag-settling-ms -1",
+                 "--lag-settling-ms must be in [0, 10000]"},
+        BadTrack{"NaNLagSettling", "--controller receding-horizon --lag-settling-ms nan",
+                 "--lag-settling-ms must be in [0, 10000]"},
         BadTrack{"BadReserveMinField", "--controller tracking --reserve-min-field 1",
                  "--reserve-*: tracking reserve: min_field_fraction"},
         BadTrack{"ZeroReplanPeriod",

@@ -275,8 +275,11 @@ int RunTrack(const TrackFlags& o) {
     schedule = followed.schedule;
     reserve = followed.reserve;
     std::cout << "plan to track (turn reserve " << reserve.turn_reserve << ", turn-rate reserve "
-              << reserve.turn_rate_reserve << ", rate reserve " << reserve.rate_reserve
-              << "): " << report << "\n";
+              << reserve.turn_rate_reserve << ", rate reserve " << reserve.rate_reserve;
+    if (o.plan_with_lag && scenario.plant.response_lag > 0.0) {
+      std::cout << ", through the " << 1e3 * scenario.plant.response_lag << " ms lag";
+    }
+    std::cout << "): " << report << "\n";
   }
   std::optional<double> tracked_duration;
   if (tracked) tracked_duration = schedule->Duration();
