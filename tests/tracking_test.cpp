@@ -1125,6 +1125,7 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   EXPECT_EQ(c.failed, c.requested);  // each request solved in the BackgroundWork after it
   EXPECT_EQ(c.iteration_limit, c.failed);
   EXPECT_EQ(c.cold_started, c.failed);
+  EXPECT_EQ(c.infeasible + c.unverified, 0);  // every failure is the cap's
 
   // The same cell from the real first plan with the default budget: solves converge and are
   // installed; the failures at the cap are among the failures, and every request is accounted
@@ -1132,7 +1133,7 @@ TEST(RecedingHorizonController, CountsColdStartsAndReplansStoppedAtTheIterationC
   RecedingHorizonController good(s, ReplanningPlan(s), RecedingHorizonController::Options{});
   const auto g = RunTicks(s, good, 3, 800);
   EXPECT_GT(g.installed, 0);
-  EXPECT_LE(g.iteration_limit, g.failed);
+  EXPECT_LE(g.iteration_limit + g.infeasible + g.unverified, g.failed);
   EXPECT_LE(g.cold_started, g.requested);
   EXPECT_LE(g.requested - (g.installed + g.failed + g.stale + g.worse), 1);
   EXPECT_EQ(g.deadline, 0);  // deterministic mode has no wall-clock deadline
@@ -1167,7 +1168,9 @@ TEST(RecedingHorizonController, TalliesItsRequestsOverTheCellsOfARun) {
     EXPECT_GT(t.Count("installed"), 0);
     EXPECT_LE(settled, t.Count("requested"));
     EXPECT_LE(t.Count("requested"), settled + run.cells);
-    EXPECT_LE(t.Count("iteration_limit") + t.Count("deadline"), t.Count("failed"));
+    EXPECT_LE(t.Count("iteration_limit") + t.Count("deadline") + t.Count("infeasible") +
+                  t.Count("unverified"),
+              t.Count("failed"));
     EXPECT_GE(t.Solves(), settled);
     EXPECT_LE(t.Solves(), t.Count("requested"));
     tallies[threads - 1] = t;

@@ -136,6 +136,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
   cold_started_ = iteration_limit_ = other_side_ = deadline_ = 0;
+  infeasible_ = unverified_ = 0;
   for (int i = 0; i < kSolveTimeBins; ++i)
     solve_time_bins_[i] = 0;
   deferred_ = 0;
@@ -162,7 +163,7 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
 RecedingHorizonController::Counters RecedingHorizonController::counters() const {
   return {requested_.load(),  installed_.load(), failed_.load(),       stale_.load(),
           worse_.load(),      deferred_.load(),  cold_started_.load(), iteration_limit_.load(),
-          other_side_.load(), deadline_.load()};
+          other_side_.load(), deadline_.load(),  infeasible_.load(),   unverified_.load()};
 }
 
 void RecedingHorizonController::AddSolveTimes(std::vector<long>& histogram) const {
@@ -189,6 +190,8 @@ void RecedingHorizonController::Tally(ControllerTally& tally) const {
   tally.Add("iteration_limit", c.iteration_limit);
   tally.Add("other_side", c.other_side);
   tally.Add("deadline", c.deadline);
+  tally.Add("infeasible", c.infeasible);
+  tally.Add("unverified", c.unverified);
   std::vector<long> solves;
   AddSolveTimes(solves);
   tally.AddSolveTimes(solves, kSolveTimeBin);
@@ -223,13 +226,22 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     if (!result.summary.warm_started) ++cold_started_;
     if (!result.summary.IsSuccess()) {
       ++failed_;
-      if (result.summary.termination ==
-          optimal_control::ReplanningProblem::Summary::Termination::kIterationLimit) {
-        ++iteration_limit_;
-      }
-      if (result.summary.termination ==
-          optimal_control::ReplanningProblem::Summary::Termination::kDeadline) {
-        ++deadline_;
+      using Termination = optimal_control::ReplanningProblem::Summary::Termination;
+      switch (result.summary.termination) {
+        case Termination::kIterationLimit:
+          ++iteration_limit_;
+          break;
+        case Termination::kDeadline:
+          ++deadline_;
+          break;
+        case Termination::kInfeasible:
+          ++infeasible_;
+          break;
+        case Termination::kVerificationFailed:
+          ++unverified_;
+          break;
+        default:
+          break;
       }
       state_.store(kIdle, std::memory_order_release);
       return;

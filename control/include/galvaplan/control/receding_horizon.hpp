@@ -166,6 +166,10 @@ class RecedingHorizonController final : public Controller {
     long other_side = 0;
     /// Of `failed`: stopped at the wall-clock deadline (threaded mode).
     long deadline = 0;
+    /// Of `failed`: Ipopt found the constraints locally infeasible.
+    long infeasible = 0;
+    /// Of `failed`: converged, but the full model missed a waypoint or a bound.
+    long unverified = 0;
   };
 
   /// Solve times are kept as counts of bins this wide [s]; the last of kSolveTimeBins holds
@@ -186,7 +190,8 @@ class RecedingHorizonController final : public Controller {
   [[nodiscard]] bool Finished() const noexcept override { return tracker_.Finished(); }
   void BackgroundWork() noexcept override;
   /// Adds counters() — "requested", "installed", "failed", "stale", "worse", "deferred",
-  /// "cold_started", "iteration_limit", "other_side", "deadline" — and the solve times.
+  /// "cold_started", "iteration_limit", "other_side", "deadline", "infeasible", "unverified" —
+  /// and the solve times.
   void Tally(ControllerTally& tally) const override;
 
   /// Since the last Reset.
@@ -229,6 +234,7 @@ class RecedingHorizonController final : public Controller {
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
   std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0}, other_side_{0};
+  std::atomic<long> infeasible_{0}, unverified_{0};
   std::atomic<long> deadline_{0};
   std::unique_ptr<std::atomic<long>[]> solve_time_bins_;  // kSolveTimeBins, since Reset
   bool ready_other_side_ = false;              // the ready result went round the other side
