@@ -123,7 +123,7 @@ class RecedingHorizonController final : public Controller {
     /// as model::Scenario::planned_response_lag, from the acting field the tracker knows) and
     /// track it through the lag; the first plan must have been made so too. Off by default: under
     /// the reference condition with a lag of 0.1–0.3 s it took no more cells through, and fewer
-    /// at the obstacle (docs/control.md, "Planning through the response lag").
+    /// at the obstacle (docs/control.md, "Through a response lag").
     bool plan_with_lag = false;
     /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
     /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still

@@ -265,7 +265,7 @@ class TrackingController final : public Controller {
     double lag_settling_time = 0.05;
     /// The plan was made through the plant's response lag (ControlContext::response_lag, as
     /// model::Scenario::planned_response_lag): its reference is then its path through the lag.
-    /// Off by default (docs/control.md, "Planning through the response lag").
+    /// Off by default (docs/control.md, "Through a response lag").
     bool plan_with_lag = false;
     StateEstimator::Options estimator;
     /// The cell the plan was made for (TrackingScenario's); empty: the scenario's.
