@@ -378,6 +378,41 @@ TEST(ActingFieldSchedule, FollowsARampThroughTheLagExactly) {
   // Held after the ramp: 2.5 s = 12.5 τ later it has settled on the last field.
   EXPECT_NEAR(acting.FieldAt(3.0).x(), a + b * 0.5, 1e-4 * (a + b * 0.5));
   EXPECT_NEAR(acting.Duration(), 3.0, 1e-12);
+  // Cut short inside the ramp: the same field up to the cut, and no rows beyond it.
+  const model::FieldSchedule cut =
+      model::ActingFieldSchedule(ramp, tau, model::FieldVector(y0, 0.0), 1e-3, 0.3);
+  EXPECT_NEAR(cut.Duration(), 0.3, 1e-12);
+  for (double t : {0.1, 0.2345, 0.3})
+    EXPECT_NEAR((cut.FieldAt(t) - acting.FieldAt(t)).norm(), 0.0, kExact) << "t = " << t;
+}
+
+// A lagged schedule longer than verification's 60 s segments is verified segment by segment,
+// the acting field carried across: the same path as one simulation under the whole acting
+// field, to the integrator's round-off (the segments restart from the exact state).
+TEST(ActingFieldSchedule, VerificationCarriesTheLagAcrossItsSegments) {
+  model::Scenario s = Example("straight.yaml");
+  s.chamber.reset();
+  s.waypoints = {{Eigen::Vector2d(0.0, 1.0), 25e-6, std::nullopt, 0.3}};  // never reached
+  s.max_duration.reset();
+  s.planned_response_lag = 0.3;
+  // 130 s: turning fields through three segments, a field change right at 60 s.
+  std::vector<model::FieldSchedule::Row> rows;
+  for (int k = 0; k <= 130; ++k) {
+    const double a = 0.7 * std::sin(0.3 * k);
+    rows.push_back({static_cast<double>(k), 400.0 * model::FieldVector(std::cos(a), std::sin(a))});
+  }
+  const model::FieldSchedule schedule(rows);
+  const model::VerificationReport rep = model::VerifySchedule(s, schedule);
+  const model::FieldSchedule whole =
+      model::ActingFieldSchedule(schedule, 0.3, s.StartActingField(), 1e-3, schedule.Duration());
+  model::SimulationOptions so;
+  so.duration = schedule.Duration();
+  so.output_interval = 1.0;
+  const auto direct = model::ExponentialIntegrator(model::FullDynamics(s.cell), {1e-3})
+                          .Simulate(model::InitialFullState(s), whole, so);
+  constexpr double kCarried = 1e-9;  // m over ~0.1 m of path: round-off, not the lag
+  EXPECT_NEAR(rep.trajectory.final_state[0], direct.final_state[0], kCarried);
+  EXPECT_NEAR(rep.trajectory.final_state[1], direct.final_state[1], kCarried);
 }
 
 TEST(CollocationSolver, TrapezoidalSchemeAlsoSolvesTheZigzag) {

@@ -194,8 +194,7 @@ FieldSchedule ActingFieldSchedule(const FieldSchedule& schedule, double tau,
   }
   const std::vector<FieldSchedule::Row>& in = schedule.rows();
   std::vector<FieldSchedule::Row> out;
-  out.reserve(static_cast<std::size_t>(std::max(until, schedule.Duration()) / step) + in.size() +
-              2);
+  out.reserve(static_cast<std::size_t>(std::max(until, 0.0) / step) + in.size() + 2);
   FieldVector y = start;
   out.push_back({0.0, y});
   // Over a span h with the applied field linear from u_a to u_b (s = h/τ, φ = e^(−s),
@@ -215,8 +214,11 @@ FieldSchedule ActingFieldSchedule(const FieldSchedule& schedule, double tau,
       out.push_back({k + 1 == n ? t1 : t0 + h * b, y});
     }
   };
-  for (std::size_t i = 1; i < in.size(); ++i)
-    span(in[i - 1].time, in[i].time, in[i - 1].field, in[i].field);
+  for (std::size_t i = 1; i < in.size() && in[i - 1].time < until; ++i) {
+    const bool cut = in[i].time > until;  // the last span ends at `until`
+    span(in[i - 1].time, cut ? until : in[i].time, in[i - 1].field,
+         cut ? schedule.FieldAt(until) : in[i].field);
+  }
   if (until > schedule.Duration())
     span(schedule.Duration(), until, in.back().field, in.back().field);
   return FieldSchedule(std::move(out));
@@ -254,14 +256,11 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
         "the schedule has a single row and the scenario no max_duration_s: nothing to simulate");
   }
   CheckSchedule(scenario, schedule, rep);
-  // The cell acts on the field through the planned lag: the path is simulated under that.
-  const std::optional<FieldSchedule> acting =
-      scenario.planned_response_lag > 0.0
-          ? std::optional<FieldSchedule>(ActingFieldSchedule(
-                schedule, scenario.planned_response_lag, scenario.StartActingField(),
-                options.sample_interval, rep.duration))
-          : std::nullopt;
-  const FieldSchedule& simulated = acting ? *acting : schedule;
+  // The cell acts on the field through the planned lag: the path is simulated under that, the
+  // acting field built segment by segment below (its rows every sample would otherwise grow
+  // with the schedule).
+  const double lag = scenario.planned_response_lag;
+  FieldVector acting_start = scenario.StartActingField();
 
   const ExponentialIntegrator sim(FullDynamics(scenario.cell), {options.sample_interval});
   SimulationOptions so;
@@ -295,8 +294,16 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
           scenario.planned_sway
               ? std::optional<SwayPath>(PlannedSwayPath(scenario, t0, seg_options.duration))
               : std::nullopt;
-      const auto seg = sim.Simulate(q, t0 > 0.0 ? ScheduleFrom(simulated, t0) : simulated,
-                                    seg_options, sway ? &*sway : nullptr);
+      const std::optional<FieldSchedule> shifted =
+          t0 > 0.0 ? std::optional<FieldSchedule>(ScheduleFrom(schedule, t0)) : std::nullopt;
+      const FieldSchedule& applied = shifted ? *shifted : schedule;
+      const std::optional<FieldSchedule> acting =
+          lag > 0.0 ? std::optional<FieldSchedule>(ActingFieldSchedule(
+                          applied, lag, acting_start, options.sample_interval, t1 - t0))
+                    : std::nullopt;
+      if (acting) acting_start = acting->rows().back().field;
+      const auto seg =
+          sim.Simulate(q, acting ? *acting : applied, seg_options, sway ? &*sway : nullptr);
       for (std::size_t i = t0 > 0.0 ? 1 : 0; i < seg.times.size(); ++i, ++k) {
         const double t = t0 + seg.times[i];
         const Pose pose = PoseOf(seg.states[i]);
@@ -329,7 +336,13 @@ VerificationReport VerifySchedule(const Scenario& scenario, const FieldSchedule&
     // A cell succeeds when it reaches every waypoint in order and never touches an obstacle nor
     // leaves the chamber. Each cell is judged in its worker; its path is not kept.
     std::vector<char> succeeded(static_cast<std::size_t>(mc.cells), 0);
-    RunMonteCarlo(scenario.cell, start, simulated, so, mc,
+    // Each cell runs the whole schedule: through a lag, under the whole acting field.
+    const std::optional<FieldSchedule> acting =
+        lag > 0.0 ? std::optional<FieldSchedule>(
+                        ActingFieldSchedule(schedule, lag, scenario.StartActingField(),
+                                            options.sample_interval, rep.duration))
+                  : std::nullopt;
+    RunMonteCarlo(scenario.cell, start, acting ? *acting : schedule, so, mc,
                   [&](int index, const CellOutcome& c) {
                     const std::vector<Pose> cell_poses = Poses(c.result);
                     const auto w = CheckWaypoints(scenario, c.result.times, cell_poses);

@@ -92,8 +92,9 @@ SwayPath PlannedSwayPath(const Scenario& scenario, double from, double duration)
 
 /// The field the cell acts on under `schedule` (the applied field) through a first-order lag
 /// τ > 0, Ė_c = (E_a − E_c) / τ from E_c(0) = `start` (Scenario::StartActingField): rows at every
-/// row of `schedule` and at most `step` apart up to `until` (≥ its duration; the last field
-/// held beyond it), each exact for the applied field linear between rows (first-order hold).
+/// row of `schedule` before `until` and at most `step` apart up to `until` (the last field held
+/// beyond the schedule's end), each exact for the applied field linear between rows (first-order
+/// hold).
 /// Between its rows the acting field is then within step² |Ë_c| / 8 of linear.
 FieldSchedule ActingFieldSchedule(const FieldSchedule& schedule, double tau,
                                   const FieldVector& start, double step, double until);
