@@ -73,6 +73,11 @@ galvaplan_add_test(tracking_test tracking_test.cpp allocation_counter.cpp)
 target_link_libraries(tracking_test PRIVATE galvaplan::control galvaplan::planners)
 target_compile_definitions(tracking_test PRIVATE GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+galvaplan_add_test(lagged_feedback_test lagged_feedback_test.cpp)
+target_link_libraries(lagged_feedback_test PRIVATE galvaplan::control galvaplan::planners)
+target_compile_definitions(lagged_feedback_test PRIVATE
+  GALVAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 galvaplan_add_test(calibration_test calibration_test.cpp)
 target_link_libraries(calibration_test PRIVATE galvaplan::calibration)
 

@@ -120,6 +120,36 @@ TEST_F(CliTrack, PlansThroughTheLagWhenAsked) {
   EXPECT_GT(duration[1], duration[0]);
 }
 
+// The lag's two controller flags reach the controllers: the tracker's LQR changes its
+// commands, and the re-planner's requests from the command wait for a field inside the plans'
+// bounds where those from the acting field do not.
+TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
+  std::string trajectories[2];
+  for (int flag = 0; flag < 2; ++flag) {
+    const std::string dir = Path(flag ? "lag_free_lqr" : "lag_aware_lqr");
+    const CliResult r = RunCli("track " + kExamples +
+                               "/scenarios/straight.yaml --controller tracking --cells 1 --no-plot "
+                               "--response-lag-ms 300 " +
+                               (flag ? "--no-lag-aware-feedback " : "") + "--out " + dir);
+    ASSERT_EQ(r.status, 0) << r.output;
+    trajectories[flag] = Read(dir + "/trajectories.csv");
+  }
+  EXPECT_NE(trajectories[0], trajectories[1]);
+  long deferred[2] = {0, 0};
+  for (int flag = 0; flag < 2; ++flag) {
+    const std::string dir = Path(flag ? "from_command" : "from_acting");
+    const CliResult r = RunCli("track " + kExamples +
+                               "/scenarios/straight.yaml --controller receding-horizon --cells 1 "
+                               "--no-plot --trajectory-every 0 --response-lag-ms 300 " +
+                               (flag ? "--replan-from-commanded-field " : "") + "--out " + dir);
+    ASSERT_EQ(r.status, 0) << r.output;
+    deferred[flag] =
+        nlohmann::json::parse(Read(dir + "/summary.json"))["controller_counts"]["deferred"]
+            .get<long>();
+  }
+  EXPECT_GT(deferred[1], deferred[0]);
+}
+
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {
   for (const std::string controller : {"tracking", "receding-horizon"}) {
     // The tracker without its return to a missed waypoint, the re-planner without the other

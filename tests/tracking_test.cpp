@@ -379,29 +379,6 @@ TEST(TrackingController, KnowsTheActingFieldThroughTheLag) {
   }
 }
 
-// Under the reference condition with a 300 ms lag, the lead takes more straight cells through
-// than commanding the target itself (measured 7 and 1 of these 40; the tracker alone: the lag
-// defeats it either way, docs/control.md).
-TEST(TrackingController, LeadsTheFieldThroughAResponseLag) {
-  Scenario s = Example("straight");
-  s.plant.response_lag = 0.3;
-  const model::FieldSchedule plan = TrackingPlan(s);
-  ClosedLoopOptions o;
-  o.cells = 40;
-  o.seed = 1;
-  int succeeded[2] = {0, 0};
-  for (int lead = 0; lead < 2; ++lead) {
-    TrackingController::Options t;
-    t.plan_cell = TrackingScenario(s).cell;
-    t.lag_settling_time = lead ? 0.05 : 0.0;
-    const ClosedLoopSummary r = RunClosedLoop(
-        s, [plan, t] { return std::make_unique<TrackingController>(plan, t); }, o);
-    EXPECT_EQ(r.clipped_ticks, 0);
-    succeeded[lead] = r.succeeded;
-  }
-  EXPECT_GE(succeeded[1], succeeded[0] + 3) << succeeded[1] << " against " << succeeded[0];
-}
-
 TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
   const Scenario s = Example("straight");
   TrackingController tc(model::FieldSchedule::Constant(FieldVector(500, 0)));

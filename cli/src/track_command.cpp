@@ -53,6 +53,8 @@ struct TrackFlags {
   double warm_start_capture_um = 0.0;
   bool no_return_to_missed = false;
   bool plan_with_lag = false;
+  bool no_lag_aware_feedback = false;
+  bool replan_from_commanded_field = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
   bool no_sway_planning = false;
@@ -296,6 +298,8 @@ int RunTrack(const TrackFlags& o) {
   settings.judge_margin_sigmas = o.judge_margin_sigmas;
   settings.return_to_missed = !o.no_return_to_missed;
   settings.plan_with_lag = o.plan_with_lag;
+  settings.lag_aware_feedback = !o.no_lag_aware_feedback;
+  settings.replan_from_acting_field = !o.replan_from_commanded_field;
   if (o.lag_settling_ms) settings.lag_settling_time = 1e-3 * *o.lag_settling_ms;
   settings.torque_scale_sigma = o.torque_prior_sigma;
   const control::ControllerFactory factory = control::MakeControllerFactory(
@@ -443,6 +447,12 @@ Command AddTrackCommand(CLI::App& parent) {
                   "tracking, receding-horizon: with a response lag, lead the command so the field "
                   "the cell acts on would reach the target in this time [ms] (default 50; 0: "
                   "command the target as it is)");
+  app->add_flag("--no-lag-aware-feedback", o->no_lag_aware_feedback,
+                "tracking, receding-horizon: with a response lag, design the LQR without it (the "
+                "lead alone)");
+  app->add_flag("--replan-from-commanded-field", o->replan_from_commanded_field,
+                "receding-horizon: with a response lag, start each re-plan from the field last "
+                "commanded instead of the field the cell acts on");
   app->add_flag("--plan-with-lag", o->plan_with_lag,
                 "tracking, receding-horizon: make the plan to track (and the re-plans) through the "
                 "plant's response lag");

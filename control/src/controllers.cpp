@@ -37,6 +37,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   tracking.return_to_missed = settings.return_to_missed;
   if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
   tracking.plan_with_lag = settings.plan_with_lag;
+  tracking.lag_aware_feedback = settings.lag_aware_feedback;
   if (settings.torque_scale_sigma) {
     tracking.estimator.torque_scale_sigma = *settings.torque_scale_sigma;
   }
@@ -51,6 +52,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   o.plan_with_sway = settings.plan_with_sway;
   o.plan_with_estimated_cell = settings.plan_with_estimated_cell;
   o.plan_with_lag = settings.plan_with_lag;
+  o.replan_from_acting_field = settings.replan_from_acting_field;
   if (settings.torque_margin) o.torque_margin = *settings.torque_margin;
   if (settings.obstacle_torque_margin) o.obstacle_torque_margin = *settings.obstacle_torque_margin;
   o.replanning.try_other_side = settings.try_other_side;

@@ -130,8 +130,12 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   tracker_.Reset(context);
   problem_->Seed(0.0, plan_);
   // A spare reference with the first plan's capacity, so the first swap does not shrink it.
+  feedback_lag_ = tracker_.feedback_lag();
+  from_acting_ =
+      options_.replan_from_acting_field && !options_.plan_with_lag && context.response_lag > 0.0;
   spare_->Build(planning_.cell, scenario_.start, plan_, options_.tracking.reference_step,
-                options_.tracking.extension, options_.tracking.weights);
+                options_.tracking.extension, options_.tracking.weights, nullptr, 0.0,
+                model::FieldVector::Zero(), feedback_lag_);
   state_.store(kIdle);
   next_request_ = 0.0;  // the first re-plan at the first frame: the first plan assumed the start
   requested_ = installed_ = failed_ = stale_ = worse_ = 0;
@@ -253,7 +257,7 @@ void RecedingHorizonController::Solve(bool threaded) noexcept {
     spare_->Build(request_.cell, request_.pose, result.schedule, options_.tracking.reference_step,
                   options_.tracking.extension, options_.tracking.weights,
                   request_.swaying ? &path : nullptr, planning_.planned_response_lag,
-                  request_.acting);
+                  request_.acting, feedback_lag_);
     spare_->FindArrivals(scenario_.waypoints, request_.next_waypoint);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -296,7 +300,19 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
   // A re-plan is asked for every replan_period, when the previous one is done — and deferred
   // tick by tick while the field is outside the plans' magnitude bounds (a field the tracker
   // swings round quickly through small magnitudes): no plan could start from it.
-  const double magnitude = field.norm();
+  // Through a lag, from the acting field, its magnitude brought inside the plans' bounds (the
+  // tracker leads the command to the plan's field whatever E_c is now).
+  FieldVector start_field = field;
+  if (from_acting_) {
+    const FieldVector& acting = tracker_.acting_field();
+    const double n = acting.norm();
+    if (n > 0.0) {
+      start_field =
+          acting *
+          (std::clamp(n, planning_.field.min_magnitude, planning_.field.max_magnitude) / n);
+    }
+  }
+  const double magnitude = start_field.norm();
   // A plan with the sway is asked for as soon as the phase is known, not a period later.
   const bool sway_known = options_.plan_with_sway && sway_.has_value() &&
                           est.phase_confidence >= options_.tracking.sway_confidence;
@@ -322,7 +338,7 @@ FieldVector RecedingHorizonController::Update(const Measurement& m) noexcept {
     } else {
       request_.pose = {est.position.x(), est.position.y(), est.body_angle};
     }
-    request_.field = field;
+    request_.field = start_field;
     request_.acting = tracker_.acting_field();
     // The cell as estimated now (its speed and torque scales), so the plan is the path this cell
     // swims, not the nominal one's.

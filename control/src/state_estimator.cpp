@@ -264,12 +264,15 @@ void StateEstimator::Publish(long now_tick) {
     const double su = std::sin(u);
     estimate_.sway_angle = std::atan(-slope_ * su);
     estimate_.sway_rate = -slope_ * omega_ * std::cos(u) / (1.0 + slope_ * slope_ * su * su);
+    // φ̄ = atan(w), w = −a sin(u): φ̄'' = w''/(1 + w²) − 2 w w'²/(1 + w²)², w'' = −ν² w.
+    const double w = -slope_ * su, dw = -slope_ * omega_ * std::cos(u), q = 1.0 + w * w;
+    estimate_.sway_acceleration = -omega_ * omega_ * w / q - 2.0 * w * dw * dw / (q * q);
     double total = 0.0;
     for (const Filter& f : bank_)
       total += std::exp(f.log_likelihood);
     estimate_.phase_confidence = total > 0.0 ? std::exp(bank_[best_].log_likelihood) / total : 0.0;
   } else {
-    estimate_.sway_angle = estimate_.sway_rate = 0.0;
+    estimate_.sway_angle = estimate_.sway_rate = estimate_.sway_acceleration = 0.0;
     estimate_.phase_confidence = 1.0;
   }
   estimate_.mean_axis = s[kBody] - estimate_.sway_angle;

@@ -116,10 +116,13 @@ bool StartNearerThanTurnRound(const model::Scenario& s) {
 void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
                           const model::FieldSchedule& schedule, double step, double extension,
                           const Weights& weights, const model::SwayPath* sway, double lag,
-                          const model::FieldVector& start_acting) {
+                          const model::FieldVector& start_acting, double feedback_lag) {
   if (schedule.empty()) throw std::invalid_argument("reference path: the schedule is empty");
   if (!(std::isfinite(lag) && lag >= 0.0) || !start_acting.allFinite()) {
     throw std::invalid_argument("reference path: the lag must be >= 0, its start field finite");
+  }
+  if (!(std::isfinite(feedback_lag) && feedback_lag >= 0.0)) {
+    throw std::invalid_argument("reference path: the feedback lag must be >= 0");
   }
   if (!PositiveFinite(step)) throw std::invalid_argument("reference path: step must be > 0");
   if (!(std::isfinite(extension) && extension >= 0.0)) {
@@ -184,6 +187,10 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
                         last.y + v * dt * std::sin(mean_axis), mean_axis + swayed, sway_rate, v,
                         last.magnitude, 0.0, 0.0, sway_rate});
   }
+  if (feedback_lag > 0.0) {
+    LaggedRiccati(weights, feedback_lag);
+    return;
+  }
   // The Riccati pass, backward from P_N = Q.
   const Eigen::Matrix2d Q = Eigen::Vector2d(1.0 / (weights.cross_track * weights.cross_track),
                                             1.0 / (weights.heading * weights.heading))
@@ -200,6 +207,37 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
     const Eigen::RowVector2d K = (B.transpose() * P * A) / denominator;
     samples_[k].gain_y = K[0];
     samples_[k].gain_phi = K[1];
+    P = Q + A.transpose() * P * (A - B * K);
+    P = 0.5 * (P + P.transpose()).eval();
+  }
+}
+
+void ReferencePath::LaggedRiccati(const Weights& weights, double lag) {
+  // x = (e_y, e_φ, u_c), ẋ = (v e_φ, u_c, (u_a − u_c)/τ_m), held u_a over h: with a = 1/τ_m,
+  // ρ = e^(−a h), g1 = (1 − ρ)/a = ∫₀ʰ e^(−a s) ds and g2 = (h − g1)/a = ∫₀ʰ∫₀ˢ e^(−a r) dr ds,
+  //   A = [1, v h, v g2; 0, 1, g1; 0, 0, ρ],   B = [v (h²/2 − g2); h − g1; 1 − ρ].
+  const double h = step_, a = 1.0 / lag, rho = std::exp(-a * h);
+  const double g1 = -std::expm1(-a * h) / a;
+  // h − g1 = a h²/2 − a² h³/6 + …: by its series when a h is small (the difference cancels).
+  const double ah = a * h;
+  const double h_minus_g1 = ah < 1e-3 ? a * h * h * (0.5 - ah / 6.0 + ah * ah / 24.0) : h - g1;
+  const double g2 = h_minus_g1 / a;
+  const Eigen::Matrix3d Q = Eigen::Vector3d(1.0 / (weights.cross_track * weights.cross_track),
+                                            1.0 / (weights.heading * weights.heading), 0.0)
+                                .asDiagonal() *
+                            h;
+  const double R = h / (weights.turn_rate * weights.turn_rate);
+  Eigen::Matrix3d P = Q;
+  for (std::size_t k = samples_.size(); k-- > 0;) {
+    const double vk = samples_[k].speed;
+    Eigen::Matrix3d A;
+    A << 1.0, vk * h, vk * g2, 0.0, 1.0, g1, 0.0, 0.0, rho;
+    const Eigen::Vector3d B(vk * (0.5 * h * h - g2), h_minus_g1, 1.0 - rho);
+    const double denominator = R + B.dot(P * B);
+    const Eigen::RowVector3d K = (B.transpose() * P * A) / denominator;
+    samples_[k].gain_y = K[0];
+    samples_[k].gain_phi = K[1];
+    samples_[k].gain_rate = K[2];
     P = Q + A.transpose() * P * (A - B * K);
     P = 0.5 * (P + P.transpose()).eval();
   }
@@ -278,11 +316,19 @@ void TrackingController::Reset(const ControlContext& context) {
   context.Validate();
   scenario_ = context.scenario;
   const model::Scenario& s = *scenario_;
+  const double lag = context.response_lag;
+  // Through a lag, the lead leaves the acting field a first-order response of time constant
+  // τ (1 − e^(−T/τ)) to the target (τ without a lead): the lag-aware LQR's τ_m.
+  feedback_lag_ =
+      lag > 0.0 && options_.lag_aware_feedback
+          ? (options_.lag_settling_time > 0.0 ? -lag * std::expm1(-options_.lag_settling_time / lag)
+                                              : lag)
+          : 0.0;
   // A plan made through the plant's lag starts from the field the cell starts on.
   reference_->Build(options_.plan_cell.value_or(s.cell), s.start, plan_, options_.reference_step,
                     options_.extension, options_.weights, nullptr,
                     options_.plan_with_lag ? context.response_lag : 0.0,
-                    context.initial_field.value_or(FieldVector::Zero()));
+                    context.initial_field.value_or(FieldVector::Zero()), feedback_lag_);
   reference_->FindArrivals(s.waypoints, 0);
   estimator_.Reset(context, options_.estimator);
   forces_.emplace(s.cell);
@@ -319,7 +365,6 @@ void TrackingController::Reset(const ControlContext& context) {
                (options_.field_off_near_walls && StartNearerThanTurnRound(s));
   field_ = context.initial_field.value_or(FieldVector::Zero());
   acting_ = acting_at_tick_ = field_;  // the plant's: the cell acts on the field it starts with
-  const double lag = context.response_lag;
   lag_decay_ = lag > 0.0 ? std::exp(-tick_ / lag) : 0.0;
   lag_lead_ = lag > 0.0 && options_.lag_settling_time > 0.0
                   ? 1.0 / -std::expm1(-options_.lag_settling_time / lag)
@@ -444,14 +489,34 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     const double slope = r.gain_phi > 0.0 ? r.gain_y / r.gain_phi : 0.0;
     const double chi = -chi_max * (2.0 / std::numbers::pi) *
                        std::atan((std::numbers::pi / 2.0) * slope * ey / chi_max);
-    const double u = std::clamp(-r.gain_phi * model::WrapAngle(ephi - chi), -options_.max_turn_rate,
-                                options_.max_turn_rate);
-    double rate = r.turn_rate + u;
-    if (returning_) rate = ReturnRate(est, s.waypoints[next]);
     const bool cancel = options_.cancel_sway && est.phase_confidence >= options_.sway_confidence;
     // The sway the cilia need not supply: the estimated one, else the plan's (0 without one).
     const double sway_rate = cancel ? est.sway_rate : r.sway_rate;
     const double k_torque = std::clamp(est.torque_scale, 0.5, 1.5);
+    double feedback = -r.gain_phi * model::WrapAngle(ephi - chi);
+    double lead = 0.0;
+    if (feedback_lag_ > 0.0) {
+      // The acting turn rate's error: what the cilia turn the axis at under E_c, plus the sway,
+      // against the plan's; and the plan's cilia rate d = ω_i − φ̄' led by τ_m ḋ.
+      const double m_c = acting_.norm();
+      const double cilia =
+          m_c > 0.0
+              ? k_torque *
+                    forces_->Torque(
+                        model::WrapAngle(est.body_angle - std::atan2(acting_.y(), acting_.x())),
+                        m_c) /
+                    rotational_drag_
+              : 0.0;
+      feedback -= r.gain_rate * (cilia + sway_rate - r.turn_rate);
+      const ReferencePath::Sample& ahead = ref[std::min(index_ + 1, ref.size() - 1)];
+      const double h = reference_->step();
+      const double sway_acceleration =
+          cancel ? est.sway_acceleration : (ahead.sway_rate - r.sway_rate) / h;
+      lead = feedback_lag_ * ((ahead.turn_rate - r.turn_rate) / h - sway_acceleration);
+    }
+    const double u = std::clamp(feedback, -options_.max_turn_rate, options_.max_turn_rate);
+    double rate = r.turn_rate + u + lead;
+    if (returning_) rate = ReturnRate(est, s.waypoints[next]);
     const double torque = rotational_drag_ * (rate - sway_rate) / k_torque;
     // The plan's magnitude, raised where the torque asked for needs more (τ_peak ∝ 1 + β|E|),
     // with a tenth in hand.

@@ -36,9 +36,11 @@ struct ControllerSettings {
   double judge_margin_sigmas = 0.0;         ///< TrackingController::Options
   bool return_to_missed = true;             ///< TrackingController::Options
   std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
+  bool lag_aware_feedback = true;           ///< TrackingController::Options
   /// TrackingController::Options and RecedingHorizonController::Options: the plan (and the
   /// re-plans) made through the plant's response lag.
   bool plan_with_lag = false;
+  bool replan_from_acting_field = true;      ///< RecedingHorizonController::Options
   std::optional<double> torque_scale_sigma;  ///< StateEstimator::Options: the prior σ of k_τ
 };
 

@@ -8,7 +8,11 @@
 // the cilia act at), and the field just commanded as the start field, fixed in the
 // transcription so the new plan starts exactly where the electrodes are (ReplanningProblem,
 // optimal_control/replanning.hpp: built once, warm-started from the previous solution and
-// seeded with the first plan). Once the estimator's phase confidence reaches
+// seeded with the first plan). Through a response lag, with lag-free plans, the start field is
+// the one the cell acts on instead, its magnitude brought inside the plans' bounds
+// (replan_from_acting_field): the tracker leads its command to a plan's field as the one the
+// cell should act on, so a plan from the command would start from the lead's overshoot.
+// Once the estimator's phase confidence reaches
 // tracking.sway_confidence (plan_with_sway; the first such request at once), the heading is the
 // estimated mean axis φ and the plan is made on the swaying model with the estimated phase moved
 // to the request's time (StartState::sway): it turns with the sway instead of against it, and
@@ -125,6 +129,11 @@ class RecedingHorizonController final : public Controller {
     /// the reference condition with a lag of 0.1–0.3 s it took no more cells through, and fewer
     /// at the obstacle (docs/control.md, "Through a response lag").
     bool plan_with_lag = false;
+    /// With a response lag and plan_with_lag off, start each (lag-free) re-plan from the field
+    /// the cell acts on, E_c, instead of the field last commanded: the tracker reads a plan's
+    /// field as the one the cell should act on and leads the command to it, so the plan
+    /// continues from where the cell's field is, not from the lead's overshoot.
+    bool replan_from_acting_field = true;
     /// With plan_with_estimated_cell: the re-plan's cell turns as a cell of k_τ −
     /// torque_margin σ_τ would (ReplanningCell), a cautious plan while the estimate is still
     /// uncertain (≥ 0). Default 0: the estimate itself. On every re-plan, 1.5 with the
@@ -231,6 +240,8 @@ class RecedingHorizonController final : public Controller {
   Request request_;
   std::atomic<int> state_{kIdle};
   double ready_at_ = 0.0;
+  double feedback_lag_ = 0.0;  // the tracker's τ_m, set at Reset (read by the solve)
+  bool from_acting_ = false;   // re-plans start from E_c (replan_from_acting_field, a lag)
   double next_request_ = 0.0;
   std::atomic<long> requested_{0}, installed_{0}, failed_{0}, stale_{0}, worse_{0};
   std::atomic<long> deferred_{0}, cold_started_{0}, iteration_limit_{0}, other_side_{0};

@@ -55,6 +55,7 @@ struct StateEstimate {
   double sway_phase = 0.0;          ///< θ [rad] in (−π, π]
   double sway_angle = 0.0;          ///< φ̄(t) [rad]
   double sway_rate = 0.0;           ///< φ̄'(t) [rad/s]: the turning the sway adds to b
+  double sway_acceleration = 0.0;   ///< φ̄''(t) [rad/s²] (model::SwayPath::SpiralAcceleration's)
   double speed_scale = 1.0;         ///< k_v
   double torque_scale = 1.0;        ///< k_τ
   double torque_scale_sigma = 0.0;  ///< the best filter's standard deviation of k_τ

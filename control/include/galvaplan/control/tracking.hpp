@@ -44,6 +44,16 @@
 //   E_a* = E_c + (E* − E_c) / (1 − e^(−T/τ)),   T = lag_settling_time,
 // the field that, held, would bring E_c to E* in T; then the limits as above. With plan_with_lag
 // the plan was made through the lag, and its reference is its path through it.
+// The lead leaves the acting field a first-order response to the target with time constant
+// τ_m = τ (1 − e^(−T/τ)) (τ without a lead), and the LQR is designed for it
+// (lag_aware_feedback): the acting turn-rate error u_c = ḃ_c − ω_i, with ḃ_c = k_τ τ(b − ψ_c,
+// |E_c|)/D' + φ̄'(t) what the cilia turn the axis at under E_c, becomes a third state,
+//   ė_y = v_i e_φ,   ė_φ = u_c,   u̇_c = (u − u_c)/τ_m,
+// discretized exactly over h with u held (ρ = e^(−h/τ_m), g1 = τ_m (1 − ρ), g2 = τ_m (h − g1)):
+//   A_i = [1, v_i h, v_i g2; 0, 1, g1; 0, 0, ρ],   B_i = [v_i (h²/2 − g2); h − g1; 1 − ρ],
+// the same cost (u_c unweighted), and ḃ* = ω_i + τ_m ḋ_i − K_i (e_y, e_φ, u_c): the plan's cilia
+// rate d = ω_i − φ̄' is led by τ_m ḋ (ω̇_i from the samples, φ̄'' the estimator's), so that the
+// acting rate follows the plan's instead of trailing it by τ_m.
 //
 // Why not an LQR on the field itself (the field in the state, its rate as the input)? The sway
 // turns the axis by up to ±63° at up to 4 rad/s (Sec. 3.5's ω = 2, V_Ȳ/V_X̄ = 1): cancelling it
@@ -170,6 +180,7 @@ class ReferencePath {
     double magnitude;         ///< m_i [V/m]
     double gain_y, gain_phi;  ///< K_i
     double sway_rate = 0.0;   ///< the plan's φ̄'(t_i) [rad/s] (0 when planned without sway)
+    double gain_rate = 0.0;   ///< K_i's third entry, on the acting turn rate (feedback_lag > 0)
   };
   struct Weights {
     double cross_track = 20e-6;  ///< ŷ [m]
@@ -182,12 +193,15 @@ class ReferencePath {
   /// the plan's), the model is the swaying one: `start.heading` is the mean axis φ, and each
   /// sample's heading is the body axis φ + φ̄(t). With a `lag` τ > 0 the cell acts on the
   /// schedule's field through it (model::ActingFieldSchedule from `start_acting`), and the
-  /// samples' magnitudes are the acting field's. Allocates; throws std::invalid_argument on an
-  /// empty schedule or invalid numbers.
+  /// samples' magnitudes are the acting field's. With a `feedback_lag` τ_m > 0 the Riccati pass
+  /// is the three-state one of a command that reaches the cell through a first-order lag τ_m
+  /// (the tracker's maths above). Allocates; throws std::invalid_argument on an empty schedule
+  /// or invalid numbers.
   void Build(const model::CellParameters& cell, const model::Pose& start,
              const model::FieldSchedule& schedule, double step, double extension,
              const Weights& weights, const model::SwayPath* sway = nullptr, double lag = 0.0,
-             const model::FieldVector& start_acting = model::FieldVector::Zero());
+             const model::FieldVector& start_acting = model::FieldVector::Zero(),
+             double feedback_lag = 0.0);
 
   /// Records when the plan (its samples before the extension) first comes within each waypoint's
   /// radius, in order, from route[first] on: what a re-planning controller compares plans by.
@@ -208,6 +222,8 @@ class ReferencePath {
   [[nodiscard]] double duration() const { return duration_; }  ///< the plan's
 
  private:
+  void LaggedRiccati(const Weights& weights, double lag);
+
   std::vector<Sample> samples_;
   std::vector<double> arrivals_;
   std::vector<std::size_t> arrival_samples_;
@@ -263,6 +279,11 @@ class TrackingController final : public Controller {
     /// time with the command held (see above): E_a = E_c + (E* − E_c) / (1 − e^(−T/τ)). 0: the
     /// target is commanded as it is.
     double lag_settling_time = 0.05;
+    /// With a response lag, design the LQR for a command that reaches the cell through a lag
+    /// (see above): τ_m = τ (1 − e^(−T/τ)), the time constant the lead leaves (τ without it),
+    /// the acting turn rate a third state, and the plan's turn rate led by τ_m. false: the
+    /// lag-free LQR of the two path-frame errors.
+    bool lag_aware_feedback = true;
     /// The plan was made through the plant's response lag (ControlContext::response_lag, as
     /// model::Scenario::planned_response_lag): its reference is then its path through the lag.
     /// Off by default (docs/control.md, "Through a response lag").
@@ -297,6 +318,9 @@ class TrackingController final : public Controller {
   /// the commands so far and the response lag make it (the previous command without a lag)
   /// [V/m].
   [[nodiscard]] const FieldVector& acting_field() const { return acting_at_tick_; }
+  /// τ_m the LQR is designed for since the last Reset (Options::lag_aware_feedback; 0 without
+  /// a lag) [s]: a reference built for this tracker passes it to ReferencePath::Build.
+  [[nodiscard]] double feedback_lag() const { return feedback_lag_; }
   [[nodiscard]] std::size_t progress() const { return index_; }
   /// Steering back to a missed waypoint (return_to_missed).
   [[nodiscard]] bool returning() const { return returning_; }
@@ -331,6 +355,7 @@ class TrackingController final : public Controller {
   FieldVector acting_at_tick_ = FieldVector::Zero();  // E_c at the last Update's tick
   double lag_decay_ = 0.0;                            // e^(−Δ/τ) (0 without a lag)
   double lag_lead_ = 1.0;                             // 1 / (1 − e^(−T/τ)) (1: no lead)
+  double feedback_lag_ = 0.0;  // τ_m of the lag-aware LQR (0: the lag-free one)
   bool free_start_ = true, first_ = true;
   bool field_off_ = false;  // the field off until the first frame (the options, the start)
   std::size_t index_ = 0;
