@@ -2,13 +2,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_support.hpp"
+#include "galvaplan/model/plant.hpp"
+#include "galvaplan/model/scenario_reader.hpp"
 
 namespace {
 
@@ -43,7 +48,7 @@ TEST_F(CliTrack, WritesTheSummaryTrajectoriesAndPlot) {
       RunCli("track " + kExamples + "/scenarios/turn90.yaml --controller open-loop " +
              "--cells 8 --seed 3 --out " + Path("run"));
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* f : {"summary.json", "trajectories.csv", "plot.png"})
+  for (const char* f : {"summary.json", "cells.csv", "trajectories.csv", "plot.png"})
     EXPECT_TRUE(fs::exists(Path("run") + "/" + f)) << f;
   const auto summary = nlohmann::json::parse(Read(Path("run") + "/summary.json"));
   for (const char* key :
@@ -69,7 +74,7 @@ TEST_F(CliTrack, WritesTheSummaryTrajectoriesAndPlot) {
     (void)entry;
     ++files;
   }
-  EXPECT_EQ(files, 3);
+  EXPECT_EQ(files, 4);
 }
 
 TEST_F(CliTrack, TheSameSeedWritesTheSameBytesOnOneAndTwoThreads) {
@@ -79,6 +84,7 @@ TEST_F(CliTrack, TheSameSeedWritesTheSameBytesOnOneAndTwoThreads) {
   ASSERT_EQ(RunCli(args + "1 --seed 9 --out " + Path("one")).status, 0);
   ASSERT_EQ(RunCli(args + "2 --seed 9 --out " + Path("two")).status, 0);
   EXPECT_EQ(Read(Path("one") + "/trajectories.csv"), Read(Path("two") + "/trajectories.csv"));
+  EXPECT_EQ(Read(Path("one") + "/cells.csv"), Read(Path("two") + "/cells.csv"));
   auto a = nlohmann::json::parse(Read(Path("one") + "/summary.json"));
   auto b = nlohmann::json::parse(Read(Path("two") + "/summary.json"));
   for (auto* j : {&a, &b}) {  // measurements of the machine, not of the run
@@ -148,6 +154,55 @@ TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
             .get<long>();
   }
   EXPECT_GT(deferred[1], deferred[0]);
+}
+
+// cells.csv: one row per cell, in order, with how it ended (the summary's counts) and what the
+// plant drew for it — against the model's own draws (DrawPlantCell) for the same seed.
+TEST_F(CliTrack, TheCellsFileSaysHowEachCellEndedAndWhatItWas) {
+  const std::string scenario_file = kExamples + "/scenarios/turn90.yaml";
+  const int kCells = 6;
+  const CliResult r = RunCli("track " + scenario_file +
+                             " --controller open-loop --cells 6 --seed 4 --no-plot "
+                             "--trajectory-every 0 --out " +
+                             Path("run"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream in(Read(Path("run") + "/cells.csv"));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line,
+            "cell,outcome,time_s,waypoints_reached,clipped_ticks,start_x_um,start_y_um,"
+            "start_heading_deg,sway_phase_deg,sway_omega_rad_per_s,sway_amplitude,beta_factor,"
+            "f0n_factor,length_factor,width_factor");
+  const galvaplan::model::Scenario scenario = galvaplan::model::ReadScenarioFile(scenario_file);
+  std::map<std::string, int> outcomes;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string v; std::getline(ls, v, ',');)
+      f.push_back(v);
+    ASSERT_EQ(f.size(), 15u) << line;
+    EXPECT_EQ(std::stoi(f[0]), rows);
+    ++outcomes[f[1]];
+    const galvaplan::model::PlantCell c = galvaplan::model::DrawPlantCell(scenario, 4, rows);
+    // Printed to 6 decimals (µm, degrees) or 8 significant digits (factors).
+    constexpr double kMicroTol = 1e-6, kFactorTol = 1e-7;
+    EXPECT_NEAR(std::stod(f[5]), c.start.x * 1e6, kMicroTol);
+    EXPECT_NEAR(std::stod(f[6]), c.start.y * 1e6, kMicroTol);
+    EXPECT_NEAR(std::stod(f[7]), c.start.heading * 180.0 / M_PI, kMicroTol);
+    EXPECT_NEAR(std::stod(f[8]), c.sway_parameters.phase * 180.0 / M_PI, kMicroTol);
+    EXPECT_NEAR(std::stod(f[11]), c.cell.beta / scenario.cell.beta, kFactorTol);
+    EXPECT_NEAR(std::stod(f[12]), c.cell.f0n / scenario.cell.f0n, kFactorTol);
+    EXPECT_NEAR(std::stod(f[13]), c.cell.half_length / scenario.cell.half_length, kFactorTol);
+    EXPECT_NEAR(std::stod(f[14]), c.cell.half_width / scenario.cell.half_width, kFactorTol);
+    EXPECT_GT(std::stod(f[2]), 0.0);
+    ++rows;
+  }
+  EXPECT_EQ(rows, kCells);
+  const auto summary = nlohmann::json::parse(Read(Path("run") + "/summary.json"));
+  EXPECT_EQ(outcomes["succeeded"], summary["succeeded"].get<int>());
+  for (const char* failure : {"missed_waypoint", "collision", "chamber", "timeout"})
+    EXPECT_EQ(outcomes[failure], summary["failures"][failure].get<int>()) << failure;
 }
 
 TEST_F(CliTrack, TrackingAndRecedingHorizonRunAndReportBothPlans) {

@@ -1,7 +1,7 @@
 // galvaplan track SCENARIO --controller NAME --cells N --seed S --out DIR: closed-loop Monte
 // Carlo in the scenario's `plant:` world (control/closed_loop.hpp). Writes DIR/summary.json,
-// DIR/trajectories.csv and DIR/plot.png, all or none. Exit 0 when it ran (whatever the success
-// fraction), 1 when the plan it needed could not be made, 2 for bad input.
+// DIR/cells.csv, DIR/trajectories.csv and DIR/plot.png, all or none. Exit 0 when it ran (whatever
+// the success fraction), 1 when the plan it needed could not be made, 2 for bad input.
 #include <unistd.h>
 
 #include <chrono>
@@ -308,6 +308,11 @@ int RunTrack(const TrackFlags& o) {
   const std::string summary_path = out.Stage("summary.json");
   const std::string trajectories_path =
       o.trajectory_every > 0 ? out.Stage("trajectories.csv") : std::string();
+  const std::string cells_path = out.Stage("cells.csv");
+  std::ofstream cells(cells_path);
+  cells << "cell,outcome,time_s,waypoints_reached,clipped_ticks,start_x_um,start_y_um,"
+           "start_heading_deg,sway_phase_deg,sway_omega_rad_per_s,sway_amplitude,beta_factor,"
+           "f0n_factor,length_factor,width_factor\n";
   const std::string paths_path = out.Scratch("paths.csv");
   std::ofstream trajectories;
   if (!trajectories_path.empty()) {
@@ -331,6 +336,24 @@ int RunTrack(const TrackFlags& o) {
   ProgressBar bar;
   options.progress = [&](int done, int total) { bar.Update(done, total); };
   options.on_cell = [&](const control::CellRecord& r) {
+    {
+      // What the plant drew for the cell, beside how it ended: the mismatch as factors of the
+      // scenario's cell, the sway as drawn (phase in [0, 360)°), the true start.
+      const model::PlantCell& c = r.cell;
+      const model::CellParameters& nominal_cell = scenario.cell;
+      char row[512];
+      std::snprintf(row, sizeof row,
+                    "%d,%s,%.6f,%zu,%ld,%.6f,%.6f,%.6f,%.6f,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n",
+                    r.index, control::OutcomeName(r.outcome), r.time, r.waypoints_reached,
+                    r.clipped_ticks, units::ToMicrometres(c.start.x),
+                    units::ToMicrometres(c.start.y), units::ToDegrees(c.start.heading),
+                    units::ToDegrees(c.sway_parameters.phase), c.sway_parameters.angular_velocity,
+                    c.sway_parameters.amplitude_y / c.sway_parameters.amplitude_x,
+                    c.cell.beta / nominal_cell.beta, c.cell.f0n / nominal_cell.f0n,
+                    c.cell.half_length / nominal_cell.half_length,
+                    c.cell.half_width / nominal_cell.half_width);
+      cells << row;
+    }
     if (o.track_files) {
       // The cell as a track file (calibration/track.hpp): its true centre and body angle and
       // the applied field at every recorded tick.
@@ -381,7 +404,8 @@ int RunTrack(const TrackFlags& o) {
     j << SummaryToJson(summary, o, scenario, nominal, tracked_duration).dump(2) << "\n";
     trajectories.close();
     paths.close();
-    if (!j || (!trajectories_path.empty() && !trajectories) || !paths) {
+    cells.close();
+    if (!j || (!trajectories_path.empty() && !trajectories) || !paths || !cells) {
       throw std::runtime_error("cannot write the outputs in " + o.out);
     }
   }
@@ -391,7 +415,7 @@ int RunTrack(const TrackFlags& o) {
                   {"--summary", summary_path, "--paths", paths_path, "--out", plot_path});
   }
   out.Commit();
-  std::cout << "outputs: " << o.out << "/summary.json"
+  std::cout << "outputs: " << o.out << "/summary.json, cells.csv"
             << (trajectories_path.empty() ? "" : ", trajectories.csv")
             << (o.no_plot ? "" : ", plot.png") << "\n";
   return kExitSuccess;
@@ -405,7 +429,7 @@ Command AddTrackCommand(CLI::App& parent) {
       "track",
       "Closed-loop Monte Carlo: N cells of the scenario's plant (sway, noise, mismatch, start "
       "error, camera, electrodes; the plant: block, or the reference condition) steered by a "
-      "controller. Writes DIR/summary.json, trajectories.csv and plot.png.");
+      "controller. Writes DIR/summary.json, cells.csv, trajectories.csv and plot.png.");
   app->add_option("scenario", o->scenario, "scenario file (YAML)")->required();
   app->add_option(
          "--controller", o->controller,
