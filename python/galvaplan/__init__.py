@@ -62,7 +62,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
           replan_period_ms=100.0, *, torque_margin=None, obstacle_torque_margin=None,
           try_other_side=True, plan_with_sway=True, plan_with_estimated_cell=True,
           return_to_missed=True, judge_margin_sigmas=0.0, torque_scale_sigma=None,
-          warm_start_capture_um=0.0):
+          warm_start_capture_um=0.0, lag_settling_ms=None, lag_aware_feedback=True,
+          replan_from_acting_field=True, plan_with_lag=False):
     """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
     success_fraction, success_ci95, failures, completion_time_s, ..., and controller_counts
     (what the re-planner counted of its solves, as in summary.json; None for the others).
@@ -75,8 +76,10 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
     plan_with_sway and plan_with_estimated_cell (receding-horizon), return_to_missed,
     judge_margin_sigmas and torque_scale_sigma (the estimator's prior, default 0.1; tracking and
     receding-horizon), warm_start_capture_um (receding-horizon: how far past a waypoint's disc a
-    replayed previous plan may pass and still seed a re-plan, default 0). An invalid one raises
-    ValueError naming it."""
+    replayed previous plan may pass and still seed a re-plan, default 0); through the plant's
+    response lag, lag_settling_ms (the lead, default 50), lag_aware_feedback (the LQR designed
+    for the lag), replan_from_acting_field (receding-horizon) and plan_with_lag (the plans made
+    through the lag, the plan to track included). An invalid one raises ValueError naming it."""
     if schedule is not None:
         schedule = np.asarray(schedule, dtype=float)
     return _galvaplan.track(scenario, controller=controller, cells=cells, seed=seed,
@@ -88,7 +91,11 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
                             return_to_missed=return_to_missed,
                             judge_margin_sigmas=judge_margin_sigmas,
                             torque_scale_sigma=torque_scale_sigma,
-                            warm_start_capture_um=warm_start_capture_um)
+                            warm_start_capture_um=warm_start_capture_um,
+                            lag_settling_ms=lag_settling_ms,
+                            lag_aware_feedback=lag_aware_feedback,
+                            replan_from_acting_field=replan_from_acting_field,
+                            plan_with_lag=plan_with_lag)
 
 
 def calibrate(tracks, fit=("beta_m_per_V", "f0n_N_per_m", "delta"), cell=None,

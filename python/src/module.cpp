@@ -191,7 +191,8 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                std::optional<double> obstacle_torque_margin, bool try_other_side,
                bool plan_with_sway, bool plan_with_estimated_cell, bool return_to_missed,
                double judge_margin_sigmas, std::optional<double> torque_scale_sigma,
-               double warm_start_capture_um) {
+               double warm_start_capture_um, std::optional<double> lag_settling_ms,
+               bool lag_aware_feedback, bool replan_from_acting_field, bool plan_with_lag) {
   const model::Scenario scenario = ToScenario(scenario_h);
   if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
@@ -217,6 +218,10 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   settings.judge_margin_sigmas = judge_margin_sigmas;
   settings.torque_scale_sigma = torque_scale_sigma;
   settings.warm_start_capture = warm_start_capture_um * 1e-6;
+  if (lag_settling_ms) settings.lag_settling_time = *lag_settling_ms * 1e-3;
+  settings.lag_aware_feedback = lag_aware_feedback;
+  settings.replan_from_acting_field = replan_from_acting_field;
+  settings.plan_with_lag = plan_with_lag;
   const model::FieldSchedule validation_plan;
   control::MakeControllerFactory(controller, scenario, &validation_plan, settings);
   py::gil_scoped_release release;
@@ -232,7 +237,10 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   if (!schedule && tracked) {
     const control::RelaxedPlan followed = control::PlanWithRelaxedReserves(
         scenario, control::DefaultReserve(controller),
-        [](const model::Scenario& s, std::string& message) -> std::optional<model::FieldSchedule> {
+        [plan_with_lag](const model::Scenario& reserved,
+                        std::string& message) -> std::optional<model::FieldSchedule> {
+          model::Scenario s = reserved;  // through the plant's lag with plan_with_lag
+          if (plan_with_lag) s.planned_response_lag = s.plant.response_lag;
           const planners::PlanResult plan = planners::Plan(s);
           if (!plan.summary.IsSuccess()) {
             message = plan.summary.message;
@@ -425,7 +433,9 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("try_other_side") = true, py::arg("plan_with_sway") = true,
         py::arg("plan_with_estimated_cell") = true, py::arg("return_to_missed") = true,
         py::arg("judge_margin_sigmas") = 0.0, py::arg("torque_scale_sigma") = py::none(),
-        py::arg("warm_start_capture_um") = 0.0);
+        py::arg("warm_start_capture_um") = 0.0, py::arg("lag_settling_ms") = py::none(),
+        py::arg("lag_aware_feedback") = true, py::arg("replan_from_acting_field") = true,
+        py::arg("plan_with_lag") = false);
   m.def("calibrate", &Calibrate, py::arg("tracks"),
         py::arg("fit") = std::vector<std::string>{"beta_m_per_V", "f0n_N_per_m", "delta"},
         py::arg("cell") = py::none(), py::arg("algorithm") = "lbfgs", py::arg("loss") = "squared",

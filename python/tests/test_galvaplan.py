@@ -88,6 +88,24 @@ def test_track_is_deterministic_for_a_seed():
         galvaplan.track(STRAIGHT, controller="pid")
 
 
+def test_track_passes_the_lag_settings_on():
+    # The straight scenario with a 300 ms response lag; ticks differ when a setting reaches the
+    # tracker (the same seed, the same cells).
+    s = {**STRAIGHT, "plant": {"response_lag_ms": 300}}
+    a = galvaplan.track(s, controller="tracking", cells=4, seed=1, threads=1)
+    b = galvaplan.track(s, controller="tracking", cells=4, seed=1, threads=1,
+                        lag_aware_feedback=False)
+    c = galvaplan.track(s, controller="tracking", cells=4, seed=1, threads=1,
+                        lag_settling_ms=0.0)
+    assert a["cells"] == b["cells"] == c["cells"] == 4
+    assert a["ticks"] != b["ticks"] and a["ticks"] != c["ticks"]
+    # The plan to track made through the lag is a slower one.
+    d = galvaplan.track(s, controller="tracking", cells=1, seed=1, threads=1, plan_with_lag=True)
+    assert d["plan_duration_s"] > a["plan_duration_s"]
+    with pytest.raises(ValueError, match="lag_settling_time"):
+        galvaplan.track(s, controller="tracking", cells=1, lag_settling_ms=-1.0)
+
+
 def test_track_passes_the_controllers_settings_on():
     obstacle = os.path.join(EXAMPLES, "obstacle.yaml")
     a = galvaplan.track(obstacle, controller="receding-horizon", cells=3, seed=1, threads=1)
