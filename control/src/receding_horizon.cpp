@@ -129,10 +129,10 @@ void RecedingHorizonController::Reset(const ControlContext& context) {
   }
   tracker_.Reset(context);
   problem_->Seed(0.0, plan_);
-  // A spare reference with the first plan's capacity, so the first swap does not shrink it.
   feedback_lag_ = tracker_.feedback_lag();
   from_acting_ =
       options_.replan_from_acting_field && !options_.plan_with_lag && context.response_lag > 0.0;
+  // A spare reference with the first plan's capacity, so the first swap does not shrink it.
   spare_->Build(planning_.cell, scenario_.start, plan_, options_.tracking.reference_step,
                 options_.tracking.extension, options_.tracking.weights, nullptr, 0.0,
                 model::FieldVector::Zero(), feedback_lag_);
