@@ -145,6 +145,39 @@ TEST(StateEstimator, FollowsASwayingCellWithinTheCamerasNoiseOnMostSeeds) {
   EXPECT_GE(good, 18);
 }
 
+// The estimate's sway angle, rate and acceleration (φ̄, φ̄', φ̄'': the tracker's lead through a
+// lag uses φ̄'') are the model's spiral at the estimated phase (model::SwayPath, its own code).
+TEST(StateEstimator, GivesTheSpiralsRateAndAccelerationAtItsPhase) {
+  const Scenario s = Example("straight");
+  const ControlContext c = ContextFor(s);
+  ASSERT_TRUE(c.sway.has_value());
+  model::Plant plant(s, 2.0);
+  plant.Reset(model::DrawPlantCell(s, 3, 0));
+  StateEstimator estimator;
+  estimator.Reset(c);
+  int checked = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const StateEstimate& e = estimator.Update(PlantMeasurement(plant));
+    const FieldVector field(500.0, 0.0);
+    estimator.Applied(field);
+    if (e.valid && k % 50 == 0) {
+      model::SwayParameters p = *c.sway;
+      p.noise_magnitude = 0.0;
+      p.phase = e.sway_phase;
+      const model::SwayPath path(p, 0.0, 0);
+      // The same closed forms evaluated by two pieces of code: agreement to rounding.
+      constexpr double kClosedFormTol = 1e-9;
+      EXPECT_NEAR(e.sway_angle, path.SpiralAngle(e.time), kClosedFormTol) << "t " << e.time;
+      EXPECT_NEAR(e.sway_rate, path.SpiralRate(e.time), kClosedFormTol) << "t " << e.time;
+      EXPECT_NEAR(e.sway_acceleration, path.SpiralAcceleration(e.time), kClosedFormTol)
+          << "t " << e.time;
+      ++checked;
+    }
+    plant.Step(field);
+  }
+  EXPECT_GT(checked, 10);
+}
+
 // What the estimator's scale priors are chosen against (StateEstimator::Options): the cells the
 // reference condition draws (β, f0n, 2L, 2R each × U[0.9, 1.1]), each one's speed and turn rate
 // over the nominal cell's under 3 V/cm at field angles of 10–60° off the axis, where the plans
