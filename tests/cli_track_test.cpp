@@ -130,30 +130,25 @@ TEST_F(CliTrack, PlansThroughTheLagWhenAsked) {
 // commands, and the re-planner's requests from the command wait for a field inside the plans'
 // bounds where those from the acting field do not.
 TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
-  std::string trajectories[2];
-  for (int flag = 0; flag < 2; ++flag) {
-    const std::string dir = Path(flag ? "lag_free_lqr" : "lag_aware_lqr");
-    const CliResult r = RunCli("track " + kExamples +
-                               "/scenarios/straight.yaml --controller tracking --cells 1 --no-plot "
-                               "--response-lag-ms 300 " +
-                               (flag ? "--no-lag-aware-feedback " : "") + "--out " + dir);
-    ASSERT_EQ(r.status, 0) << r.output;
-    trajectories[flag] = Read(dir + "/trajectories.csv");
-  }
-  EXPECT_NE(trajectories[0], trajectories[1]);
-  long deferred[2] = {0, 0};
-  for (int flag = 0; flag < 2; ++flag) {
-    const std::string dir = Path(flag ? "from_command" : "from_acting");
-    const CliResult r = RunCli("track " + kExamples +
-                               "/scenarios/straight.yaml --controller receding-horizon --cells 1 "
-                               "--no-plot --trajectory-every 0 --response-lag-ms 300 " +
-                               (flag ? "--replan-from-commanded-field " : "") + "--out " + dir);
-    ASSERT_EQ(r.status, 0) << r.output;
-    deferred[flag] =
-        nlohmann::json::parse(Read(dir + "/summary.json"))["controller_counts"]["deferred"]
-            .get<long>();
-  }
-  EXPECT_GT(deferred[1], deferred[0]);
+  // One straight cell through a 300 ms lag under `controller` with `flags`, into DIR `name`.
+  const auto run = [&](const std::string& controller, const std::string& flags,
+                       const std::string& name) {
+    const CliResult r =
+        RunCli("track " + kExamples + "/scenarios/straight.yaml --controller " + controller +
+               " --cells 1 --no-plot --response-lag-ms 300 " + flags + "--out " + Path(name));
+    EXPECT_EQ(r.status, 0) << r.output;
+    return Path(name);
+  };
+  EXPECT_NE(
+      Read(run("tracking", "", "lag_aware_lqr") + "/trajectories.csv"),
+      Read(run("tracking", "--no-lag-aware-feedback ", "lag_free_lqr") + "/trajectories.csv"));
+  const auto deferred = [&](const std::string& dir) {
+    return nlohmann::json::parse(Read(dir + "/summary.json"))["controller_counts"]["deferred"]
+        .get<long>();
+  };
+  EXPECT_GT(deferred(run("receding-horizon", "--trajectory-every 0 --replan-from-commanded-field ",
+                         "from_command")),
+            deferred(run("receding-horizon", "--trajectory-every 0 ", "from_acting")));
 }
 
 // cells.csv: one row per cell, in order, with how it ended (the summary's counts) and what the

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "galvaplan/model/field.hpp"
+#include "galvaplan/model/sway.hpp"
 
 namespace galvaplan::control {
 
@@ -264,9 +265,7 @@ void StateEstimator::Publish(long now_tick) {
     const double su = std::sin(u);
     estimate_.sway_angle = std::atan(-slope_ * su);
     estimate_.sway_rate = -slope_ * omega_ * std::cos(u) / (1.0 + slope_ * slope_ * su * su);
-    // φ̄ = atan(w), w = −a sin(u): φ̄'' = w''/(1 + w²) − 2 w w'²/(1 + w²)², w'' = −ν² w.
-    const double w = -slope_ * su, dw = -slope_ * omega_ * std::cos(u), q = 1.0 + w * w;
-    estimate_.sway_acceleration = -omega_ * omega_ * w / q - 2.0 * w * dw * dw / (q * q);
+    estimate_.sway_acceleration = model::SpiralAccelerationAt(slope_, omega_, u);
     double total = 0.0;
     for (const Filter& f : bank_)
       total += std::exp(f.log_likelihood);

@@ -79,13 +79,16 @@ double SwayPath::SpiralRate(double t) const {
   return -slope_ * frequency_ * std::cos(arg) / (1.0 + s * s);
 }
 
+double SpiralAccelerationAt(double slope, double frequency, double arg) noexcept {
+  // φ̄ = atan(u), u = −a sin(arg): φ̄'' = u''/(1 + u²) − 2 u u'²/(1 + u²)², u'' = −ν² u.
+  const double u = -slope * std::sin(arg), du = -slope * frequency * std::cos(arg);
+  const double q = 1.0 + u * u;
+  return -frequency * frequency * u / q - 2.0 * u * du * du / (q * q);
+}
+
 double SwayPath::SpiralAcceleration(double t) const {
   if (!params_.spiral) return 0.0;
-  // φ̄ = atan(u), u = −a sin(ν t + θ): φ̄'' = u''/(1 + u²) − 2 u u'²/(1 + u²)², u'' = −ν² u.
-  const double arg = frequency_ * t + params_.phase;
-  const double u = -slope_ * std::sin(arg), du = -slope_ * frequency_ * std::cos(arg);
-  const double q = 1.0 + u * u;
-  return -frequency_ * frequency_ * u / q - 2.0 * u * du * du / (q * q);
+  return SpiralAccelerationAt(slope_, frequency_, frequency_ * t + params_.phase);
 }
 
 double SwayPath::Noise(double t) const {

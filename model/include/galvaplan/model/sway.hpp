@@ -74,6 +74,11 @@ class SwayPath {
   std::vector<double> noise_;
 };
 
+/// d²φ̄/dt² of the spiral φ̄ = atan(−a sin(arg)), arg = ν t + θ, with a = `slope` and ν =
+/// `frequency` (SwayPath::SpiralAcceleration's closed form, for code that holds the spiral's
+/// parameters without a SwayPath).
+double SpiralAccelerationAt(double slope, double frequency, double arg) noexcept;
+
 /// A well-mixed 64-bit seed for item `index` of a run seeded with `seed` (SplitMix64), so that
 /// every cell of a Monte-Carlo run has its own stream whatever the thread that simulates it.
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t index);
