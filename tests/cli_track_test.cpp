@@ -151,6 +151,22 @@ TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
             deferred(run("receding-horizon", "--trajectory-every 0 ", "from_acting")));
 }
 
+// --field-ahead-only reaches the tracker inside the re-planner: turn90's first cell starts with
+// its axis 55° below the plan's heading, the plan's first field behind it, and re-plans from
+// there keep the field behind the axis — followed there by default, swung round to the front
+// with the flag.
+TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
+  const auto run = [&](const std::string& flags, const std::string& name) {
+    const CliResult r = RunCli("track " + kExamples +
+                               "/scenarios/turn90.yaml --controller receding-horizon --cells 1 "
+                               "--no-plot --trajectory-every 10 " +
+                               flags + "--out " + Path(name));
+    EXPECT_EQ(r.status, 0) << r.output;
+    return Read(Path(name) + "/trajectories.csv");
+  };
+  EXPECT_NE(run("", "plans_side"), run("--field-ahead-only ", "ahead"));
+}
+
 // cells.csv: one row per cell, in order, with how it ended (the summary's counts) and what the
 // plant drew for it — against the model's own draws (DrawPlantCell) for the same seed.
 TEST_F(CliTrack, TheCellsFileSaysHowEachCellEndedAndWhatItWas) {

@@ -130,6 +130,33 @@ TEST(LudloffForces, PropulsionFollowsEquation6FromTheConstruction) {
   }
 }
 
+// The tracker aims at the mirror angle sign(φ) π − φ where its plan holds the field behind the
+// axis (tracking.hpp): the construction of Sec. 2.3 — its sites of action, forces and lever
+// arms, not the closed form, whose cos² the claim rests on — gives that angle the same torque,
+// and Eq. 6 from the construction the same propulsion.
+TEST(LudloffForces, TheMirrorAngleAcrossTheAxisTurnsAndPushesAlike) {
+  for (const CellParameters& p : ValidShapes()) {
+    for (double field : TestFields()) {
+      const double fn = (1.0 + p.beta * field) * p.f0n;
+      const auto propulsion = [&](double phi) {
+        const LudloffGeometry g = ConstructLudloffGeometry(p, -phi);
+        const bool outer = std::abs(p.half_length * std::cos(phi)) > p.boundary_offset;
+        return outer ? 2.0 * fn * std::abs(g.x_a) : fn * (2.0 * p.half_length - std::abs(g.w));
+      };
+      for (int i = 0; i < kGridPoints; i += 13) {
+        const double phi = GridAngle(i);
+        const double mirror = (phi > 0.0 ? kPi : -kPi) - phi;
+        const double tau = TorqueByConstruction(p, phi, field);
+        EXPECT_NEAR(TorqueByConstruction(p, mirror, field), tau,
+                    kConstructionRelTol * std::abs(tau))
+            << "phi=" << phi << " E=" << field;
+        EXPECT_NEAR(propulsion(mirror), propulsion(phi), 1e-12 * 2.0 * fn * p.half_length)
+            << "phi=" << phi << " E=" << field;
+      }
+    }
+  }
+}
+
 TEST(LudloffForces, PropulsionIsContinuousAtTheKink) {
   for (const CellParameters& p : ValidShapes()) {
     const LudloffForces forces(p);

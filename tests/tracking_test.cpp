@@ -433,6 +433,48 @@ TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
   }
 }
 
+// A plan that holds its field behind the axis (a constant field 146° off the start heading,
+// which turns the cell round toward it): on a quiet cell the tracker aims on the plan's side, at
+// the mirror angle (tracking.hpp), and its commands stay on the plan's field; aimed ahead
+// (follow_plans_field_side off) the field swings round through the axis, away from the plan's.
+TEST(TrackingController, AimsTheFieldOnTheSideOfTheAxisThePlanHoldsItsOn) {
+  const Scenario s = Example("straight",
+                             "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, "
+                             "start_error_um: 0, start_error_deg: 0, position_noise_um: 0, "
+                             "angle_noise_deg: 0}\n");
+  const double behind = kPi - 0.6;
+  const FieldVector field = 400.0 * FieldVector(std::cos(behind), std::sin(behind));
+  const model::FieldSchedule plan({{0.0, field}, {0.4, field}});
+  for (bool plans_side : {true, false}) {
+    TrackingController::Options o;
+    o.follow_plans_field_side = plans_side;
+    TrackingController tc(plan, o);
+    tc.Reset(ContextFor(s));
+    model::Plant plant(s, 1.0);
+    plant.Reset(model::DrawPlantCell(s, 1, 0));
+    double farthest = 0.0;  // from the plan's field over the first 0.2 s [V/m]
+    int ahead = 0;          // commands ahead of the true axis
+    for (int k = 0; k < 200; ++k) {
+      const FieldVector e = tc.Update(PlantMeasurement(plant));
+      farthest = std::max(farthest, (e - plan.FieldAt(plant.time())).norm());
+      const double b = plant.body_angle();
+      if (e.dot(FieldVector(std::cos(b), std::sin(b))) > 0.0) ++ahead;
+      plant.Step(e);
+    }
+    EXPECT_EQ(plant.clipped_ticks(), 0);
+    if (plans_side) {
+      // The plan's own model against the plant's (the full model of the same cell), the
+      // camera's 10 ms latency predicted over: the feedback's corrections, under 5 % of |E|
+      // (seen: 0.6 %).
+      EXPECT_LT(farthest, 0.05 * 400.0);
+      EXPECT_EQ(ahead, 0);
+    } else {
+      EXPECT_GT(farthest, 0.5 * 400.0) << "the field swings round to the front";
+      EXPECT_GT(ahead, 50);  // seen: 84 of the 200 ticks
+    }
+  }
+}
+
 TEST(ReferencePath, FollowsTheNominalModelAndItsGainsStabilizeTheErrorModel) {
   const Scenario s = Example("turn90");
   const model::FieldSchedule plan = TrackingPlan(s);

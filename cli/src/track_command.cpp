@@ -54,6 +54,7 @@ struct TrackFlags {
   bool no_return_to_missed = false;
   bool plan_with_lag = false;
   bool no_lag_aware_feedback = false;
+  bool field_ahead_only = false;
   bool replan_from_commanded_field = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
@@ -299,6 +300,7 @@ int RunTrack(const TrackFlags& o) {
   settings.return_to_missed = !o.no_return_to_missed;
   settings.plan_with_lag = o.plan_with_lag;
   settings.lag_aware_feedback = !o.no_lag_aware_feedback;
+  settings.follow_plans_field_side = !o.field_ahead_only;
   settings.replan_from_acting_field = !o.replan_from_commanded_field;
   if (o.lag_settling_ms) settings.lag_settling_time = 1e-3 * *o.lag_settling_ms;
   settings.torque_scale_sigma = o.torque_prior_sigma;
@@ -471,6 +473,9 @@ Command AddTrackCommand(CLI::App& parent) {
                   "tracking, receding-horizon: with a response lag, lead the command so the field "
                   "the cell acts on would reach the target in this time [ms] (default 50; 0: "
                   "command the target as it is)");
+  app->add_flag("--field-ahead-only", o->field_ahead_only,
+                "tracking, receding-horizon: aim the field ahead of the body axis even where the "
+                "plan holds its own behind it (the mirror angle, which turns the cell alike)");
   app->add_flag("--no-lag-aware-feedback", o->no_lag_aware_feedback,
                 "tracking, receding-horizon: with a response lag, design the LQR without it (the "
                 "lead alone)");

@@ -38,6 +38,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
   tracking.plan_with_lag = settings.plan_with_lag;
   tracking.lag_aware_feedback = settings.lag_aware_feedback;
+  tracking.follow_plans_field_side = settings.follow_plans_field_side;
   if (settings.torque_scale_sigma) {
     tracking.estimator.torque_scale_sigma = *settings.torque_scale_sigma;
   }

@@ -51,14 +51,6 @@ TrackingReserve ReplanningReserve() {
   return r;
 }
 
-bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
-                      const Eigen::Vector2d& to) noexcept {
-  for (const model::Obstacle& o : scenario.obstacles) {
-    if (model::SegmentDistance(from, to, o.centre) < o.radius) return true;
-  }
-  return false;
-}
-
 model::CellParameters ReplanningCell(const model::CellParameters& planning,
                                      const StateEstimate& estimate, double torque_margin) noexcept {
   return EstimatedCell(planning, estimate.speed_scale,

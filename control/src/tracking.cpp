@@ -113,6 +113,14 @@ bool StartNearerThanTurnRound(const model::Scenario& s) {
   return nearest < speed * turn_round;
 }
 
+bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
+                      const Eigen::Vector2d& to) noexcept {
+  for (const model::Obstacle& o : scenario.obstacles) {
+    if (model::SegmentDistance(from, to, o.centre) < o.radius) return true;
+  }
+  return false;
+}
+
 void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& start,
                           const model::FieldSchedule& schedule, double step, double extension,
                           const Weights& weights, const model::SwayPath* sway, double lag,
@@ -159,8 +167,10 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
     const double swayed = sway ? sway->SpiralAngle(t) : 0.0;
     const double sway_rate = sway ? sway->SpiralRate(t) : 0.0;
     const auto d = dynamics.Rates(x[2] + swayed, e);
-    samples_.push_back({t, x[0], x[1], x[2] + swayed, d[2] + sway_rate, std::hypot(d[0], d[1]),
-                        e.norm(), 0.0, 0.0, sway_rate});
+    const double b = x[2] + swayed, m = e.norm();
+    const double along = m > 0.0 ? (e.x() * std::cos(b) + e.y() * std::sin(b)) / m : 1.0;
+    samples_.push_back({t, x[0], x[1], b, d[2] + sway_rate, std::hypot(d[0], d[1]), m, 0.0, 0.0,
+                        sway_rate, 0.0, along});
   };
   double mean_axis = start.heading;  // φ at the plan's end
   const model::OverdampedDynamics::State x0(start.x, start.y, start.heading);
@@ -185,7 +195,7 @@ void ReferencePath::Build(const model::CellParameters& cell, const model::Pose& 
     const double sway_rate = sway ? sway->SpiralRate(t) : 0.0;
     samples_.push_back({t, last.x + v * dt * std::cos(mean_axis),
                         last.y + v * dt * std::sin(mean_axis), mean_axis + swayed, sway_rate, v,
-                        last.magnitude, 0.0, 0.0, sway_rate});
+                        last.magnitude, 0.0, 0.0, sway_rate, 0.0, last.field_along});
   }
   if (feedback_lag > 0.0) {
     LaggedRiccati(weights, feedback_lag);
@@ -528,6 +538,16 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     const double alpha = RelativeAngleForTorque(torque, magnitude);
     const double psi = est.body_angle - alpha;
     target = magnitude * FieldVector(std::cos(psi), std::sin(psi));
+    const std::size_t ahead_of = judge_->next();
+    if (options_.follow_plans_field_side && r.field_along < 0.0 &&
+        !(ahead_of < s.waypoints.size() &&
+          ObstacleInTheWay(s, est.position, s.waypoints[ahead_of].position))) {
+      // α and sign(α) π − α turn and push the cell alike (Eqs. 5, 6): where the plan holds its
+      // field behind the axis, so does the target — the mirror image of E* in the line across
+      // the axis — unless an obstacle stands on the straight way to the next waypoint.
+      const FieldVector axis(std::cos(est.body_angle), std::sin(est.body_angle));
+      target -= 2.0 * target.dot(axis) * axis;
+    }
 
     judge_->Add(m.time, model::Pose{est.position.x(), est.position.y(), est.body_angle});
     if (returning_ && judge_->next() != next) returning_ = false;

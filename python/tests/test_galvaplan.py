@@ -135,6 +135,16 @@ def test_track_passes_the_controllers_settings_on():
         galvaplan.track(obstacle, controller="tracking", cells=1, torque_scale_sigma=-1.0)
 
 
+def test_track_passes_the_field_side_on():
+    # turn90's first cell: its re-plans hold the field behind the axis, where the tracker follows
+    # them by default and swings the field round to the front with follow_plans_field_side off.
+    a = galvaplan.track(TURN90, controller="receding-horizon", cells=1, seed=1, threads=1)
+    b = galvaplan.track(TURN90, controller="receding-horizon", cells=1, seed=1, threads=1,
+                        follow_plans_field_side=False)
+    assert a["cells"] == b["cells"] == 1
+    assert a["completion_time_s"] != b["completion_time_s"]
+
+
 def test_calibrate_recovers_the_cell_from_simulated_tracks():
     # Tracks of the nominal cell simulated by galvaplan.simulate: zero field, then 4.1 V/cm or
     # 2 V/cm along -X (two magnitudes separate beta from f0n).

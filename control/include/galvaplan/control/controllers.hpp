@@ -37,6 +37,7 @@ struct ControllerSettings {
   bool return_to_missed = true;             ///< TrackingController::Options
   std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
   bool lag_aware_feedback = true;           ///< TrackingController::Options
+  bool follow_plans_field_side = true;      ///< TrackingController::Options
   /// TrackingController::Options and RecedingHorizonController::Options: the plan (and the
   /// re-plans) made through the plant's response lag.
   bool plan_with_lag = false;

@@ -90,11 +90,6 @@ optimal_control::ReplanningProblem::Options ReplanningOptions();
 /// AddSolveTimes) [s]: the midpoint of the bin that holds it; 0 when the histogram is empty.
 double SolveTimeQuantile(const std::vector<long>& histogram, double q);
 
-/// True when the segment from `from` to `to` passes within the radius of one of the scenario's
-/// obstacles (a leg that has to go round one). Allocation-free.
-bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
-                      const Eigen::Vector2d& to) noexcept;
-
 /// The cell a re-plan is made for: EstimatedCell(planning, k_v, k_τ − torque_margin σ_τ) of the
 /// estimate (its speed scale, and its torque scale lowered by that many of its standard
 /// deviations; EstimatedCell clamps the scales to [0.5, 2]).

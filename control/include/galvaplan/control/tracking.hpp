@@ -31,7 +31,17 @@
 // is estimated the planned φ̄' stands in for it). At the plan's magnitude m = m_i (clamped to
 // [E_min, E_max]) τ(α, m) is odd in the relative angle α = b − ψ and |τ| rises on [0, α*] to
 // its peak (Eq. 5), so α = −sign(τ*) τ⁻¹(|τ*|) by bisection on [0, α*] (α* when |τ*| is beyond
-// the peak), and the target field is E* = m (cos ψ, sin ψ), ψ = b − α.
+// the peak), and the target field is E* = m (cos ψ, sin ψ), ψ = b − α. Torque and propulsion
+// depend on α through sin α, cos² α and |cos α| alone (Eqs. 5, 6), so α and sign(α) π − α — E*
+// and its mirror image in the line across the axis, E* − 2 (E*·e_b) e_b — turn and push the cell
+// alike. A plan may hold its field behind the axis — a re-plan that starts from a field there,
+// often where the sway has turned the axis past it, keeps it there while that is faster than
+// swinging it round — and the target is then put on the plan's side too
+// (follow_plans_field_side): aimed ahead, the field would swing round through the axis while the
+// plan's stays behind it, and the cell would leave the plan. Not while an obstacle stands on the
+// straight way to the next waypoint (ObstacleInTheWay): there the target stays ahead, as a plan
+// that swings the field back ahead later would have it swung round through small magnitudes for
+// a few tenths of a second, on no plan, beside the obstacle.
 //
 // The limits by construction. The command moves from the last one toward E* by at most
 // max_rate·Δ (a straight line in the field plane) and is then projected onto |E| ≤ E_max, the
@@ -169,6 +179,11 @@ RelaxedPlan PlanWithRelaxedReserves(const model::Scenario& scenario, const Track
 /// field round (false without a rate limit).
 bool StartNearerThanTurnRound(const model::Scenario& scenario);
 
+/// True when the segment from `from` to `to` passes within the radius of one of the scenario's
+/// obstacles (a leg that has to go round one). Allocation-free.
+bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
+                      const Eigen::Vector2d& to) noexcept;
+
 /// A plan as the tracker follows it: samples of the nominal path, with their LQR gains.
 class ReferencePath {
  public:
@@ -181,6 +196,9 @@ class ReferencePath {
     double gain_y, gain_phi;  ///< K_i
     double sway_rate = 0.0;   ///< the plan's φ̄'(t_i) [rad/s] (0 when planned without sway)
     double gain_rate = 0.0;   ///< K_i's third entry, on the acting turn rate (feedback_lag > 0)
+    /// cos α of the plan's field from the body axis: < 0 when the plan holds it behind the axis
+    /// (the mirror side, π − α).
+    double field_along = 1.0;
   };
   struct Weights {
     double cross_track = 20e-6;  ///< ŷ [m]
@@ -244,6 +262,13 @@ class TrackingController final : public Controller {
     /// Cancel the sway with the estimator's φ̄' once its phase confidence reaches this (0: always).
     double sway_confidence = 0.5;
     bool cancel_sway = true;
+    /// Aim the field on the side of the body axis the plan holds its own on (see above): where
+    /// the plan's field lies behind the axis (Sample::field_along < 0), the target is the mirror
+    /// image of E*, at sign(α) π − α, which turns and pushes the cell alike — except while an
+    /// obstacle stands on the straight way to the next waypoint. false: always ahead, at α on
+    /// [−α*, α*]. Under the reference condition it takes the medians of turn90 and the U-turn
+    /// down by 5 % and turn90 through a 300 ms lag from 40 % to 60 % (docs/control.md).
+    bool follow_plans_field_side = true;
     /// With a free start, keep the field off until the first frame (see above); false: play
     /// the plan's field open loop until then.
     bool field_off_until_first_frame = false;
