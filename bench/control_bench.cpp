@@ -18,7 +18,8 @@
 // sway1.5): success, median, and the failures by kind.
 // BM_RandomChains/<controller>: the reference condition on 40 seeded random three-waypoint chains
 // (random_chains.hpp; receding-horizon-nominal-cell: the re-planner for the nominal cell on the
-// tracker's reserve, plan_with_estimated_cell off and a turn reserve of 0.25), 200 cells each
+// tracker's reserve, plan_with_estimated_cell off and a turn reserve of 0.25, its field aimed
+// ahead of the axis: follow_plans_field_side off), 200 cells each
 // (receding-horizon: 10 each), a deadline of 10× the chain's nominal plan, pooled: success,
 // ci_low, ci_high (Wilson 95 % over all cells), worst_chain (the lowest chain's success),
 // median_ratio (over chains, of each chain's median completion over its nominal plan),
@@ -286,7 +287,7 @@ const std::vector<Chain>& Chains() {
 
 void BM_RandomChains(benchmark::State& state, const std::string& label) {
   // "receding-horizon-nominal-cell": the re-planner planning for the nominal cell, on the
-  // tracker's reserve.
+  // tracker's reserve, its field aimed ahead of the axis.
   const bool nominal_cell = label == "receding-horizon-nominal-cell";
   const std::string controller = nominal_cell ? "receding-horizon" : label;
   const bool tracked = controller == "tracking" || controller == "receding-horizon";
@@ -310,6 +311,7 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
       control::ControllerSettings settings;
       settings.reserve = followed.reserve;
       settings.plan_with_estimated_cell = !nominal_cell;
+      settings.follow_plans_field_side = !nominal_cell;
       relaxed += tracked && followed.relaxed ? 1 : 0;
       const model::FieldSchedule* plan = controller == "point" ? nullptr
                                          : tracked             ? &followed.schedule
