@@ -17,7 +17,8 @@
 // over the first second — the check that "no plan" is the cell's doom, not the solver's:
 // no_plan (cells), escapes (of them, a schedule found that keeps ≥ 1 µm from the walls).
 // BM_AgainstOracle/<example>: the receding-horizon controller (as in control_bench's
-// BM_Reference, its plan made on TrackingScenario) on the first 100 of those cells, measured
+// BM_Reference, its plan made on TrackingScenario, its field aimed ahead of the axis:
+// follow_plans_field_side off) on the first 100 of those cells, measured
 // against the oracle cell by cell: savable (cells the oracle takes through), success_savable,
 // ci_low, ci_high (the controller's success among them, Wilson 95 %), saved_unplanned (cells the
 // controller takes through that the oracle found no plan for: the oracle's solver, not the cell,
@@ -208,8 +209,12 @@ void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
     o.cells = kControlled;
     o.seed = kSeed;
     o.on_cell = [&](const control::CellRecord& r) { controlled.push_back(r); };
-    control::RunClosedLoop(s, control::MakeControllerFactory("receding-horizon", s, &plan.schedule),
-                           o);
+    // Its field aimed ahead of the axis (follow_plans_field_side off): the comparison in
+    // docs/control.md was measured so.
+    control::ControllerSettings settings;
+    settings.follow_plans_field_side = false;
+    control::RunClosedLoop(
+        s, control::MakeControllerFactory("receding-horizon", s, &plan.schedule, settings), o);
   }
   long savable = 0, saved = 0, saved_unplanned = 0;
   std::vector<double> ratios;
