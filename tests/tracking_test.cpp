@@ -436,16 +436,18 @@ TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
 // A plan that holds its field behind the axis (a constant field 146° off the start heading,
 // which turns the cell round toward it): on a quiet cell the tracker aims on the plan's side, at
 // the mirror angle (tracking.hpp), and its commands stay on the plan's field; aimed ahead
-// (follow_plans_field_side off) the field swings round through the axis, away from the plan's.
+// (follow_plans_field_side off), or with an obstacle on the straight way to the waypoint (the
+// obstacle example's), the field swings round through the axis, away from the plan's.
 TEST(TrackingController, AimsTheFieldOnTheSideOfTheAxisThePlanHoldsItsOn) {
-  const Scenario s = Example("straight",
-                             "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, "
-                             "start_error_um: 0, start_error_deg: 0, position_noise_um: 0, "
-                             "angle_noise_deg: 0}\n");
+  const char* const kQuiet =
+      "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, start_error_um: 0, "
+      "start_error_deg: 0, position_noise_um: 0, angle_noise_deg: 0}\n";
   const double behind = kPi - 0.6;
   const FieldVector field = 400.0 * FieldVector(std::cos(behind), std::sin(behind));
   const model::FieldSchedule plan({{0.0, field}, {0.4, field}});
-  for (bool plans_side : {true, false}) {
+  for (const auto& [example, plans_side] :
+       {std::pair{"straight", true}, {"straight", false}, {"obstacle", true}}) {
+    const Scenario s = Example(example, kQuiet);
     TrackingController::Options o;
     o.follow_plans_field_side = plans_side;
     TrackingController tc(plan, o);
@@ -461,16 +463,16 @@ TEST(TrackingController, AimsTheFieldOnTheSideOfTheAxisThePlanHoldsItsOn) {
       if (e.dot(FieldVector(std::cos(b), std::sin(b))) > 0.0) ++ahead;
       plant.Step(e);
     }
-    EXPECT_EQ(plant.clipped_ticks(), 0);
-    if (plans_side) {
+    EXPECT_EQ(plant.clipped_ticks(), 0) << example;
+    if (plans_side && std::string(example) == "straight") {
       // The plan's own model against the plant's (the full model of the same cell), the
       // camera's 10 ms latency predicted over: the feedback's corrections, under 5 % of |E|
       // (seen: 0.6 %).
       EXPECT_LT(farthest, 0.05 * 400.0);
       EXPECT_EQ(ahead, 0);
     } else {
-      EXPECT_GT(farthest, 0.5 * 400.0) << "the field swings round to the front";
-      EXPECT_GT(ahead, 50);  // seen: 84 of the 200 ticks
+      EXPECT_GT(farthest, 0.5 * 400.0) << example << ": the field swings round to the front";
+      EXPECT_GT(ahead, 50) << example;  // seen: 84 of the 200 ticks on straight
     }
   }
 }

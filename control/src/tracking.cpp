@@ -538,10 +538,9 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
     const double alpha = RelativeAngleForTorque(torque, magnitude);
     const double psi = est.body_angle - alpha;
     target = magnitude * FieldVector(std::cos(psi), std::sin(psi));
-    const std::size_t ahead_of = judge_->next();
     if (options_.follow_plans_field_side && r.field_along < 0.0 &&
-        !(ahead_of < s.waypoints.size() &&
-          ObstacleInTheWay(s, est.position, s.waypoints[ahead_of].position))) {
+        !(next < s.waypoints.size() &&
+          ObstacleInTheWay(s, est.position, s.waypoints[next].position))) {
       // α and sign(α) π − α turn and push the cell alike (Eqs. 5, 6): where the plan holds its
       // field behind the axis, so does the target — the mirror image of E* in the line across
       // the axis — unless an obstacle stands on the straight way to the next waypoint.
