@@ -267,7 +267,8 @@ class TrackingController final : public Controller {
     /// image of E*, at sign(α) π − α, which turns and pushes the cell alike — except while an
     /// obstacle stands on the straight way to the next waypoint. false: always ahead, at α on
     /// [−α*, α*]. Under the reference condition it takes the medians of turn90 and the U-turn
-    /// down by 5 % and turn90 through a 300 ms lag from 40 % to 60 % (docs/control.md).
+    /// down by 5–6 % and takes turn90 through a 300 ms lag in 60 % of cells against 40 %
+    /// (docs/control.md).
     bool follow_plans_field_side = true;
     /// With a free start, keep the field off until the first frame (see above); false: play
     /// the plan's field open loop until then.
