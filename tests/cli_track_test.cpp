@@ -167,6 +167,31 @@ TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
   EXPECT_NE(run("", "plans_side"), run("--field-ahead-only ", "ahead"));
 }
 
+// straight's first cell, blind for its first 10 ms: the tracker's default is the plan's own
+// field, --blind-field route aims it along the route; another value is refused, naming the flag.
+TEST_F(CliTrack, TheBlindFieldFlagReachesTheController) {
+  const auto first_field = [&](const std::string& flags, const std::string& name) {
+    const CliResult r = RunCli("track " + kExamples +
+                               "/scenarios/straight.yaml --controller tracking --cells 1 "
+                               "--no-plot --trajectory-every 1000 " +
+                               flags + "--out " + Path(name));
+    EXPECT_EQ(r.status, 0) << r.output;
+    std::istringstream in(Read(Path(name) + "/trajectories.csv"));
+    std::string header, row;
+    std::getline(in, header);
+    std::getline(in, row);
+    return row.substr(row.find(',', row.find(',') + 1));  // from X_um on: the pose and field
+  };
+  EXPECT_EQ(first_field("", "default"), first_field("--blind-field plan ", "plan"));
+  EXPECT_NE(first_field("--blind-field route ", "route"), first_field("", "default"));
+  const CliResult bad = RunCli("track " + kExamples +
+                               "/scenarios/straight.yaml --controller tracking --cells 1 "
+                               "--blind-field ahead --out " +
+                               Path("bad"));
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--blind-field"), std::string::npos) << bad.output;
+}
+
 // cells.csv: one row per cell, in order, with how it ended (the summary's counts) and what the
 // plant drew for it — against the model's own draws (DrawPlantCell) for the same seed.
 TEST_F(CliTrack, TheCellsFileSaysHowEachCellEndedAndWhatItWas) {

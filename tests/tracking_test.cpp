@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -473,6 +474,90 @@ TEST(TrackingController, AimsTheFieldOnTheSideOfTheAxisThePlanHoldsItsOn) {
     } else {
       EXPECT_GT(farthest, 0.5 * 400.0) << example << ": the field swings round to the front";
       EXPECT_GT(ahead, 50) << example;  // seen: 84 of the 200 ticks on straight
+    }
+  }
+}
+
+// The blind start's test against the model itself: for each extreme start axis b within 90° of
+// the route, the turn rate the overdamped model gives under the field (OverdampedDynamics::Rates,
+// the torque of Eq. 5 over the drag) against the turn toward the route. Random headings, sway
+// extremes, chords and fields (seeded); cases within 1e-3 rad of a boundary (the field along
+// the axis, the route at 90° or straight ahead) are skipped, where either answer is right.
+TEST(FieldTurnsAStartAwayFromRoute, AgreesWithTheModelsTurnAtTheSwaysExtremes) {
+  const model::OverdampedDynamics dyn(Example("straight").cell);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-kPi, kPi), extreme(0.0, 1.2), mag(50.0, 500.0);
+  int checked = 0, away = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double heading = angle(rng), delta = extreme(rng), chord = angle(rng), psi = angle(rng);
+    const FieldVector field = mag(rng) * FieldVector(std::cos(psi), std::sin(psi));
+    bool expected = false, boundary = false;
+    for (const double b : {heading - delta, heading + delta}) {
+      const double need = model::WrapAngle(chord - b);
+      const double turn = dyn.Rates(b, field)[2];
+      if (std::abs(std::sin(psi - b)) < 1e-3 || std::abs(std::abs(need) - kPi / 2) < 1e-3 ||
+          std::abs(need) < 1e-3)
+        boundary = true;
+      if (std::abs(need) < kPi / 2 && need * turn < 0.0) expected = true;
+    }
+    if (boundary) continue;
+    ++checked;
+    away += expected;
+    EXPECT_EQ(FieldTurnsAStartAwayFromRoute(heading, delta, chord, field), expected)
+        << "heading " << heading << ", extreme " << delta << ", chord " << chord << ", psi " << psi;
+  }
+  EXPECT_GT(checked, 1900);
+  EXPECT_GT(away, 200);  // both answers are exercised
+  EXPECT_LT(away, checked - 200);
+  EXPECT_FALSE(FieldTurnsAStartAwayFromRoute(0.0, 1.0, 0.5, FieldVector::Zero()));
+  // The paper's sway: the axis up to arctan(ω V_Ȳ / V_X̄) = arctan 2 = 63.4° off the mean one.
+  EXPECT_NEAR(SwayExtremeAngle(model::SwayParameters{}), std::atan(2.0), 1e-15);
+  model::SwayParameters none;
+  none.spiral = false;
+  EXPECT_EQ(SwayExtremeAngle(none), 0.0);
+}
+
+// Before the first frame: on straight the re-planner's first plan opens with its field across
+// the axis (for speed, Eq. 6), which turns one of the sway's extreme start axes further off the
+// route; the blind field is then aimed along the route — from the start toward the waypoint
+// 1 mm ahead, within the plan's weave of it — at the plan's magnitude. On turn90 the plan's
+// first field already turns both extremes toward the route and is played as it is; with
+// blind_field_along_route off it always is.
+TEST(TrackingController, AimsTheBlindFieldAlongTheRouteWhereThePlansWouldTurnAStartAway) {
+  // Off for the tracker alone, on for the re-planner's tracker.
+  EXPECT_FALSE(TrackingController::Options{}.blind_field_along_route);
+  EXPECT_TRUE(ReplanningTrackerOptions().blind_field_along_route);
+  for (const auto& [example, along] :
+       {std::pair{"straight", true}, {"straight", false}, {"turn90", true}}) {
+    const Scenario s = Example(example);
+    const model::FieldSchedule plan = ReplanningPlan(s);
+    const ControlContext context = ContextFor(s);
+    ASSERT_TRUE(context.sway.has_value());
+    TrackingController::Options o;
+    o.blind_field_along_route = along;
+    TrackingController tc(plan, o);
+    tc.Reset(context);
+    model::Plant plant(s, 1.0);
+    plant.Reset(model::DrawPlantCell(s, 1, 0));
+    const FieldVector first = plan.FieldAt(0.0);
+    const FieldVector e = tc.Update(PlantMeasurement(plant));  // t = 0: no frame yet
+    const bool turns_away =
+        FieldTurnsAStartAwayFromRoute(s.start.heading, SwayExtremeAngle(*context.sway),
+                                      std::atan2(s.waypoints[0].position.y() - s.start.y,
+                                                 s.waypoints[0].position.x() - s.start.x),
+                                      first);
+    if (std::string(example) == "straight") {
+      EXPECT_TRUE(turns_away) << "the plan's field turns an extreme away from the waypoint";
+    } else {
+      EXPECT_FALSE(turns_away);
+    }
+    if (along && turns_away) {
+      EXPECT_NEAR(e.norm(), first.norm(), 1e-9 * first.norm());
+      // The route's chord: within the plan's weave (±110 µm at 0.4 mm) of the waypoint's bearing.
+      EXPECT_LT(std::abs(std::atan2(e.y(), e.x())), 0.15) << example;
+      EXPECT_GT((e - first).norm(), 0.5 * first.norm());
+    } else {
+      EXPECT_EQ(e, first) << example;
     }
   }
 }
@@ -997,6 +1082,9 @@ TEST(TrackingController, RejectsInvalidOptionsNamingThem) {
   TrackingController::Options o;
   o.max_approach_angle = 2.0;
   expect_named(o, "max_approach_angle");
+  o = {};
+  o.route_chord_length = 0.0;
+  expect_named(o, "route_chord_length");
   o = {};
   o.judge_margin_sigmas = std::numeric_limits<double>::quiet_NaN();
   expect_named(o, "judge_margin_sigmas");

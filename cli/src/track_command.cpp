@@ -55,6 +55,7 @@ struct TrackFlags {
   bool plan_with_lag = false;
   bool no_lag_aware_feedback = false;
   bool field_ahead_only = false;
+  std::string blind_field;  // empty: the controller's default
   bool replan_from_commanded_field = false;
   bool no_estimated_cell = false;
   bool no_other_side = false;
@@ -301,6 +302,7 @@ int RunTrack(const TrackFlags& o) {
   settings.plan_with_lag = o.plan_with_lag;
   settings.lag_aware_feedback = !o.no_lag_aware_feedback;
   settings.follow_plans_field_side = !o.field_ahead_only;
+  if (!o.blind_field.empty()) settings.blind_field_along_route = o.blind_field == "route";
   settings.replan_from_acting_field = !o.replan_from_commanded_field;
   if (o.lag_settling_ms) settings.lag_settling_time = 1e-3 * *o.lag_settling_ms;
   settings.torque_scale_sigma = o.torque_prior_sigma;
@@ -476,6 +478,12 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_flag("--field-ahead-only", o->field_ahead_only,
                 "tracking, receding-horizon: aim the field ahead of the body axis even where the "
                 "plan holds its own behind it (the mirror angle, which turns the cell alike)");
+  app->add_option("--blind-field", o->blind_field,
+                  "tracking, receding-horizon: the field before the first frame: plan (the plan's "
+                  "own) or route (along the route where the plan's would turn one of the sway's "
+                  "extreme start axes away from it); default: route for receding-horizon, plan for "
+                  "tracking")
+      ->check(CLI::IsMember({"plan", "route"}));
   app->add_flag("--no-lag-aware-feedback", o->no_lag_aware_feedback,
                 "tracking, receding-horizon: with a response lag, design the LQR without it (the "
                 "lead alone)");

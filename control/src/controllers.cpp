@@ -32,13 +32,17 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   if (name == "open-loop") {
     return [schedule] { return std::make_unique<OpenLoopController>(*schedule); };
   }
-  TrackingController::Options tracking;
+  TrackingController::Options tracking =
+      name == "tracking" ? TrackingController::Options{} : ReplanningTrackerOptions();
   tracking.judge_margin_sigmas = settings.judge_margin_sigmas;
   tracking.return_to_missed = settings.return_to_missed;
   if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
   tracking.plan_with_lag = settings.plan_with_lag;
   tracking.lag_aware_feedback = settings.lag_aware_feedback;
   tracking.follow_plans_field_side = settings.follow_plans_field_side;
+  if (settings.blind_field_along_route) {
+    tracking.blind_field_along_route = *settings.blind_field_along_route;
+  }
   if (settings.torque_scale_sigma) {
     tracking.estimator.torque_scale_sigma = *settings.torque_scale_sigma;
   }

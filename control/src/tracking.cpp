@@ -113,6 +113,23 @@ bool StartNearerThanTurnRound(const model::Scenario& s) {
   return nearest < speed * turn_round;
 }
 
+bool FieldTurnsAStartAwayFromRoute(double heading, double sway_extreme, double chord,
+                                   const Eigen::Vector2d& first_field) noexcept {
+  if (!(first_field.squaredNorm() > 0.0)) return false;
+  const double psi = std::atan2(first_field.y(), first_field.x());
+  for (const double b : {heading - sway_extreme, heading + sway_extreme}) {
+    const double need = model::WrapAngle(chord - b);         // the turn toward the route
+    if (std::abs(need) >= 0.5 * std::numbers::pi) continue;  // either way round will do
+    if (need * std::sin(psi - b) < 0.0) return true;
+  }
+  return false;
+}
+
+double SwayExtremeAngle(const model::SwayParameters& sway) noexcept {
+  if (!sway.spiral || !(sway.amplitude_x > 0.0)) return 0.0;
+  return std::atan(sway.angular_velocity * sway.amplitude_y / sway.amplitude_x);
+}
+
 bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
                       const Eigen::Vector2d& to) noexcept {
   for (const model::Obstacle& o : scenario.obstacles) {
@@ -285,6 +302,7 @@ void TrackingController::Options::Validate() const {
     fail("extension must be in [0, 60] s");
   }
   if (!PositiveFinite(search_window)) fail("search_window must be > 0");
+  if (!PositiveFinite(route_chord_length)) fail("route_chord_length must be > 0 m");
   if (!PositiveFinite(weights.cross_track) || !PositiveFinite(weights.heading) ||
       !PositiveFinite(weights.turn_rate)) {
     fail("weights must be > 0");
@@ -373,6 +391,26 @@ void TrackingController::Reset(const ControlContext& context) {
   free_start_ = !context.initial_field.has_value();
   field_off_ = options_.field_off_until_first_frame ||
                (options_.field_off_near_walls && StartNearerThanTurnRound(s));
+  // The blind field's direction: along the route's chord where the plan's first field would turn
+  // one of the sway's extreme start axes away from the route.
+  blind_along_route_ = false;
+  if (options_.blind_field_along_route && free_start_ && !field_off_) {
+    const std::vector<ReferencePath::Sample>& ref = reference_->samples();
+    const std::size_t last = std::max<std::size_t>(reference_->plan_samples(), 1) - 1;
+    const Eigen::Vector2d p0(ref[0].x, ref[0].y);
+    Eigen::Vector2d chord(std::cos(s.start.heading), std::sin(s.start.heading));
+    for (std::size_t j = 1; j <= last; ++j) {
+      const Eigen::Vector2d d = Eigen::Vector2d(ref[j].x, ref[j].y) - p0;
+      if (d.norm() >= options_.route_chord_length || j == last) {
+        if (d.squaredNorm() > 0.0) chord = d.normalized();
+        break;
+      }
+    }
+    route_direction_ = chord;
+    blind_along_route_ = FieldTurnsAStartAwayFromRoute(
+        s.start.heading, context.sway ? SwayExtremeAngle(*context.sway) : 0.0,
+        std::atan2(chord.y(), chord.x()), plan_.FieldAt(0.0));
+  }
   field_ = context.initial_field.value_or(FieldVector::Zero());
   acting_ = acting_at_tick_ = field_;  // the plant's: the cell acts on the field it starts with
   lag_decay_ = lag > 0.0 ? std::exp(-tick_ / lag) : 0.0;
@@ -463,6 +501,7 @@ FieldVector TrackingController::Update(const Measurement& m) noexcept {
       return field_;
     }
     target = plan_.FieldAt(m.time);
+    if (blind_along_route_) target = target.norm() * route_direction_;
   } else {
     // Progress: the nearest sample ahead within the window.
     const bool swapped = index_ == std::numeric_limits<std::size_t>::max();

@@ -145,6 +145,17 @@ def test_track_passes_the_field_side_on():
     assert a["completion_time_s"] != b["completion_time_s"]
 
 
+def test_track_passes_the_blind_field_on():
+    # straight's first cell, tracked: before the first frame the plan's own field by default,
+    # the field along the route with blind_field_along_route on.
+    straight = os.path.join(EXAMPLES, "straight.yaml")
+    a = galvaplan.track(straight, controller="tracking", cells=1, seed=1, threads=1)
+    b = galvaplan.track(straight, controller="tracking", cells=1, seed=1, threads=1,
+                        blind_field_along_route=True)
+    assert a["cells"] == b["cells"] == 1
+    assert a["completion_time_s"] != b["completion_time_s"]
+
+
 def test_calibrate_recovers_the_cell_from_simulated_tracks():
     # Tracks of the nominal cell simulated by galvaplan.simulate: zero field, then 4.1 V/cm or
     # 2 V/cm along -X (two magnitudes separate beta from f0n).

@@ -38,6 +38,9 @@ struct ControllerSettings {
   std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
   bool lag_aware_feedback = true;           ///< TrackingController::Options
   bool follow_plans_field_side = true;      ///< TrackingController::Options
+  /// TrackingController::Options; empty: the controller's default (the tracker off, the
+  /// receding-horizon controller's tracker on: ReplanningTrackerOptions).
+  std::optional<bool> blind_field_along_route;
   /// TrackingController::Options and RecedingHorizonController::Options: the plan (and the
   /// re-plans) made through the plant's response lag.
   bool plan_with_lag = false;

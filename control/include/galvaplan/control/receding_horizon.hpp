@@ -79,6 +79,12 @@ namespace galvaplan::control {
 /// the planned turn rate instead (turn_rate_reserve) is measured in "The turn-rate reserve".
 TrackingReserve ReplanningReserve();
 
+/// The tracker's options the receding-horizon controller uses by default: TrackingController's,
+/// with blind_field_along_route on. The first re-plan, at the first frame, starts from the blind
+/// field: one that turns the swaying start axis away from the route leaves it a turn round
+/// before it can make way (docs/control.md, "The blind start").
+TrackingController::Options ReplanningTrackerOptions();
+
 /// The re-planning problem's options the receding-horizon controller uses by default:
 /// ReplanningProblem's, with try_other_side on. Under the reference condition a re-plan that
 /// keeps its guess's side round the obstacle example's disc lost 14 of 200 cells to collisions,
@@ -144,7 +150,7 @@ class RecedingHorizonController final : public Controller {
     /// 199 of 200 reference cells pass against 192 at 0 (docs/control.md, "The torque margin
     /// near an obstacle"); a scenario without obstacles never uses it.
     double obstacle_torque_margin = 3.0;
-    TrackingController::Options tracking;
+    TrackingController::Options tracking = ReplanningTrackerOptions();
     /// Re-plans are made on TrackingScenario(scenario, reserve), like the first plan should be.
     TrackingReserve reserve = ReplanningReserve();
     /// The re-planning problem's options: ReplanningOptions() (the other side of an obstacle

@@ -78,7 +78,15 @@
 // plan's heading can be on the wrong side of it, where the rate limit takes ~0.3 s to swing it
 // across; the first command after the first frame, aimed at the axis the camera saw, is applied
 // whole (the plant's free start is the field's switching on). Otherwise, and with a start field,
-// the plan's field is played open loop until the first frame. Finished() turns true when the
+// the plan's field is played open loop until the first frame — but a free start's blind field
+// is aimed along the route (blind_field_along_route) when the plan's would turn one of the
+// sway's extreme start axes, b± = φ0 ± arctan(ω V_Ȳ / V_X̄), away from it: the Ludloff torque
+// turns the axis toward the field's side, sign τ = sign sin(ψ − b) (Eq. 5), and a start whose
+// axis is within 90° of the route's chord χ — the direction from the start to the plan's
+// position route_chord_length along it, or its end — must turn toward χ, the way
+// sign(χ − b). A field along χ turns every such start that way; the plan's first field, made
+// for an axis at φ0, turns the sway's extremes one way, right for one of them on a straight
+// route (where it lies across the axis, for speed, Eq. 6). Finished() turns true when the
 // progress index has reached the plan's end and the estimated centre has passed every
 // waypoint in order (the controller's own judge, on the estimate; judge_margin_sigmas can shrink
 // its discs by a multiple of the camera's position σ, since the plant judges the true centre),
@@ -184,6 +192,18 @@ bool StartNearerThanTurnRound(const model::Scenario& scenario);
 bool ObstacleInTheWay(const model::Scenario& scenario, const Eigen::Vector2d& from,
                       const Eigen::Vector2d& to) noexcept;
 
+/// The blind start's test (TrackingController::Options::blind_field_along_route): true when the
+/// field `first_field` [V/m] turns one of the start axes heading ± sway_extreme [rad] that lie
+/// within 90° of the route's direction `chord` [rad] away from it (the torque's sign is
+/// sign sin(ψ − b), Eq. 5, and such an axis b must turn the way sign(χ − b)). A zero field turns
+/// nothing away.
+bool FieldTurnsAStartAwayFromRoute(double heading, double sway_extreme, double chord,
+                                   const Eigen::Vector2d& first_field) noexcept;
+
+/// The largest angle of the swaying axis off the mean one, arctan(ω V_Ȳ / V_X̄) (0 without the
+/// spiral).
+double SwayExtremeAngle(const model::SwayParameters& sway) noexcept;
+
 /// A plan as the tracker follows it: samples of the nominal path, with their LQR gains.
 class ReferencePath {
  public:
@@ -279,6 +299,17 @@ class TrackingController final : public Controller {
     /// blind first field on the wrong side of the axis cannot be swung across before the cell
     /// is there.
     bool field_off_near_walls = true;
+    /// With a free start and the field on before the first frame, aim it along the route's
+    /// chord (at the plan's magnitude) where the plan's first field would turn one of the
+    /// sway's extreme start axes away from the route (see above); false (the default): the
+    /// plan's field. The receding-horizon controller turns it on for its tracker
+    /// (ReplanningTrackerOptions: its first re-plan starts from the blind field); the tracker
+    /// alone, which follows the plan the field was made for, keeps 3–6 cells more of 200 with
+    /// the plan's field on straight, the obstacle and the wall (docs/control.md).
+    bool blind_field_along_route = false;
+    /// The chord's length: from the start to the plan's position this far from it, or to the
+    /// plan's end when it never gets so far [m].
+    double route_chord_length = 1e-3;
     /// The controller's own judge (Finished, next_waypoint) sees a waypoint reached only when
     /// the estimated centre is this many camera position sigmas (ControlContext::position_noise)
     /// inside its disc (the radius shrunk by at most half): the plant judges the true centre,
@@ -383,7 +414,9 @@ class TrackingController final : public Controller {
   double lag_lead_ = 1.0;                             // 1 / (1 − e^(−T/τ)) (1: no lead)
   double feedback_lag_ = 0.0;  // τ_m of the lag-aware LQR (0: the lag-free one)
   bool free_start_ = true, first_ = true;
-  bool field_off_ = false;  // the field off until the first frame (the options, the start)
+  bool field_off_ = false;          // the field off until the first frame (the options, the start)
+  bool blind_along_route_ = false;  // the blind field along the route (blind_field_along_route)
+  FieldVector route_direction_ = FieldVector::UnitX();  // the route's chord, a unit vector
   std::size_t index_ = 0;
   double tracking_error_ = 0.0;
   bool returning_ = false;        // steering back to a missed waypoint
