@@ -82,8 +82,8 @@
 // is aimed along the route (blind_field_along_route) when the plan's would turn one of the
 // sway's extreme start axes, b± = φ0 ± arctan(ω V_Ȳ / V_X̄), away from it: the Ludloff torque
 // turns the axis toward the field's side, sign τ = sign sin(ψ − b) (Eq. 5), and a start whose
-// axis is within 90° of the route's chord χ — the direction from the start to the plan's
-// position route_chord_length along it, or its end — must turn toward χ, the way
+// axis is within 90° of the route's chord χ — the direction from the start to the plan's first
+// position route_chord_length from it, or to its end — must turn toward χ, the way
 // sign(χ − b). A field along χ turns every such start that way; the plan's first field, made
 // for an axis at φ0, turns the sway's extremes one way, right for one of them on a straight
 // route (where it lies across the axis, for speed, Eq. 6). Finished() turns true when the
