@@ -135,25 +135,27 @@ def test_track_passes_the_controllers_settings_on():
         galvaplan.track(obstacle, controller="tracking", cells=1, torque_scale_sigma=-1.0)
 
 
+def _one_cell_differs(scenario, controller, **setting):
+    # The first cell run with the controller's defaults and with the setting: both run one cell,
+    # and the setting changes when it ends.
+    a = galvaplan.track(scenario, controller=controller, cells=1, seed=1, threads=1)
+    b = galvaplan.track(scenario, controller=controller, cells=1, seed=1, threads=1,
+                        **setting)
+    assert a["cells"] == b["cells"] == 1
+    assert a["completion_time_s"] != b["completion_time_s"]
+
+
 def test_track_passes_the_field_side_on():
     # turn90's first cell: its re-plans hold the field behind the axis, where the tracker follows
     # them by default and swings the field round to the front with follow_plans_field_side off.
-    a = galvaplan.track(TURN90, controller="receding-horizon", cells=1, seed=1, threads=1)
-    b = galvaplan.track(TURN90, controller="receding-horizon", cells=1, seed=1, threads=1,
-                        follow_plans_field_side=False)
-    assert a["cells"] == b["cells"] == 1
-    assert a["completion_time_s"] != b["completion_time_s"]
+    _one_cell_differs(TURN90, "receding-horizon", follow_plans_field_side=False)
 
 
 def test_track_passes_the_blind_field_on():
     # straight's first cell, tracked: before the first frame the plan's own field by default,
     # the field along the route with blind_field_along_route on.
-    straight = os.path.join(EXAMPLES, "straight.yaml")
-    a = galvaplan.track(straight, controller="tracking", cells=1, seed=1, threads=1)
-    b = galvaplan.track(straight, controller="tracking", cells=1, seed=1, threads=1,
-                        blind_field_along_route=True)
-    assert a["cells"] == b["cells"] == 1
-    assert a["completion_time_s"] != b["completion_time_s"]
+    _one_cell_differs(os.path.join(EXAMPLES, "straight.yaml"), "tracking",
+                      blind_field_along_route=True)
 
 
 def test_calibrate_recovers_the_cell_from_simulated_tracks():
