@@ -521,8 +521,8 @@ TEST(FieldTurnsAStartAwayFromRoute, AgreesWithTheModelsTurnAtTheSwaysExtremes) {
 // the axis (for speed, Eq. 6), which turns one of the sway's extreme start axes further off the
 // route; the blind field is then aimed along the route — from the start toward the waypoint
 // 1 mm ahead, within the plan's weave of it — at the plan's magnitude. On turn90 the plan's
-// first field already turns both extremes toward the route and is played as it is; with
-// blind_field_along_route off it always is.
+// first field turns the extreme that must turn (+63°) toward the route (the other lies more
+// than 90° from it) and is played as it is; with blind_field_along_route off it always is.
 TEST(TrackingController, AimsTheBlindFieldAlongTheRouteWhereThePlansWouldTurnAStartAway) {
   // Off for the tracker alone, on for the re-planner's tracker.
   EXPECT_FALSE(TrackingController::Options{}.blind_field_along_route);

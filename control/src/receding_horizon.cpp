@@ -39,8 +39,8 @@ TrackingController::Options ReplanningTrackerOptions() {
   TrackingController::Options o;
   // Measured when chosen (seed 1, the reference condition, 200 cells): straight 99.5 % in 1.39×
   // the nominal plan → 99.0 % in 1.16×, the obstacle 99.5 % → 100 % in 1.12×, the wall 89.0 %
-  // → 87.5 % in 1.25×; turn90's and the U-turn's plans already turn both extremes toward the
-  // route (docs/control.md, "The blind start").
+  // → 87.5 % in 1.25×, the zigzag 96.5 % → 97.5 %; turn90's and the U-turn's first fields turn
+  // no extreme away from the route and are kept (docs/control.md, "The blind start").
   o.blind_field_along_route = true;
   return o;
 }
