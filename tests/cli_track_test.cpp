@@ -40,6 +40,16 @@ class CliTrack : public ::testing::Test {
     s << in.rdbuf();
     return s.str();
   }
+  // trajectories.csv of the first cell of `example` under `controller` with `flags` (each
+  // followed by a space), every 10th tick, written into DIR `name`.
+  std::string OneCellTrajectory(const std::string& example, const std::string& controller,
+                                const std::string& flags, const std::string& name) {
+    const CliResult r =
+        RunCli("track " + kExamples + "/scenarios/" + example + ".yaml --controller " + controller +
+               " --cells 1 --no-plot --trajectory-every 10 " + flags + "--out " + Path(name));
+    EXPECT_EQ(r.status, 0) << r.output;
+    return Read(Path(name) + "/trajectories.csv");
+  }
   fs::path root_;
 };
 
@@ -157,14 +167,22 @@ TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
 // with the flag.
 TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
   const auto run = [&](const std::string& flags, const std::string& name) {
-    const CliResult r = RunCli("track " + kExamples +
-                               "/scenarios/turn90.yaml --controller receding-horizon --cells 1 "
-                               "--no-plot --trajectory-every 10 " +
-                               flags + "--out " + Path(name));
-    EXPECT_EQ(r.status, 0) << r.output;
-    return Read(Path(name) + "/trajectories.csv");
+    return OneCellTrajectory("turn90", "receding-horizon", flags, name);
   };
-  EXPECT_NE(run("", "plans_side"), run("--field-ahead-only ", "ahead"));
+  // Compared, not printed: the files are some hundred rows.
+  EXPECT_FALSE(run("", "plans_side") == run("--field-ahead-only ", "ahead"));
+}
+
+// The judge's margin reaches the tracker inside the re-planner, whose default is 3 σ: the
+// zigzag's first cell with the default writes what it writes with --judge-margin-sigmas 3, and
+// with 0 its judge passes a waypoint sooner and the rest of the run differs.
+TEST_F(CliTrack, TheJudgeMarginFlagReachesTheController) {
+  const auto run = [&](const std::string& flags, const std::string& name) {
+    return OneCellTrajectory("zigzag5", "receding-horizon", flags, name);
+  };
+  const std::string by_default = run("", "default");
+  EXPECT_TRUE(by_default == run("--judge-margin-sigmas 3 ", "three"));
+  EXPECT_FALSE(by_default == run("--judge-margin-sigmas 0 ", "none"));
 }
 
 // straight's first cell, blind for its first 10 ms: the tracker's default is the plan's own

@@ -926,6 +926,9 @@ TEST(TrackingController, ItsJudgePassesAWaypointOnlyWithTheEstimatesErrorInHand)
   EXPECT_FALSE(passed(34e-6, 3.0)) << "34 um: outside the judged 28 um disc";
   EXPECT_TRUE(passed(20e-6, 3.0)) << "20 um: inside it";
   EXPECT_TRUE(passed(34e-6, 0.0)) << "without the margin the true 40 um disc";
+  // The defaults: no margin for the tracker alone, 3 σ for the re-planner's tracker.
+  EXPECT_EQ(TrackingController::Options{}.judge_margin_sigmas, 0.0);
+  EXPECT_EQ(ReplanningTrackerOptions().judge_margin_sigmas, 3.0);
 }
 
 // The blind start's rule: a wall nearer the start than the cell swims at E_max while the rate

@@ -46,7 +46,7 @@ struct TrackFlags {
   int threads = 0;
   int trajectory_every = 1;
   double replan_period_ms = 100.0;
-  double judge_margin_sigmas = 0.0;
+  std::optional<double> judge_margin_sigmas;                // empty: the controller's default
   std::optional<double> torque_margin, torque_prior_sigma;  // empty: the controllers' defaults
   std::optional<double> obstacle_torque_margin;
   std::optional<double> lag_settling_ms;  // empty: the tracker's default
@@ -190,8 +190,9 @@ int RunTrack(const TrackFlags& o) {
         o.replan_period_ms <= 60000.0)) {
     throw UsageError("--replan-period-ms must be in [1, 60000]");
   }
-  if (!(std::isfinite(o.judge_margin_sigmas) && o.judge_margin_sigmas >= 0.0 &&
-        o.judge_margin_sigmas <= 100.0)) {
+  if (o.judge_margin_sigmas &&
+      !(std::isfinite(*o.judge_margin_sigmas) && *o.judge_margin_sigmas >= 0.0 &&
+        *o.judge_margin_sigmas <= 100.0)) {
     throw UsageError("--judge-margin-sigmas must be in [0, 100]");
   }
   if (o.lag_settling_ms && !(std::isfinite(*o.lag_settling_ms) && *o.lag_settling_ms >= 0.0 &&
@@ -456,8 +457,8 @@ Command AddTrackCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--judge-margin-sigmas", o->judge_margin_sigmas,
                   "tracking, receding-horizon: the controller's own judge passes a waypoint only "
-                  "this many camera position sigmas inside its disc")
-      ->capture_default_str();
+                  "this many camera position sigmas inside its disc (default 0 for tracking, 3 "
+                  "for receding-horizon)");
   app->add_option("--torque-margin", o->torque_margin,
                   "receding-horizon: plan each re-plan for a cell this many standard deviations "
                   "of the torque-scale estimate weaker than estimated (default 0)");

@@ -34,7 +34,7 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   }
   TrackingController::Options tracking =
       name == "tracking" ? TrackingController::Options{} : ReplanningTrackerOptions();
-  tracking.judge_margin_sigmas = settings.judge_margin_sigmas;
+  if (settings.judge_margin_sigmas) tracking.judge_margin_sigmas = *settings.judge_margin_sigmas;
   tracking.return_to_missed = settings.return_to_missed;
   if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
   tracking.plan_with_lag = settings.plan_with_lag;

@@ -61,7 +61,7 @@ def simulate(scenario, schedule, model="full", rate_hz=1000.0, duration_s=0.0):
 def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=None,
           replan_period_ms=100.0, *, torque_margin=None, obstacle_torque_margin=None,
           try_other_side=True, plan_with_sway=True, plan_with_estimated_cell=True,
-          return_to_missed=True, judge_margin_sigmas=0.0, torque_scale_sigma=None,
+          return_to_missed=True, judge_margin_sigmas=None, torque_scale_sigma=None,
           warm_start_capture_um=0.0, lag_settling_ms=None, lag_aware_feedback=True,
           replan_from_acting_field=True, plan_with_lag=False, follow_plans_field_side=True,
           blind_field_along_route=None):
@@ -75,7 +75,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
     None: the controller's default): torque_margin and obstacle_torque_margin (receding-horizon,
     in standard deviations of the torque-scale estimate; defaults 0 and 3), try_other_side,
     plan_with_sway and plan_with_estimated_cell (receding-horizon), return_to_missed,
-    judge_margin_sigmas and torque_scale_sigma (the estimator's prior, default 0.1; tracking and
+    judge_margin_sigmas (in camera position sigmas; default 0 for tracking, 3 for
+    receding-horizon) and torque_scale_sigma (the estimator's prior, default 0.1; tracking and
     receding-horizon), warm_start_capture_um (receding-horizon: how far past a waypoint's disc a
     replayed previous plan may pass and still seed a re-plan, default 0); through the plant's
     response lag, lag_settling_ms (the lead, default 50), lag_aware_feedback (the LQR designed

@@ -190,7 +190,7 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                double replan_period_ms, std::optional<double> torque_margin,
                std::optional<double> obstacle_torque_margin, bool try_other_side,
                bool plan_with_sway, bool plan_with_estimated_cell, bool return_to_missed,
-               double judge_margin_sigmas, std::optional<double> torque_scale_sigma,
+               std::optional<double> judge_margin_sigmas, std::optional<double> torque_scale_sigma,
                double warm_start_capture_um, std::optional<double> lag_settling_ms,
                bool lag_aware_feedback, bool replan_from_acting_field, bool plan_with_lag,
                bool follow_plans_field_side, std::optional<bool> blind_field_along_route) {
@@ -435,7 +435,7 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("torque_margin") = py::none(), py::arg("obstacle_torque_margin") = py::none(),
         py::arg("try_other_side") = true, py::arg("plan_with_sway") = true,
         py::arg("plan_with_estimated_cell") = true, py::arg("return_to_missed") = true,
-        py::arg("judge_margin_sigmas") = 0.0, py::arg("torque_scale_sigma") = py::none(),
+        py::arg("judge_margin_sigmas") = py::none(), py::arg("torque_scale_sigma") = py::none(),
         py::arg("warm_start_capture_um") = 0.0, py::arg("lag_settling_ms") = py::none(),
         py::arg("lag_aware_feedback") = true, py::arg("replan_from_acting_field") = true,
         py::arg("plan_with_lag") = false, py::arg("follow_plans_field_side") = true,

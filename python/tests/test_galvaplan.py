@@ -151,6 +151,13 @@ def test_track_passes_the_field_side_on():
     _one_cell_differs(TURN90, "receding-horizon", follow_plans_field_side=False)
 
 
+def test_track_passes_the_judge_margin_on():
+    # The zigzag's first cell under the re-planner, whose judge wants the estimate 3 camera sigmas
+    # inside a waypoint's disc by default: with no margin it passes a waypoint sooner.
+    _one_cell_differs(os.path.join(EXAMPLES, "zigzag5.yaml"), "receding-horizon",
+                      judge_margin_sigmas=0.0)
+
+
 def test_track_passes_the_blind_field_on():
     # straight's first cell, tracked: before the first frame the plan's own field by default,
     # the field along the route with blind_field_along_route on.

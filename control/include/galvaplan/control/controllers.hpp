@@ -32,8 +32,10 @@ struct ControllerSettings {
   std::optional<double> torque_margin;           ///< RecedingHorizonController::Options [σ]
   std::optional<double> obstacle_torque_margin;  ///< RecedingHorizonController::Options [σ]
   bool try_other_side = true;                    ///< RecedingHorizonController::Options::replanning
-  double warm_start_capture = 0.0;          ///< RecedingHorizonController::Options::replanning [m]
-  double judge_margin_sigmas = 0.0;         ///< TrackingController::Options
+  double warm_start_capture = 0.0;  ///< RecedingHorizonController::Options::replanning [m]
+  /// TrackingController::Options; empty: the controller's default (0 for the tracker, 3 for the
+  /// receding-horizon controller's tracker: ReplanningTrackerOptions).
+  std::optional<double> judge_margin_sigmas;
   bool return_to_missed = true;             ///< TrackingController::Options
   std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
   bool lag_aware_feedback = true;           ///< TrackingController::Options
