@@ -19,8 +19,8 @@
 // BM_RandomChains/<controller>: the reference condition on 40 seeded random three-waypoint chains
 // (random_chains.hpp; receding-horizon-nominal-cell: the re-planner for the nominal cell on the
 // tracker's reserve, plan_with_estimated_cell off and a turn reserve of 0.25, its field aimed
-// ahead of the axis and its blind field the plan's: follow_plans_field_side and
-// blind_field_along_route off), 200 cells each
+// ahead of the axis, its blind field the plan's and its judge on the discs' rims:
+// follow_plans_field_side and blind_field_along_route off, judge_margin_sigmas 0), 200 cells each
 // (receding-horizon: 10 each), a deadline of 10× the chain's nominal plan, pooled: success,
 // ci_low, ci_high (Wilson 95 % over all cells), worst_chain (the lowest chain's success),
 // median_ratio (over chains, of each chain's median completion over its nominal plan),
@@ -312,8 +312,11 @@ void BM_RandomChains(benchmark::State& state, const std::string& label) {
       control::ControllerSettings settings;
       settings.reserve = followed.reserve;
       settings.plan_with_estimated_cell = !nominal_cell;
-      settings.follow_plans_field_side = !nominal_cell;
-      if (nominal_cell) settings.blind_field_along_route = false;
+      if (nominal_cell) {
+        settings.follow_plans_field_side = false;
+        settings.blind_field_along_route = false;
+        settings.judge_margin_sigmas = 0.0;
+      }
       relaxed += tracked && followed.relaxed ? 1 : 0;
       const model::FieldSchedule* plan = controller == "point" ? nullptr
                                          : tracked             ? &followed.schedule

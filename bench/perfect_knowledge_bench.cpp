@@ -17,9 +17,9 @@
 // over the first second — the check that "no plan" is the cell's doom, not the solver's:
 // no_plan (cells), escapes (of them, a schedule found that keeps ≥ 1 µm from the walls).
 // BM_AgainstOracle/<example>: the receding-horizon controller (as in control_bench's
-// BM_Reference, its plan made on TrackingScenario, its field aimed ahead of the axis and its
-// blind field the plan's: follow_plans_field_side and blind_field_along_route off) on the first
-// 100 of those cells, measured
+// BM_Reference, its plan made on TrackingScenario, its field aimed ahead of the axis, its
+// blind field the plan's and its judge on the discs' rims: follow_plans_field_side and
+// blind_field_along_route off, judge_margin_sigmas 0) on the first 100 of those cells, measured
 // against the oracle cell by cell: savable (cells the oracle takes through), success_savable,
 // ci_low, ci_high (the controller's success among them, Wilson 95 %), saved_unplanned (cells the
 // controller takes through that the oracle found no plan for: the oracle's solver, not the cell,
@@ -210,11 +210,13 @@ void BM_AgainstOracle(benchmark::State& state, const std::string& example) {
     o.cells = kControlled;
     o.seed = kSeed;
     o.on_cell = [&](const control::CellRecord& r) { controlled.push_back(r); };
-    // Its field aimed ahead of the axis and its blind field the plan's (follow_plans_field_side
-    // and blind_field_along_route off): the comparison in docs/control.md was measured so.
+    // Its field aimed ahead of the axis, its blind field the plan's and its judge on the discs'
+    // rims (follow_plans_field_side and blind_field_along_route off, judge_margin_sigmas 0):
+    // the comparison in docs/control.md was measured so.
     control::ControllerSettings settings;
     settings.follow_plans_field_side = false;
     settings.blind_field_along_route = false;
+    settings.judge_margin_sigmas = 0.0;
     control::RunClosedLoop(
         s, control::MakeControllerFactory("receding-horizon", s, &plan.schedule, settings), o);
   }

@@ -161,16 +161,33 @@ TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
             deferred(run("receding-horizon", "--trajectory-every 0 ", "from_acting")));
 }
 
-// --field-ahead-only reaches the tracker inside the re-planner: turn90's first cell starts with
-// its axis 55° below the plan's heading, the plan's first field behind it, and re-plans from
-// there keep the field behind the axis — followed there by default, swung round to the front
-// with the flag.
+// --field-side reaches both trackers. Inside the re-planner: turn90's first cell starts with its
+// axis 55° below the plan's heading, the plan's first field behind it, and re-plans from there
+// keep the field behind the axis — followed there by default, swung round to the front with
+// `ahead` (or --field-ahead-only). The tracker alone aims ahead by default, and the U-turn's
+// first cell runs otherwise on the plan's side. The two flags contradicting is an error.
 TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
-  const auto run = [&](const std::string& flags, const std::string& name) {
-    return OneCellTrajectory("turn90", "receding-horizon", flags, name);
+  const auto run = [&](const std::string& example, const std::string& controller,
+                       const std::string& flags, const std::string& name) {
+    return OneCellTrajectory(example, controller, flags, name);
   };
   // Compared, not printed: the files are some hundred rows.
-  EXPECT_FALSE(run("", "plans_side") == run("--field-ahead-only ", "ahead"));
+  const std::string replanned = run("turn90", "receding-horizon", "", "rh_default");
+  EXPECT_TRUE(replanned == run("turn90", "receding-horizon", "--field-side plan ", "rh_plan"));
+  const std::string ahead = run("turn90", "receding-horizon", "--field-ahead-only ", "rh_ahead");
+  EXPECT_FALSE(replanned == ahead);
+  EXPECT_TRUE(ahead == run("turn90", "receding-horizon", "--field-side ahead ", "rh_ahead2"));
+  const std::string tracked = run("uturn", "tracking", "", "tr_default");
+  EXPECT_TRUE(tracked == run("uturn", "tracking", "--field-side ahead ", "tr_ahead"));
+  EXPECT_FALSE(tracked == run("uturn", "tracking", "--field-side plan ", "tr_plan"));
+  for (const std::string flags : {"--field-side behind", "--field-side plan --field-ahead-only"}) {
+    const CliResult bad =
+        RunCli("track " + kExamples + "/scenarios/uturn.yaml --controller tracking --cells 1 " +
+               flags + " --out " + Path("bad"));
+    EXPECT_EQ(bad.status, 2) << flags;
+    EXPECT_NE(bad.output.find("--field-side"), std::string::npos) << bad.output;
+    EXPECT_FALSE(fs::exists(Path("bad") + "/summary.json")) << flags;
+  }
 }
 
 // The judge's margin reaches the tracker inside the re-planner, whose default is 3 σ: the

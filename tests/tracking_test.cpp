@@ -440,6 +440,9 @@ TEST(TrackingController, InvertsTheTorqueUpToItsPeak) {
 // (follow_plans_field_side off), or with an obstacle on the straight way to the waypoint (the
 // obstacle example's), the field swings round through the axis, away from the plan's.
 TEST(TrackingController, AimsTheFieldOnTheSideOfTheAxisThePlanHoldsItsOn) {
+  // Off for the tracker alone, on for the re-planner's tracker.
+  EXPECT_FALSE(TrackingController::Options{}.follow_plans_field_side);
+  EXPECT_TRUE(ReplanningTrackerOptions().follow_plans_field_side);
   const char* const kQuiet =
       "plant: {sway: none, noise_magnitude: 0, mismatch_fraction: 0, start_error_um: 0, "
       "start_error_deg: 0, position_noise_um: 0, angle_noise_deg: 0}\n";

@@ -55,6 +55,7 @@ struct TrackFlags {
   bool plan_with_lag = false;
   bool no_lag_aware_feedback = false;
   bool field_ahead_only = false;
+  std::string field_side;   // empty: the controller's default
   std::string blind_field;  // empty: the controller's default
   bool replan_from_commanded_field = false;
   bool no_estimated_cell = false;
@@ -302,7 +303,14 @@ int RunTrack(const TrackFlags& o) {
   settings.return_to_missed = !o.no_return_to_missed;
   settings.plan_with_lag = o.plan_with_lag;
   settings.lag_aware_feedback = !o.no_lag_aware_feedback;
-  settings.follow_plans_field_side = !o.field_ahead_only;
+  if (o.field_ahead_only && o.field_side == "plan") {
+    throw UsageError("--field-ahead-only contradicts --field-side plan");
+  }
+  if (o.field_ahead_only) {
+    settings.follow_plans_field_side = false;
+  } else if (!o.field_side.empty()) {
+    settings.follow_plans_field_side = o.field_side == "plan";
+  }
   if (!o.blind_field.empty()) settings.blind_field_along_route = o.blind_field == "route";
   settings.replan_from_acting_field = !o.replan_from_commanded_field;
   if (o.lag_settling_ms) settings.lag_settling_time = 1e-3 * *o.lag_settling_ms;
@@ -476,9 +484,13 @@ Command AddTrackCommand(CLI::App& parent) {
                   "tracking, receding-horizon: with a response lag, lead the command so the field "
                   "the cell acts on would reach the target in this time [ms] (default 50; 0: "
                   "command the target as it is)");
-  app->add_flag("--field-ahead-only", o->field_ahead_only,
-                "tracking, receding-horizon: aim the field ahead of the body axis even where the "
-                "plan holds its own behind it (the mirror angle, which turns the cell alike)");
+  app->add_option("--field-side", o->field_side,
+                  "tracking, receding-horizon: where the plan holds its field behind the body "
+                  "axis, aim the tracker's there too (plan: the mirror angle, which turns the cell "
+                  "alike) or ahead of the axis (ahead); default: plan for receding-horizon, ahead "
+                  "for tracking")
+      ->check(CLI::IsMember({"plan", "ahead"}));
+  app->add_flag("--field-ahead-only", o->field_ahead_only, "the same as --field-side ahead");
   app->add_option("--blind-field", o->blind_field,
                   "tracking, receding-horizon: the field before the first frame: plan (the plan's "
                   "own) or route (along the route where the plan's would turn one of the sway's "

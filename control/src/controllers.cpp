@@ -39,7 +39,9 @@ ControllerFactory MakeControllerFactory(const std::string& name, const model::Sc
   if (settings.lag_settling_time) tracking.lag_settling_time = *settings.lag_settling_time;
   tracking.plan_with_lag = settings.plan_with_lag;
   tracking.lag_aware_feedback = settings.lag_aware_feedback;
-  tracking.follow_plans_field_side = settings.follow_plans_field_side;
+  if (settings.follow_plans_field_side) {
+    tracking.follow_plans_field_side = *settings.follow_plans_field_side;
+  }
   if (settings.blind_field_along_route) {
     tracking.blind_field_along_route = *settings.blind_field_along_route;
   }

@@ -42,6 +42,9 @@ TrackingController::Options ReplanningTrackerOptions() {
   // → 87.5 % in 1.25×, the zigzag 96.5 % → 97.5 %; turn90's and the U-turn's first fields turn
   // no extreme away from the route and are kept (docs/control.md, "The blind start").
   o.blind_field_along_route = true;
+  // Measured when chosen (50 cells): turn90's median 1.68 → 1.63×, the U-turn's 1.58 → 1.51×,
+  // the others within 1 % (docs/control.md, "The field behind the axis").
+  o.follow_plans_field_side = true;
   // Measured when chosen (the same condition, 200 cells): 3 σ took the judges' disagreements
   // away — straight 198 → 200 cells, the U-turn 199 → 200, the zigzag 195 → 196, the other
   // examples the same counts and medians within 1 % (docs/control.md, the tracker's judge).

@@ -63,7 +63,7 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
           try_other_side=True, plan_with_sway=True, plan_with_estimated_cell=True,
           return_to_missed=True, judge_margin_sigmas=None, torque_scale_sigma=None,
           warm_start_capture_um=0.0, lag_settling_ms=None, lag_aware_feedback=True,
-          replan_from_acting_field=True, plan_with_lag=False, follow_plans_field_side=True,
+          replan_from_acting_field=True, plan_with_lag=False, follow_plans_field_side=None,
           blind_field_along_route=None):
     """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
     success_fraction, success_ci95, failures, completion_time_s, ..., and controller_counts
@@ -83,7 +83,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
     for the lag), replan_from_acting_field (receding-horizon) and plan_with_lag (the plans made
     through the lag, the plan to track included); follow_plans_field_side (tracking,
     receding-horizon: aim the field behind the body axis where the plan holds its own there;
-    False: always ahead); blind_field_along_route (tracking, receding-horizon: before the
+    False: always ahead; None: the controller's default, True for receding-horizon and False
+    for tracking); blind_field_along_route (tracking, receding-horizon: before the
     first frame, aim the field along the route where the plan's own would turn one of the
     sway's extreme start axes away from it; False: the plan's field; None: the controller's
     default, True for receding-horizon and False for tracking). An invalid one raises ValueError naming it."""

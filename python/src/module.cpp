@@ -193,7 +193,8 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                std::optional<double> judge_margin_sigmas, std::optional<double> torque_scale_sigma,
                double warm_start_capture_um, std::optional<double> lag_settling_ms,
                bool lag_aware_feedback, bool replan_from_acting_field, bool plan_with_lag,
-               bool follow_plans_field_side, std::optional<bool> blind_field_along_route) {
+               std::optional<bool> follow_plans_field_side,
+               std::optional<bool> blind_field_along_route) {
   const model::Scenario scenario = ToScenario(scenario_h);
   if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
@@ -438,7 +439,7 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("judge_margin_sigmas") = py::none(), py::arg("torque_scale_sigma") = py::none(),
         py::arg("warm_start_capture_um") = 0.0, py::arg("lag_settling_ms") = py::none(),
         py::arg("lag_aware_feedback") = true, py::arg("replan_from_acting_field") = true,
-        py::arg("plan_with_lag") = false, py::arg("follow_plans_field_side") = true,
+        py::arg("plan_with_lag") = false, py::arg("follow_plans_field_side") = py::none(),
         py::arg("blind_field_along_route") = py::none());
   m.def("calibrate", &Calibrate, py::arg("tracks"),
         py::arg("fit") = std::vector<std::string>{"beta_m_per_V", "f0n_N_per_m", "delta"},

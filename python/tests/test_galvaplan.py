@@ -149,6 +149,10 @@ def test_track_passes_the_field_side_on():
     # turn90's first cell: its re-plans hold the field behind the axis, where the tracker follows
     # them by default and swings the field round to the front with follow_plans_field_side off.
     _one_cell_differs(TURN90, "receding-horizon", follow_plans_field_side=False)
+    # The tracker alone aims ahead by default; the U-turn's first cell, on the plan's side,
+    # ends otherwise.
+    _one_cell_differs(os.path.join(EXAMPLES, "uturn.yaml"), "tracking",
+                      follow_plans_field_side=True)
 
 
 def test_track_passes_the_judge_margin_on():

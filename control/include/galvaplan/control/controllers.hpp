@@ -39,7 +39,9 @@ struct ControllerSettings {
   bool return_to_missed = true;             ///< TrackingController::Options
   std::optional<double> lag_settling_time;  ///< TrackingController::Options [s]
   bool lag_aware_feedback = true;           ///< TrackingController::Options
-  bool follow_plans_field_side = true;      ///< TrackingController::Options
+  /// TrackingController::Options; empty: the controller's default (off for the tracker, on for
+  /// the receding-horizon controller's tracker: ReplanningTrackerOptions).
+  std::optional<bool> follow_plans_field_side;
   /// TrackingController::Options; empty: the controller's default (the tracker off, the
   /// receding-horizon controller's tracker on: ReplanningTrackerOptions).
   std::optional<bool> blind_field_along_route;

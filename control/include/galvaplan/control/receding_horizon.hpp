@@ -80,10 +80,13 @@ namespace galvaplan::control {
 TrackingReserve ReplanningReserve();
 
 /// The tracker's options the receding-horizon controller uses by default: TrackingController's,
-/// with blind_field_along_route on and judge_margin_sigmas 3. The first re-plan, at the first
-/// frame, starts from the blind field: one that turns the swaying start axis away from the route
-/// leaves it a turn round before it can make way (docs/control.md, "The blind start"). The
-/// margin makes the controller's own judge want the estimated centre 3 camera σ inside a
+/// with follow_plans_field_side and blind_field_along_route on and judge_margin_sigmas 3. Its
+/// re-plans start from the field where it is, and a re-plan from a field behind the body axis
+/// often holds it there, where a target aimed ahead would swing it round through small
+/// magnitudes, off the plan (docs/control.md, "The field behind the axis"). The first re-plan, at
+/// the first frame, starts from the blind field: one that turns the swaying start axis away from
+/// the route leaves it a turn round before it can make way (docs/control.md, "The blind start").
+/// The margin makes the controller's own judge want the estimated centre 3 camera σ inside a
 /// waypoint's disc, so that a pass the estimate puts just inside the rim, and the plant just
 /// outside, is planned back to the waypoint instead of left behind.
 TrackingController::Options ReplanningTrackerOptions();

@@ -285,11 +285,14 @@ class TrackingController final : public Controller {
     /// Aim the field on the side of the body axis the plan holds its own on (see above): where
     /// the plan's field lies behind the axis (Sample::field_along < 0), the target is the mirror
     /// image of E*, at sign(α) π − α, which turns and pushes the cell alike — except while an
-    /// obstacle stands on the straight way to the next waypoint. false: always ahead, at α on
-    /// [−α*, α*]. Under the reference condition it takes the medians of turn90 and the U-turn
-    /// down by 5–6 % and takes turn90 through a 300 ms lag in 60 % of cells against 40 %
-    /// (docs/control.md).
-    bool follow_plans_field_side = true;
+    /// obstacle stands on the straight way to the next waypoint. false (the default): always
+    /// ahead, at α on [−α*, α*]. The receding-horizon controller turns it on for its tracker
+    /// (ReplanningTrackerOptions): its re-plans start from the field where it is, behind the
+    /// axis or not, and under the reference condition following them there takes the medians of
+    /// turn90 and the U-turn down by 5–6 % and turn90 through a 300 ms lag in 60 % of cells
+    /// against 40 %. The tracker alone, on its one plan, loses on the U-turn with it (a median
+    /// 2.71× the nominal plan against 2.24×; docs/control.md).
+    bool follow_plans_field_side = false;
     /// With a free start, keep the field off until the first frame (see above); false: play
     /// the plan's field open loop until then.
     bool field_off_until_first_frame = false;
