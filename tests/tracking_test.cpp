@@ -892,26 +892,38 @@ TEST(TrackingController, UpdateNeitherAllocatesNorThrows) {
 }
 
 // The controller's own judge passes a waypoint only with the estimate's error in hand. A cell
-// of the nominal model swims straight along +X at y = d under a constant field along its axis
-// (the plan, from a start at (0, d)), seen noise-free every 10 ms, 10 ms late, past a 40 µm disc
-// at (600 µm, 0); the controller is told the camera's σ is 4 µm. With 3 σ the judge's disc is
-// 40 − 12 = 28 µm: d = 34 µm (inside the true disc, outside the judged one) is not passed and
-// d = 20 µm is; without the margin d = 34 µm is passed. The frames follow the model the
-// estimator predicts with, so its estimate is the track and only the margin decides.
+// of the nominal model swims straight along its axis, at angle γ, through a point d to the side
+// of a 40 µm disc 600 µm ahead, under a constant field along its axis (the plan, from a start
+// at that offset), seen noise-free every 10 ms, 10 ms late; the controller is told the camera's
+// σ is 4 µm and 0.05 rad. With 3 σ the judge's disc is 40 − 12 = 28 µm: d = 34 µm (inside the
+// true disc, outside the judged one) is not passed and d = 20 µm is; without the margin
+// d = 34 µm is passed. A heading window of 20° around the disc's +X is likewise 20° − 8.6° =
+// 11.4° for the judge: γ = 15° through the centre is not passed with 3 σ, γ = 8° is, and γ = 15°
+// is without the margin. The frames follow the model the estimator predicts with, so its
+// estimate is the track and only the margin decides.
 TEST(TrackingController, ItsJudgePassesAWaypointOnlyWithTheEstimatesErrorInHand) {
-  const FieldVector field(500, 0);
-  const model::FieldSchedule plan = model::FieldSchedule::Constant(field);
-  const auto passed = [&](double offset, double sigmas) {
-    const Scenario s =
-        model::ParseScenario("start: {x_um: 0, y_um: " + std::to_string(offset * 1e6) +
-                                 ", heading_deg: 0}\n"
-                                 "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5}\n"
-                                 "waypoints: [{x_um: 600, y_um: 0, radius_um: 40}]\n",
-                             "judge");
-    const double speed = model::OverdampedDynamics(s.cell).Rates(0.0, field)[0];
+  const auto passed = [&](double offset, double gamma_deg, bool window, double sigmas) {
+    const double gamma = gamma_deg * kPi / 180.0;
+    const Eigen::Vector2d axis(std::cos(gamma), std::sin(gamma));
+    const Eigen::Vector2d side(-axis.y(), axis.x());
+    const Eigen::Vector2d centre(600e-6, 0.0);
+    const Eigen::Vector2d start = centre - 600e-6 * axis + offset * side;
+    const FieldVector field = 500.0 * axis;
+    const model::FieldSchedule plan = model::FieldSchedule::Constant(field);
+    const Scenario s = model::ParseScenario(
+        "start: {x_um: " + std::to_string(start.x() * 1e6) + ", y_um: " +
+            std::to_string(start.y() * 1e6) + ", heading_deg: " + std::to_string(gamma_deg) +
+            "}\n"
+            "field: {max_V_per_cm: 5.0, min_V_per_cm: 0.5}\n"
+            "waypoints: [{x_um: 600, y_um: 0, radius_um: 40" +
+            (window ? std::string(", heading_deg: 0, heading_tol_deg: 20") : std::string()) +
+            "}]\n",
+        "judge");
+    const double speed = model::OverdampedDynamics(s.cell).Rates(gamma, field)[0] / axis.x();
     ControlContext context;
     context.scenario = &s;
     context.position_noise = 4e-6;
+    context.angle_noise = 0.05;
     TrackingController::Options o;
     o.judge_margin_sigmas = sigmas;
     TrackingController tc(plan, o);
@@ -921,14 +933,18 @@ TEST(TrackingController, ItsJudgePassesAWaypointOnlyWithTheEstimatesErrorInHand)
       m.time = 1e-3 * k;
       m.valid = k >= 10;
       m.frame_time = std::floor((m.time - 0.01) / 0.01 + 1e-9) * 0.01;
-      m.position = Eigen::Vector2d(speed * m.frame_time, offset);
+      m.position = start + speed * m.frame_time * axis;
+      m.body_angle = gamma;
       tc.Update(m);
     }
     return tc.next_waypoint() == 1;
   };
-  EXPECT_FALSE(passed(34e-6, 3.0)) << "34 um: outside the judged 28 um disc";
-  EXPECT_TRUE(passed(20e-6, 3.0)) << "20 um: inside it";
-  EXPECT_TRUE(passed(34e-6, 0.0)) << "without the margin the true 40 um disc";
+  EXPECT_FALSE(passed(34e-6, 0.0, false, 3.0)) << "34 um: outside the judged 28 um disc";
+  EXPECT_TRUE(passed(20e-6, 0.0, false, 3.0)) << "20 um: inside it";
+  EXPECT_TRUE(passed(34e-6, 0.0, false, 0.0)) << "without the margin the true 40 um disc";
+  EXPECT_FALSE(passed(0.0, 15.0, true, 3.0)) << "15 deg: outside the judged 11.4 deg window";
+  EXPECT_TRUE(passed(0.0, 8.0, true, 3.0)) << "8 deg: inside it";
+  EXPECT_TRUE(passed(0.0, 15.0, true, 0.0)) << "without the margin the true 20 deg window";
   // The defaults: no margin for the tracker alone, 3 σ for the re-planner's tracker.
   EXPECT_EQ(TrackingController::Options{}.judge_margin_sigmas, 0.0);
   EXPECT_EQ(ReplanningTrackerOptions().judge_margin_sigmas, 3.0);

@@ -465,8 +465,8 @@ Command AddTrackCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--judge-margin-sigmas", o->judge_margin_sigmas,
                   "tracking, receding-horizon: the controller's own judge passes a waypoint only "
-                  "this many camera position sigmas inside its disc (default 0 for tracking, 3 "
-                  "for receding-horizon)");
+                  "this many camera position sigmas inside its disc, and a heading window this "
+                  "many angle sigmas inside it (default 0 for tracking, 3 for receding-horizon)");
   app->add_option("--torque-margin", o->torque_margin,
                   "receding-horizon: plan each re-plan for a cell this many standard deviations "
                   "of the torque-scale estimate weaker than estimated (default 0)");

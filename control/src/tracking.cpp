@@ -421,12 +421,16 @@ void TrackingController::Reset(const ControlContext& context) {
   index_ = 0;
   tracking_error_ = 0.0;
   returning_ = false;
-  // The own judge's discs: the estimate's error taken off each radius (at most half of it), so
-  // that a centre the plant's judge, on the true centre, could see outside is not passed.
+  // The own judge's discs and windows: the estimate's error taken off each radius and each
+  // heading tolerance (at most half of it), so that a pass the plant's judge, on the true
+  // centre and the direction of travel, could see outside is not passed.
   const double margin = options_.judge_margin_sigmas * context.position_noise;
+  const double angle_margin = options_.judge_margin_sigmas * context.angle_noise;
   judged_waypoints_ = s.waypoints;
-  for (model::Waypoint& w : judged_waypoints_)
+  for (model::Waypoint& w : judged_waypoints_) {
     w.radius = std::max(w.radius - margin, 0.5 * w.radius);
+    w.heading_tolerance = std::max(w.heading_tolerance - angle_margin, 0.5 * w.heading_tolerance);
+  }
   judge_.emplace(judged_waypoints_);
   finished_ = false;
 }

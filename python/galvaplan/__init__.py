@@ -75,7 +75,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
     None: the controller's default): torque_margin and obstacle_torque_margin (receding-horizon,
     in standard deviations of the torque-scale estimate; defaults 0 and 3), try_other_side,
     plan_with_sway and plan_with_estimated_cell (receding-horizon), return_to_missed,
-    judge_margin_sigmas (in camera position sigmas; default 0 for tracking, 3 for
+    judge_margin_sigmas (in camera sigmas: a waypoint's disc shrunk by that many position
+    sigmas, its heading window by as many angle sigmas; default 0 for tracking, 3 for
     receding-horizon) and torque_scale_sigma (the estimator's prior, default 0.1; tracking and
     receding-horizon), warm_start_capture_um (receding-horizon: how far past a waypoint's disc a
     replayed previous plan may pass and still seed a re-plan, default 0); through the plant's

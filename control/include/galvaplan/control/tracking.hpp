@@ -89,7 +89,8 @@
 // route (where it lies across the axis, for speed, Eq. 6). Finished() turns true when the
 // progress index has reached the plan's end and the estimated centre has passed every
 // waypoint in order (the controller's own judge, on the estimate; judge_margin_sigmas can shrink
-// its discs by a multiple of the camera's position σ, since the plant judges the true centre),
+// its discs by a multiple of the camera's position σ and its heading windows by the same
+// multiple of its angle σ, since the plant judges the true centre and the direction of travel),
 // or the extension runs out.
 //
 // The return to a missed waypoint (return_to_missed). When the progress index is miss_time past
@@ -315,10 +316,14 @@ class TrackingController final : public Controller {
     double route_chord_length = 1e-3;
     /// The controller's own judge (Finished, next_waypoint) sees a waypoint reached only when
     /// the estimated centre is this many camera position sigmas (ControlContext::position_noise)
-    /// inside its disc (the radius shrunk by at most half): the plant judges the true centre,
-    /// and a pass the estimate puts just inside the rim may be just outside it. A waypoint the
-    /// own judge has not seen is planned for again. Default 0 (the disc itself): 3 σ changed
-    /// the re-planner's outcomes only on the zigzag, within the noise (docs/control.md).
+    /// inside its disc (the radius shrunk by at most half), and the estimated body axis this
+    /// many camera angle sigmas (ControlContext::angle_noise) inside its heading window (the
+    /// tolerance shrunk by at most half): the plant judges the true centre, and the heading on
+    /// the direction of travel, so a pass the estimate puts just inside a rim may be outside
+    /// it. A waypoint the own judge has not seen is planned for again. Default 0 (the disc and
+    /// the window themselves); the receding-horizon controller's tracker uses 3
+    /// (ReplanningTrackerOptions), which took its judges' disagreements away on straight and
+    /// the U-turn (docs/control.md).
     double judge_margin_sigmas = 0.0;
     /// Return to a missed waypoint (see above): once the progress is `miss_time` past the plan's
     /// arrival at the next waypoint and the estimated centre has not been inside its disc (or
