@@ -38,7 +38,9 @@
 // millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
 // max_us, the share of re-plans installed (installed_share) and stopped at the solver's
 // wall-clock deadline (deadline_share), and the solves' wall time (replan_p50_ms, replan_p99_ms);
-// /capture100: the same with the re-plans' warm_start_capture at 100 µm.
+// /capture100: the same with the re-plans' warm_start_capture at 100 µm; obstacle/sequential-
+// sides: with the two solves round the disc one after the other (concurrent_sides off), the
+// baseline of the default's concurrent ones.
 //
 // BM_PlantSpeed vs BM_PlantSpeedBaseline: 200 cells × 10 s of simulated time, 2 threads — the
 // closed-loop plant under a constant field (controller, camera, judge, 1 kHz ticks) against
@@ -398,11 +400,12 @@ void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& exampl
 // the next tick), the solver runs in the controller's worker thread under its deadline, and
 // each Update is timed (5 cells of the reference condition).
 void BM_RecedingHorizonThreaded(benchmark::State& state, const std::string& example,
-                                double warm_start_capture) {
+                                double warm_start_capture, bool concurrent_sides = true) {
   const Scenario& s = StoredExample(example);
   control::RecedingHorizonController::Options o;
   o.threaded = true;
   o.replanning.warm_start_capture = warm_start_capture;
+  o.replanning.concurrent_sides = concurrent_sides;
   std::vector<double> us;
   std::vector<long> solves;  // the solve-time histogram of all cells
   long installed = 0, requested = 0, deadline = 0;
@@ -533,6 +536,11 @@ void Register() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
+  benchmark::RegisterBenchmark(
+      "BM_RecedingHorizonThreaded/obstacle/sequential-sides",
+      [](benchmark::State& s) { BM_RecedingHorizonThreaded(s, "obstacle", 0.0, false); })
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
   for (const char* example : {"straight", "turn90", "obstacle"}) {
     for (const char* perturbation : {"camera30", "latency50", "mismatch20", "lag300", "sway1.5"}) {
       benchmark::RegisterBenchmark(

@@ -284,6 +284,52 @@ TEST(ReplanningProblem, TriesTheOtherSideOfAnObstacleAndReturnsTheShorterPlan) {
   }
 }
 
+// The two sides solved at once (concurrent_sides) give the sequential result bit for bit, under
+// an iteration cap: the same schedule, objective, iteration count and side, from the same start,
+// on a first call (the twin built) and on a second from another start (the twin re-used and
+// re-parameterised). A start past the disc has no second solve, with the option or without.
+TEST(ReplanningProblem, SolvesBothSidesAtOnceToTheSequentialResult) {
+  const model::Scenario s = Example("obstacle");
+  ReplanningProblem::Budget budget;
+  budget.max_iterations = 300;
+  ReplanningProblem::Options sequential;
+  sequential.try_other_side = true;
+  ReplanningProblem::Options concurrent = sequential;
+  concurrent.concurrent_sides = true;
+  ReplanningProblem one(s, sequential), two(s, concurrent);
+  for (const double heading_deg : {-40.0, 35.0}) {
+    StartState start;
+    start.pose = s.start;
+    start.pose.heading = heading_deg * std::numbers::pi / 180.0;
+    const auto a = one.Solve(start, s.waypoints, budget);
+    const auto b = two.Solve(start, s.waypoints, budget);
+    ASSERT_TRUE(a.summary.other_side_tried) << heading_deg;
+    EXPECT_TRUE(b.summary.other_side_tried) << heading_deg;
+    EXPECT_EQ(a.summary.termination, b.summary.termination) << heading_deg;
+    EXPECT_EQ(a.summary.other_side, b.summary.other_side) << heading_deg;
+    EXPECT_EQ(a.summary.iterations, b.summary.iterations) << heading_deg;
+    EXPECT_EQ(a.summary.objective, b.summary.objective) << heading_deg;
+    ASSERT_EQ(a.schedule.rows().size(), b.schedule.rows().size()) << heading_deg;
+    for (std::size_t i = 0; i < a.schedule.rows().size(); ++i) {
+      EXPECT_EQ(a.schedule.rows()[i].time, b.schedule.rows()[i].time);
+      EXPECT_EQ(a.schedule.rows()[i].field, b.schedule.rows()[i].field);
+    }
+  }
+  StartState past;
+  past.pose = {1400e-6, 100e-6, 0.0};
+  EXPECT_FALSE(two.Solve(past, s.waypoints, budget).summary.other_side_tried);
+  // Cancelled before it starts: both solves stop, and the status says so.
+  const std::atomic<bool> cancel{true};
+  ReplanningProblem::Budget cancelled = budget;
+  cancelled.cancel = &cancel;
+  StartState start;
+  start.pose = s.start;
+  start.pose.heading = -40.0 * std::numbers::pi / 180.0;
+  ReplanningProblem three(s, concurrent);
+  EXPECT_EQ(three.Solve(start, s.waypoints, cancelled).summary.termination,
+            ReplanningProblem::Summary::Termination::kCancelled);
+}
+
 // turn90 as a re-planner plans it (a reserve: half-size disc, a cell that turns 0.9 times as
 // fast, 70 % of the rate, |E| ≥ 0.6 E_max), a cell swaying with phase `phase` (no noise), and
 // the swaying plan from the start, 5 V/cm toward +Y.

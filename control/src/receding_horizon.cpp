@@ -32,6 +32,9 @@ model::Scenario PlanningScenario(const model::Scenario& scenario,
 optimal_control::ReplanningProblem::Options ReplanningOptions() {
   optimal_control::ReplanningProblem::Options o;
   o.try_other_side = true;
+  // The two sides at once: the same plans, in the longer solve's wall time (on a rig the
+  // obstacle example's median re-plan; docs/performance.md).
+  o.concurrent_sides = true;
   return o;
 }
 

@@ -6,9 +6,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include "initial_guess.hpp"
 #include "ipopt_options.hpp"
@@ -23,12 +26,23 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// One problem structure: its transcription, its Ipopt application and the TNLP that joins them.
+// One problem structure: its transcription, its Ipopt application and the TNLP that joins them,
+// and, for the concurrent second solve round an obstacle (Options::concurrent_sides), a twin of
+// the same structure built on first use.
 struct Structure {
   std::unique_ptr<detail::Transcription> transcription;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<detail::IpoptProblem> problem;
+  std::unique_ptr<Structure> twin;
 };
+
+Structure BuildStructure(const model::Scenario& s, const CollocationSolver::Options& copt) {
+  Structure built;
+  built.transcription = std::make_unique<detail::Transcription>(s, copt, copt.intervals_per_leg);
+  built.app = IpoptApplicationFactory();
+  built.problem = new detail::IpoptProblem(*built.transcription, Eigen::VectorXd());
+  return built;
+}
 
 // The previous solution, for the warm start.
 struct Previous {
@@ -185,11 +199,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     }
   }
   if (structure == nullptr) {
-    Structure built;
-    built.transcription = std::make_unique<detail::Transcription>(s, copt, copt.intervals_per_leg);
-    built.app = IpoptApplicationFactory();
-    built.problem = new detail::IpoptProblem(*built.transcription, Eigen::VectorXd());
-    impl_->structures.push_back(std::move(built));
+    impl_->structures.push_back(BuildStructure(s, copt));
     structure = &impl_->structures.back();
     summary.built = true;
   } else {
@@ -234,11 +244,13 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
   const int side =
       impl_->options.try_other_side ? detail::FirstLegSide(t, s, z, copt.obstacle_margin) : 0;
 
-  // One solve from guess `z`, within what is left of the budget, verified.
-  auto solve_from = [&](Eigen::VectorXd guess, bool dynamic_guess, Result& out) {
+  // One solve on structure `on` from guess `z`, within what is left of the budget, verified.
+  // Touches nothing but `on` and `out`: the two sides' solves may run at once.
+  auto solve_from = [&](Structure& on, Eigen::VectorXd guess, bool dynamic_guess, Result& out) {
     Summary& sum = out.summary;
+    const detail::Transcription& t = *on.transcription;
     detail::PinStartField(t, s, guess);
-    Ipopt::IpoptApplication& app = *structure->app;
+    Ipopt::IpoptApplication& app = *on.app;
     detail::ConfigureIpopt(app, copt, dynamic_guess, /*refinement=*/false);
     app.Options()->SetIntegerValue("max_iter", budget.max_iterations);
     if (app.Initialize(std::string()) != Ipopt::Solve_Succeeded) {
@@ -246,7 +258,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
       sum.message = "Ipopt failed to initialize";
       return;
     }
-    detail::IpoptProblem& problem = *structure->problem;
+    detail::IpoptProblem& problem = *on.problem;
     problem.SetStart(std::move(guess));
     bool deadline_hit = false, cancelled = false;
     problem.keep_going = [&] {
@@ -261,7 +273,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
       }
       return true;
     };
-    const Ipopt::ApplicationReturnStatus status = app.OptimizeTNLP(structure->problem);
+    const Ipopt::ApplicationReturnStatus status = app.OptimizeTNLP(on.problem);
     problem.keep_going = nullptr;
     if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics(); IsValid(stats)) {
       sum.iterations = stats->IterationCount();
@@ -307,16 +319,49 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     sum.message = "converged" + (impl_->options.verify ? "; " + out.verification.BriefReport()
                                                        : std::string(" (not verified)"));
   };
-  solve_from(std::move(z), from_schedule, result);
-
   // The other way round the first obstacle, when asked (Options::try_other_side): the plan of
-  // the lower objective wins.
-  if (side != 0 && summary.termination != Termination::kCancelled &&
-      summary.termination != Termination::kDeadline) {
-    Result other;
-    other.summary.legs = summary.legs;
-    solve_from(detail::StraightLegsGuess(t, s, copt.obstacle_margin, false, nullptr, -side),
-               /*dynamic_guess=*/false, other);
+  // the lower objective wins. Concurrently (Options::concurrent_sides) on the structure's twin.
+  Result other;
+  other.summary.legs = summary.legs;
+  bool concurrent = side != 0 && impl_->options.concurrent_sides;
+  std::thread second;
+  // Joined on every way out, an exception from the first solve included.
+  struct JoinOnExit {
+    std::thread& thread;
+    ~JoinOnExit() {
+      if (thread.joinable()) thread.join();
+    }
+  } join_on_exit{second};
+  if (concurrent) {
+    if (!structure->twin) {
+      structure->twin = std::make_unique<Structure>(BuildStructure(s, copt));
+    } else {
+      structure->twin->transcription->SetRoute(s);
+    }
+    try {
+      second = std::thread([&, guess = detail::StraightLegsGuess(t, s, copt.obstacle_margin, false,
+                                                                 nullptr, -side)]() {
+        try {
+          solve_from(*structure->twin, guess, /*dynamic_guess=*/false, other);
+        } catch (const std::exception& e) {
+          other.summary.termination = Termination::kSolverFailure;
+          other.summary.message = std::string("the second solve failed: ") + e.what();
+        }
+      });
+    } catch (const std::system_error&) {
+      concurrent = false;  // no thread to be had: the second solve after the first
+    }
+  }
+  solve_from(*structure, std::move(z), from_schedule, result);
+  if (concurrent) second.join();
+  const bool stopped = summary.termination == Termination::kCancelled ||
+                       (!concurrent && summary.termination == Termination::kDeadline);
+  if (side != 0 && !stopped) {
+    if (!concurrent) {
+      solve_from(*structure,
+                 detail::StraightLegsGuess(t, s, copt.obstacle_margin, false, nullptr, -side),
+                 /*dynamic_guess=*/false, other);
+    }
     const int iterations = summary.iterations + other.summary.iterations;
     const bool better = other.summary.IsSuccess() &&
                         (!summary.IsSuccess() || other.summary.objective < summary.objective);

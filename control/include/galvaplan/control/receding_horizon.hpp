@@ -95,7 +95,8 @@ TrackingController::Options ReplanningTrackerOptions();
 /// ReplanningProblem's, with try_other_side on. Under the reference condition a re-plan that
 /// keeps its guess's side round the obstacle example's disc lost 14 of 200 cells to collisions,
 /// most of them cells whose sway turned them the other way; with both sides tried, 7
-/// (docs/control.md, "The other side of an obstacle").
+/// (docs/control.md, "The other side of an obstacle"). With concurrent_sides on too: the two
+/// solves run at once, the same plans in the longer one's wall time (docs/performance.md).
 optimal_control::ReplanningProblem::Options ReplanningOptions();
 
 /// The q-quantile (0 ≤ q ≤ 1) of the solve times in `histogram` (RecedingHorizonController::

@@ -27,7 +27,11 @@
 // problem has a local optimum on each side. With Options::try_other_side a first leg that can
 // pass its first obstacle either way is solved a second time from straight legs round the side
 // the first guess did not take, and the plan of the lower objective is returned
-// (Summary::other_side says which).
+// (Summary::other_side says which). With Options::concurrent_sides the two solves run at once,
+// the second in a thread of its own on a twin of the structure (its own transcription and
+// Ipopt application, built once like the first): each solve is the same as alone, so the
+// result is the sequential one (under an iteration cap, bit for bit), in the wall time of the
+// longer solve instead of the sum.
 //
 // Budget. An iteration cap (deterministic: the same inputs give the same result whatever the
 // load — the closed-loop simulation uses it), and optionally a wall-clock deadline and a cancel
@@ -100,6 +104,13 @@ class ReplanningProblem {
     /// right when the plan goes left fights the sway at its fastest. Default false (the
     /// receding-horizon controller turns it on: control/receding_horizon.hpp).
     bool try_other_side = false;
+    /// With try_other_side, run the second solve concurrently with the first, in a thread
+    /// started for it, on the structure's twin (see above). Both get the whole wall-clock
+    /// budget, and the second is kept even when the first stops at the deadline. Default false
+    /// (the receding-horizon controller turns it on: on a rig the two solves round the obstacle
+    /// example's disc take the median re-plan from ~45 ms to the longer solve's;
+    /// docs/performance.md).
+    bool concurrent_sides = false;
     /// How far past a waypoint's disc the previous solution, shifted and re-simulated from the
     /// new start, may pass and still seed the solve [m]: its leg then ends at its closest
     /// approach, and the solve closes the gap. Default 0: the shift must reach the disc. A
