@@ -248,8 +248,8 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
   // Touches nothing but `on` and `out`: the two sides' solves may run at once.
   auto solve_from = [&](Structure& on, Eigen::VectorXd guess, bool dynamic_guess, Result& out) {
     Summary& sum = out.summary;
-    const detail::Transcription& t = *on.transcription;
-    detail::PinStartField(t, s, guess);
+    const detail::Transcription& on_t = *on.transcription;
+    detail::PinStartField(on_t, s, guess);
     Ipopt::IpoptApplication& app = *on.app;
     detail::ConfigureIpopt(app, copt, dynamic_guess, /*refinement=*/false);
     app.Options()->SetIntegerValue("max_iter", budget.max_iterations);
@@ -278,12 +278,12 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics(); IsValid(stats)) {
       sum.iterations = stats->IterationCount();
     }
-    if (problem.solution().size() != t.num_variables()) {
+    if (problem.solution().size() != on_t.num_variables()) {
       sum.termination = Termination::kSolverFailure;
       sum.message = "Ipopt returned no solution (status " + std::to_string(status) + ")";
       return;
     }
-    out.schedule = detail::ToSchedule(t, problem.solution());
+    out.schedule = detail::ToSchedule(on_t, problem.solution());
     sum.objective = problem.objective();
     if (cancelled || deadline_hit) {
       sum.termination = cancelled ? Termination::kCancelled : Termination::kDeadline;

@@ -37,11 +37,12 @@
 // alike. A plan may hold its field behind the axis — a re-plan that starts from a field there,
 // often where the sway has turned the axis past it, keeps it there while that is faster than
 // swinging it round — and the target is then put on the plan's side too
-// (follow_plans_field_side): aimed ahead, the field would swing round through the axis while the
-// plan's stays behind it, and the cell would leave the plan. Not while an obstacle stands on the
-// straight way to the next waypoint (ObstacleInTheWay): there the target stays ahead, as a plan
-// that swings the field back ahead later would have it swung round through small magnitudes for
-// a few tenths of a second, on no plan, beside the obstacle.
+// (follow_plans_field_side, on in the receding-horizon controller's tracker): aimed ahead, the
+// field would swing round through the axis while the plan's stays behind it, and the cell would
+// leave the plan. Not while an obstacle stands on the straight way to the next waypoint
+// (ObstacleInTheWay): there the target stays ahead, as a plan that swings the field back ahead
+// later would have it swung round through small magnitudes for a few tenths of a second, on no
+// plan, beside the obstacle.
 //
 // The limits by construction. The command moves from the last one toward E* by at most
 // max_rate·Δ (a straight line in the field plane) and is then projected onto |E| ≤ E_max, the
