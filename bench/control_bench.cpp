@@ -32,7 +32,8 @@
 // BM_RecedingHorizonUpdate/<example>: the receding-horizon controller's Update timed tick by
 // tick (10 cells, one thread): p50_us, p99_us over all ticks; after_solve_p50_us,
 // after_solve_p99_us over the ticks right after a re-plan's solve ran in BackgroundWork on the
-// same core (its share: after_solve_share); rest_p99_us over the others.
+// same core (its share: after_solve_share); rest_p99_us over the others. obstacle/sequential-
+// sides: with the two solves round the disc one after the other (concurrent_sides off).
 //
 // BM_RecedingHorizonThreaded/<example>: threaded mode at a rig's pace (one tick per wall-clock
 // millisecond, the solver in the worker thread), 5 cells: Update's p50_us, p99_us, p999_us,
@@ -358,9 +359,12 @@ max_duration_s: 10
 // The receding-horizon controller's Update, timed tick by tick on one thread (10 cells of the
 // reference condition), the ticks right after a re-plan's solve (which ran in BackgroundWork
 // on the same core just before) apart from the rest.
-void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& example) {
+void BM_RecedingHorizonUpdate(benchmark::State& state, const std::string& example,
+                              bool concurrent_sides = true) {
   const Scenario& s = StoredExample(example);
-  control::RecedingHorizonController rhc(s, TrackedPlan(example, "receding-horizon"), {});
+  control::RecedingHorizonController::Options o;
+  o.replanning.concurrent_sides = concurrent_sides;
+  control::RecedingHorizonController rhc(s, TrackedPlan(example, "receding-horizon"), o);
   std::vector<double> after_solve, rest;
   for (auto _ : state) {
     after_solve.clear();
@@ -523,6 +527,11 @@ void Register() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
+  benchmark::RegisterBenchmark(
+      "BM_RecedingHorizonUpdate/obstacle/sequential-sides",
+      [](benchmark::State& s) { BM_RecedingHorizonUpdate(s, "obstacle", false); })
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
   for (const char* example : {"turn90", "uturn", "obstacle"}) {
     benchmark::RegisterBenchmark(
         ("BM_RecedingHorizonThreaded/" + std::string(example)).c_str(),
