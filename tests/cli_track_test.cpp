@@ -40,13 +40,15 @@ class CliTrack : public ::testing::Test {
     s << in.rdbuf();
     return s.str();
   }
-  // trajectories.csv of the first cell of `example` under `controller` with `flags` (each
-  // followed by a space), every 10th tick, written into DIR `name`.
-  std::string OneCellTrajectory(const std::string& example, const std::string& controller,
-                                const std::string& flags, const std::string& name) {
+  // trajectories.csv of `example` under `controller` with `flags` (each followed by a space;
+  // one cell unless they say otherwise), every 10th tick, written into DIR `name`.
+  std::string Trajectories(const std::string& example, const std::string& controller,
+                           const std::string& flags, const std::string& name) {
     const CliResult r =
         RunCli("track " + kExamples + "/scenarios/" + example + ".yaml --controller " + controller +
-               " --cells 1 --no-plot --trajectory-every 10 " + flags + "--out " + Path(name));
+               " --no-plot --trajectory-every 10 " +
+               (flags.find("--cells") == std::string::npos ? "--cells 1 " : "") + flags + "--out " +
+               Path(name));
     EXPECT_EQ(r.status, 0) << r.output;
     return Read(Path(name) + "/trajectories.csv");
   }
@@ -169,7 +171,7 @@ TEST_F(CliTrack, TheLagFlagsReachTheControllers) {
 TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
   const auto run = [&](const std::string& example, const std::string& controller,
                        const std::string& flags, const std::string& name) {
-    return OneCellTrajectory(example, controller, flags, name);
+    return Trajectories(example, controller, flags, name);
   };
   // Compared, not printed: the files are some hundred rows.
   const std::string replanned = run("turn90", "receding-horizon", "", "rh_default");
@@ -190,12 +192,34 @@ TEST_F(CliTrack, TheFieldSideFlagReachesTheController) {
   }
 }
 
+// --first-cell runs the seed's cells from that one on: one cell from cell 2 writes cell 2's
+// rows of a three-cell run, numbered 2, and summary.json records where the run started.
+TEST_F(CliTrack, TheFirstCellFlagRunsOneCellOfALargerRunAgain) {
+  const auto rows_of_cell = [](const std::string& csv, const std::string& cell) {
+    std::istringstream in(csv);
+    std::string line, rows;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      if (line.rfind(cell + ",", 0) == 0) rows += line + "\n";
+    }
+    return rows;
+  };
+  const std::string three = Trajectories("straight", "point", "--cells 3 ", "three");
+  const std::string alone = Trajectories("straight", "point", "--first-cell 2 ", "alone");
+  EXPECT_FALSE(rows_of_cell(three, "2").empty());
+  EXPECT_TRUE(rows_of_cell(three, "2") == rows_of_cell(alone, "2"));
+  EXPECT_TRUE(rows_of_cell(alone, "0").empty());
+  EXPECT_EQ(rows_of_cell(Read(Path("three") + "/cells.csv"), "2"),
+            rows_of_cell(Read(Path("alone") + "/cells.csv"), "2"));
+  EXPECT_EQ(nlohmann::json::parse(Read(Path("alone") + "/summary.json"))["first_cell"], 2);
+}
+
 // The judge's margin reaches the tracker inside the re-planner, whose default is 3 σ: the
 // zigzag's first cell with the default writes what it writes with --judge-margin-sigmas 3, and
 // with 0 its judge passes a waypoint sooner and the rest of the run differs.
 TEST_F(CliTrack, TheJudgeMarginFlagReachesTheController) {
   const auto run = [&](const std::string& flags, const std::string& name) {
-    return OneCellTrajectory("zigzag5", "receding-horizon", flags, name);
+    return Trajectories("zigzag5", "receding-horizon", flags, name);
   };
   const std::string by_default = run("", "default");
   EXPECT_TRUE(by_default == run("--judge-margin-sigmas 3 ", "three"));
@@ -449,6 +473,7 @@ INSTANTIATE_TEST_SUITE_P(
                  "--replan-period-ms must be in"},
         BadTrack{"NegativeJudgeMargin", "--controller tracking --judge-margin-sigmas -1",
                  "--judge-margin-sigmas must be in"},
+        BadTrack{"NegativeFirstCell", "--first-cell -1", "--first-cell must be in"},
         BadTrack{"NegativeWarmStartCapture",
                  "--controller receding-horizon --warm-start-capture-um -1",
                  "--warm-start-capture-um"},

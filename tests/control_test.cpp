@@ -237,6 +237,39 @@ TEST(ClosedLoop, AControllersResetErrorReachesTheCaller) {
                std::invalid_argument);
   o.cells = 0;
   EXPECT_THROW(RunClosedLoop(Straight(""), Point(), o), std::invalid_argument);
+  o.cells = 1;
+  o.first_cell = -1;
+  EXPECT_THROW(RunClosedLoop(Straight(""), Point(), o), std::invalid_argument);
+}
+
+// first_cell: a run of one cell from the seed's cell 3 is that cell of a run of five, tick for
+// tick (its draws and its trajectory), and is numbered 3.
+TEST(ClosedLoop, RunsOneCellOfALargerRunAgainAlone) {
+  std::vector<CellRecord> five, one;
+  ClosedLoopOptions o;
+  o.cells = 5;
+  o.seed = 7;
+  o.trajectory_stride = 10;
+  o.on_cell = [&](const CellRecord& r) { five.push_back(r); };
+  RunClosedLoop(Straight(""), Point(), o);
+  o.cells = 1;
+  o.first_cell = 3;
+  o.on_cell = [&](const CellRecord& r) { one.push_back(r); };
+  RunClosedLoop(Straight(""), Point(), o);
+  ASSERT_EQ(five.size(), 5u);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].index, 3);
+  EXPECT_EQ(one[0].outcome, five[3].outcome);
+  EXPECT_EQ(one[0].time, five[3].time);
+  EXPECT_EQ(one[0].cell.start.heading, five[3].cell.start.heading);
+  EXPECT_EQ(one[0].cell.sway_parameters.phase, five[3].cell.sway_parameters.phase);
+  ASSERT_EQ(one[0].trajectory.size(), five[3].trajectory.size());
+  for (std::size_t k = 0; k < one[0].trajectory.size(); ++k) {
+    EXPECT_EQ(one[0].trajectory[k].x, five[3].trajectory[k].x);
+    EXPECT_EQ(one[0].trajectory[k].ex, five[3].trajectory[k].ex);
+  }
+  // And not cell 0's.
+  EXPECT_NE(one[0].cell.start.heading, five[0].cell.start.heading);
 }
 
 // Counts add up by name, in the order first added; histograms of one bin width merge bin by

@@ -42,6 +42,7 @@ struct TrackFlags {
   std::string schedule;
   std::string out;
   int cells = 200;
+  int first_cell = 0;
   std::uint64_t seed = 1;
   int threads = 0;
   int trajectory_every = 1;
@@ -148,6 +149,7 @@ json SummaryToJson(const control::ClosedLoopSummary& s, const TrackFlags& o,
   }
   return {{"controller", s.controller},
           {"cells", s.cells},
+          {"first_cell", o.first_cell},
           {"seed", o.seed},
           {"succeeded", s.succeeded},
           {"success_fraction", s.success_fraction},
@@ -177,6 +179,9 @@ int RunTrack(const TrackFlags& o) {
                      o.controller + "'");
   }
   if (o.cells < 1 || o.cells > 1'000'000) throw UsageError("--cells must be in [1, 1000000]");
+  if (o.first_cell < 0 || o.first_cell > 1'000'000'000) {
+    throw UsageError("--first-cell must be in [0, 1000000000]");
+  }
   if (o.threads < 0 || o.threads > 1024) throw UsageError("--threads must be in [0, 1024]");
   if (o.track_files && o.trajectory_every < 1) {
     throw UsageError("--track-files needs --trajectory-every >= 1 (the ticks each track keeps)");
@@ -339,6 +344,7 @@ int RunTrack(const TrackFlags& o) {
 
   control::ClosedLoopOptions options;
   options.cells = o.cells;
+  options.first_cell = o.first_cell;
   options.seed = o.seed;
   options.threads = o.threads;
   // Ticks are recorded for trajectories.csv, else every 10 ms for the plot.
@@ -394,7 +400,7 @@ int RunTrack(const TrackFlags& o) {
         trajectories << line;
       }
     }
-    if (r.index < kPlottedCells) {
+    if (r.index - o.first_cell < kPlottedCells) {
       const int ok = r.outcome == control::Outcome::kSucceeded;
       for (std::size_t k = 0; k < r.trajectory.size(); k += static_cast<std::size_t>(plot_stride)) {
         std::snprintf(line, sizeof line, "%d,%d,%.3f,%.3f\n", r.index, ok,
@@ -452,6 +458,10 @@ Command AddTrackCommand(CLI::App& parent) {
   app->add_option("--schedule", o->schedule,
                   "schedule for open-loop (CSV); default: plan the scenario with collocation");
   app->add_option("--cells", o->cells, "number of cells")->capture_default_str();
+  app->add_option("--first-cell", o->first_cell,
+                  "run the seed's cells from this one on (cells.csv's cell column), e.g. one cell "
+                  "of a large run again with --cells 1")
+      ->capture_default_str();
   app->add_option("--seed", o->seed, "seed of the run (cell i's draws depend on it and i only)")
       ->check(SeedValidator())
       ->capture_default_str();

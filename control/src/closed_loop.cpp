@@ -88,8 +88,9 @@ void RunCell(const RunContext& rc, int index, model::Plant& plant, Controller& c
              CellRecord& record, Statistics& stats) {
   const model::Scenario& scenario = rc.scenario;
   const ClosedLoopOptions& options = rc.options;
-  record.index = index;
-  record.cell = model::DrawPlantCell(scenario, options.seed, static_cast<std::uint64_t>(index));
+  record.index = options.first_cell + index;
+  record.cell =
+      model::DrawPlantCell(scenario, options.seed, static_cast<std::uint64_t>(record.index));
   record.trajectory.clear();
   const std::optional<FieldVector> initial =
       options.initial_field ? options.initial_field : scenario.start_field;
@@ -274,6 +275,10 @@ void ClosedLoopOptions::Validate() const {
   if (cells < 1 || cells > 10'000'000) {
     throw std::invalid_argument("closed loop: cells must be in [1, 1e7], got " +
                                 std::to_string(cells));
+  }
+  if (first_cell < 0 || first_cell > 1'000'000'000) {
+    throw std::invalid_argument("closed loop: first_cell must be in [0, 1e9], got " +
+                                std::to_string(first_cell));
   }
   if (threads < 0 || threads > 1024) {
     throw std::invalid_argument("closed loop: threads must be in [0, 1024], got " +

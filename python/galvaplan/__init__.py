@@ -64,10 +64,12 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
           return_to_missed=True, judge_margin_sigmas=None, torque_scale_sigma=None,
           warm_start_capture_um=0.0, lag_settling_ms=None, lag_aware_feedback=True,
           replan_from_acting_field=True, plan_with_lag=False, follow_plans_field_side=None,
-          blind_field_along_route=None):
+          blind_field_along_route=None, first_cell=0):
     """Closed-loop Monte Carlo in the scenario's plant (galvaplan track): a dict with
     success_fraction, success_ci95, failures, completion_time_s, ..., and controller_counts
     (what the re-planner counted of its solves, as in summary.json; None for the others).
+    first_cell: the run's cells are the seed's cells first_cell, first_cell + 1, ... (galvaplan
+    track --first-cell), so one cell of a large run can be run again alone.
 
     Without a schedule, tracking and receding-horizon follow a plan made with their reserve (half
     of it, then none, when the planner finds no plan with it), as galvaplan track does. The
@@ -106,7 +108,8 @@ def track(scenario, controller="point", cells=200, seed=1, threads=0, schedule=N
                             replan_from_acting_field=replan_from_acting_field,
                             plan_with_lag=plan_with_lag,
                             follow_plans_field_side=follow_plans_field_side,
-                            blind_field_along_route=blind_field_along_route)
+                            blind_field_along_route=blind_field_along_route,
+                            first_cell=first_cell)
 
 
 def calibrate(tracks, fit=("beta_m_per_V", "f0n_N_per_m", "delta"), cell=None,

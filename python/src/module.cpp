@@ -194,7 +194,7 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
                double warm_start_capture_um, std::optional<double> lag_settling_ms,
                bool lag_aware_feedback, bool replan_from_acting_field, bool plan_with_lag,
                std::optional<bool> follow_plans_field_side,
-               std::optional<bool> blind_field_along_route) {
+               std::optional<bool> blind_field_along_route, int first_cell) {
   const model::Scenario scenario = ToScenario(scenario_h);
   if (!control::IsControllerName(controller)) {
     throw std::invalid_argument(
@@ -203,6 +203,7 @@ py::dict Track(const py::handle& scenario_h, const std::string& controller, int 
   }
   control::ClosedLoopOptions options;
   options.cells = cells;
+  options.first_cell = first_cell;
   options.seed = seed;
   options.threads = threads;
   options.Validate();
@@ -440,7 +441,7 @@ PYBIND11_MODULE(_galvaplan, m) {
         py::arg("warm_start_capture_um") = 0.0, py::arg("lag_settling_ms") = py::none(),
         py::arg("lag_aware_feedback") = true, py::arg("replan_from_acting_field") = true,
         py::arg("plan_with_lag") = false, py::arg("follow_plans_field_side") = py::none(),
-        py::arg("blind_field_along_route") = py::none());
+        py::arg("blind_field_along_route") = py::none(), py::arg("first_cell") = 0);
   m.def("calibrate", &Calibrate, py::arg("tracks"),
         py::arg("fit") = std::vector<std::string>{"beta_m_per_V", "f0n_N_per_m", "delta"},
         py::arg("cell") = py::none(), py::arg("algorithm") = "lbfgs", py::arg("loss") = "squared",

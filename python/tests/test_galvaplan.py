@@ -155,6 +155,18 @@ def test_track_passes_the_field_side_on():
                       follow_plans_field_side=True)
 
 
+def test_track_runs_a_later_cell_alone():
+    # first_cell=2 runs the seed's cell 2, which ends otherwise than cell 0; a negative one is
+    # refused, named.
+    straight = os.path.join(EXAMPLES, "straight.yaml")
+    a = galvaplan.track(straight, controller="point", cells=1, threads=1)
+    b = galvaplan.track(straight, controller="point", cells=1, threads=1, first_cell=2)
+    assert a["cells"] == b["cells"] == 1
+    assert a["completion_time_s"] != b["completion_time_s"]
+    with pytest.raises(ValueError, match="first_cell"):
+        galvaplan.track(straight, controller="point", cells=1, first_cell=-1)
+
+
 def test_track_passes_the_judge_margin_on():
     # The zigzag's first cell under the re-planner, whose judge wants the estimate 3 camera sigmas
     # inside a waypoint's disc by default: with no margin it passes a waypoint sooner.

@@ -83,7 +83,10 @@ struct CellRecord {
 struct ClosedLoopOptions {
   int cells = 200;         ///< ≥ 1
   std::uint64_t seed = 1;  ///< the run's seed
-  int threads = 0;         ///< worker threads; 0 = all cores
+  /// The run's cell i is the seed's cell first_cell + i (its draws, CellRecord::index), so one
+  /// cell of a large run can be run again alone. In [0, 1e9]; default 0.
+  int first_cell = 0;
+  int threads = 0;  ///< worker threads; 0 = all cores
   /// The deadline [s]; empty: the scenario's max_duration_s, else DefaultTimeout(scenario).
   std::optional<double> timeout;
   /// Record every n-th tick of every cell in CellRecord::trajectory; 0 records none.
