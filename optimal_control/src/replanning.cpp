@@ -340,9 +340,9 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     }
     try {
       second = std::thread([&, guess = detail::StraightLegsGuess(t, s, copt.obstacle_margin, false,
-                                                                 nullptr, -side)]() {
+                                                                 nullptr, -side)]() mutable {
         try {
-          solve_from(*structure->twin, guess, /*dynamic_guess=*/false, other);
+          solve_from(*structure->twin, std::move(guess), /*dynamic_guess=*/false, other);
         } catch (const std::exception& e) {
           other.summary.termination = Termination::kSolverFailure;
           other.summary.message = std::string("the second solve failed: ") + e.what();
