@@ -305,6 +305,8 @@ TEST(ReplanningProblem, SolvesBothSidesAtOnceToTheSequentialResult) {
     const auto b = two.Solve(start, s.waypoints, budget);
     ASSERT_TRUE(a.summary.other_side_tried) << heading_deg;
     EXPECT_TRUE(b.summary.other_side_tried) << heading_deg;
+    EXPECT_FALSE(a.summary.other_side_concurrent) << heading_deg;
+    EXPECT_TRUE(b.summary.other_side_concurrent) << heading_deg;
     EXPECT_EQ(a.summary.termination, b.summary.termination) << heading_deg;
     EXPECT_EQ(a.summary.other_side, b.summary.other_side) << heading_deg;
     EXPECT_EQ(a.summary.iterations, b.summary.iterations) << heading_deg;

@@ -373,6 +373,7 @@ ReplanningProblem::Result ReplanningProblem::Solve(const StartState& start,
     }
     summary.iterations = iterations;
     summary.other_side_tried = true;
+    summary.other_side_concurrent = concurrent;
   }
   if (!summary.IsSuccess()) return finish();
   impl_->previous = Previous{start.time, result.schedule};

@@ -148,12 +148,13 @@ class ReplanningProblem {
     std::string message;
     int iterations = 0;      ///< Ipopt iterations, both solves with try_other_side
     double objective = 0.0;  ///< the returned iterate's (s for min_time, (V/cm)²·s for min_energy)
-    double solve_time = 0.0;        ///< wall time of the call [s]
-    bool warm_started = false;      ///< seeded by the previous solution
-    bool built = false;             ///< this structure's transcription was built by this call
-    bool other_side_tried = false;  ///< try_other_side made a second solve
-    bool other_side = false;        ///< the plan returned is that second solve's
-    int legs = 0;                   ///< waypoints planned for
+    double solve_time = 0.0;             ///< wall time of the call [s]
+    bool warm_started = false;           ///< seeded by the previous solution
+    bool built = false;                  ///< this structure's transcription was built by this call
+    bool other_side_tried = false;       ///< try_other_side made a second solve
+    bool other_side_concurrent = false;  ///< that second solve ran at once with the first
+    bool other_side = false;             ///< the plan returned is that second solve's
+    int legs = 0;                        ///< waypoints planned for
 
     [[nodiscard]] bool IsSuccess() const { return termination == Termination::kSuccess; }
     [[nodiscard]] std::string BriefReport() const;
